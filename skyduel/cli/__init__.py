@@ -1,0 +1,54 @@
+"""The ``skyduel`` command line: one subcommand module per verb, each with ``add_parser`` and ``run``."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import os
+import sys
+from collections.abc import Sequence
+
+from skyduel.errors import SkyduelError
+
+__all__ = ["main"]
+
+# verb -> module under skyduel.cli that defines add_parser(subparsers) and run(args) -> int
+SUBCOMMANDS: dict[str, str] = {
+    "demo": "skyduel.cli.demo",
+}
+
+
+def _configure_threads() -> None:
+    """One torch thread and passive OpenMP waiting: two spinning threads on 2 shared cores collapse 4x."""
+    os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Return the top-level parser with every available subcommand."""
+    parser = argparse.ArgumentParser(prog="skyduel", description=__doc__)
+    subparsers = parser.add_subparsers(dest="command", required=True)
+    for verb, module_name in SUBCOMMANDS.items():
+        module = importlib.import_module(module_name)
+        module.add_parser(subparsers)
+        del verb
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the skyduel CLI; user errors print one line on stderr and exit with status 2."""
+    _configure_threads()
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.handler(args) or 0)
+    except SkyduelError as error:
+        print(f"skyduel {args.command}: error: {error}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"skyduel {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -2,8 +2,8 @@
 
 A policy is batched: ``act`` maps observations ``(N, 24)`` to actions ``(N, 4)`` in ``[-1, 1]``
 (normalized body rates and collective thrust, see ``skyduel.dynamics``). Stateful policies (trajectory
-followers, MPC warm starts) clear their per-game state in ``reset(mask)``. Given its seed a policy is
-deterministic. The module imports neither the game nor any oracle, so both can import it.
+followers, MPC warm starts) keep state per game slot, address it with ``act(obs, index)`` and clear it in
+``reset(mask, rng)``. Given its seed (or the ``rng`` passed to ``reset``) a policy is deterministic. The module imports neither the game nor any oracle, so both can import it.
 """
 
 from __future__ import annotations
@@ -40,10 +40,19 @@ class Policy(Protocol):
     name: str
     role: Role
 
-    def act(self, obs: Any) -> Any:
-        """Return actions ``(N, 4)`` for observations ``(N, 24)`` (numpy or torch, same as ``obs``)."""
+    def act(self, obs: Any, index: Any | None = None) -> Any:
+        """Return actions ``(M, 4)`` for observations ``(M, 24)`` (numpy or torch, same as ``obs``).
+
+        ``index`` (M,) int says which of the policy's N game slots the rows are (None: all N slots in
+        order). Stateless policies ignore it; stateful ones keep per-slot state and read ``state[index]``.
+        """
         ...
 
-    def reset(self, mask: Any | None = None) -> None:
-        """Clear per-game state of the games where ``mask`` (N,) is true (all games when None)."""
+    def reset(self, mask: Any | None = None, rng: Any | None = None) -> None:
+        """Start new episodes in the game slots where ``mask`` (N,) is true.
+
+        ``mask=None`` resets every slot (a stateful policy then sizes its state from the next ``act``).
+        ``rng`` (a ``np.random.Generator``) supplies per-episode randomness, such as a trajectory
+        evader's sampled path, so that callers can make results independent of batch layout.
+        """
         ...

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import os
+import pkgutil
 import sys
 from collections.abc import Sequence
 
@@ -12,10 +13,9 @@ from skyduel.errors import SkyduelError
 
 __all__ = ["main"]
 
-# verb -> module under skyduel.cli that defines add_parser(subparsers) and run(args) -> int
-SUBCOMMANDS: dict[str, str] = {
-    "demo": "skyduel.cli.demo",
-}
+# Every module skyduel/cli/<verb>.py defines add_parser(subparsers), which registers the verb and sets
+# ``handler`` (args -> exit code) with ``parser.set_defaults(handler=...)``. Modules are found by name,
+# so adding a verb touches no shared file.
 
 
 def _configure_threads() -> None:
@@ -28,10 +28,11 @@ def build_parser() -> argparse.ArgumentParser:
     """Return the top-level parser with every available subcommand."""
     parser = argparse.ArgumentParser(prog="skyduel", description=__doc__)
     subparsers = parser.add_subparsers(dest="command", required=True)
-    for verb, module_name in SUBCOMMANDS.items():
-        module = importlib.import_module(module_name)
+    for info in sorted(pkgutil.iter_modules(__path__), key=lambda item: item.name):
+        if info.name.startswith("_"):
+            continue
+        module = importlib.import_module(f"{__name__}.{info.name}")
         module.add_parser(subparsers)
-        del verb
     return parser
 
 

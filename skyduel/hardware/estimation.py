@@ -1,0 +1,235 @@
+"""State estimation from motion capture with filterpy: one position and one attitude filter per drone.
+
+- ``PositionFilter``: a linear Kalman filter on ``[p, v, a]`` (constant acceleration, white jerk), whose
+  ``F`` and ``Q`` are rebuilt from the real interval between frames, so dropped frames just mean a longer
+  prediction. Frames older than the filter's time (late, out of order) are dropped and counted; frames
+  failing a chi-square gate (marker swaps, reflections) are rejected and counted.
+- ``AttitudeFilter``: a multiplicative (error-state) Kalman filter: the nominal quaternion is propagated
+  with the estimated body rate, the filter state is ``[dtheta, omega, omega_dot]`` in the body frame, the
+  measurement is the rotation vector from the nominal to the measured attitude; after each update the
+  error is folded into the nominal quaternion. It gives the body rates the policies observe.
+- ``DroneEstimator`` joins both and returns the ``QuadrotorState`` rows that ``skyduel.game.observe`` reads
+  (rotor speeds are not observed; they are filled with the hover speed and no policy reads them).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+from filterpy.kalman import KalmanFilter
+
+from skyduel.dynamics.state import QuadrotorState
+from skyduel.hardware.mocap import PoseSample
+from skyduel.hardware.rotations import quat_conjugate, quat_exp, quat_log, quat_multiply
+
+__all__ = ["AttitudeFilter", "DroneEstimator", "EstimatorConfig", "PositionFilter", "estimates_to_state"]
+
+CHI2_GATE_3DOF = 16.27  # chi-square 99.9% quantile with 3 degrees of freedom
+
+
+@dataclasses.dataclass(frozen=True)
+class EstimatorConfig:
+    """Noise settings of the motion-capture filters."""
+
+    position_noise: float = 1e-3
+    """Std of a position measurement [m] (Vicon/OptiTrack: well under 1 mm; 1 mm leaves margin)."""
+    attitude_noise: float = math.radians(0.5)
+    """Std of an attitude measurement per axis [rad]."""
+    jerk_density: float = 20.0
+    """Power spectral density of the jerk driving the position model [m^2/s^5]; larger follows sharper
+    manoeuvres with less lag but more noise (tests/hardware/test_estimation.py measures the trade-off)."""
+    angular_jerk_density: float = 300.0
+    """Power spectral density of the angular jerk driving the attitude model [rad^2/s^5]."""
+    max_prediction: float = 0.5
+    """Longest gap [s] the filters bridge; after that they restart from the next frame."""
+    gate: bool = True
+    """Reject measurements outside the chi-square gate."""
+
+    def __post_init__(self) -> None:
+        """Check ranges."""
+        for name in ("position_noise", "attitude_noise", "jerk_density", "angular_jerk_density",
+                     "max_prediction"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"EstimatorConfig.{name} must be positive")
+
+
+def _transition(dt: float) -> np.ndarray:
+    """(9, 9) constant-acceleration transition for three axes laid out [x(3), x'(3), x''(3)]."""
+    identity = np.eye(3)
+    return np.block([[identity, dt * identity, 0.5 * dt * dt * identity],
+                     [np.zeros((3, 3)), identity, dt * identity],
+                     [np.zeros((3, 3)), np.zeros((3, 3)), identity]])
+
+
+def _jerk_noise(dt: float, density: float) -> np.ndarray:
+    """(9, 9) process noise of white jerk with spectral density ``density`` over ``dt``."""
+    block = np.array([[dt**5 / 20, dt**4 / 8, dt**3 / 6],
+                      [dt**4 / 8, dt**3 / 3, dt**2 / 2],
+                      [dt**3 / 6, dt**2 / 2, dt]]) * density
+    return np.kron(block, np.eye(3))
+
+
+def _new_filter(measurement_std: float) -> KalmanFilter:
+    """A filterpy filter over 9 states measuring the first three."""
+    kalman = KalmanFilter(dim_x=9, dim_z=3)
+    kalman.H = np.hstack([np.eye(3), np.zeros((3, 6))])
+    kalman.R = np.eye(3) * measurement_std**2
+    return kalman
+
+
+class PositionFilter:
+    """Position, velocity and acceleration of one rigid body from position fixes."""
+
+    def __init__(self, config: EstimatorConfig) -> None:
+        """Create an uninitialized filter."""
+        self.config = config
+        self.kalman = _new_filter(config.position_noise)
+        self.time: float | None = None
+        self.rejected = 0
+
+    def reset(self, position: np.ndarray, time: float) -> None:
+        """Start at ``position`` at rest."""
+        self.kalman.x = np.concatenate([position, np.zeros(6)]).reshape(9, 1)
+        self.kalman.P = np.diag([self.config.position_noise**2] * 3 + [1.0] * 3 + [25.0] * 3)
+        self.time = time
+
+    def predict_to(self, time: float) -> None:
+        """Propagate the estimate to ``time``."""
+        dt = time - self.time
+        if dt > 0:
+            self.kalman.predict(F=_transition(dt), Q=_jerk_noise(dt, self.config.jerk_density))
+            self.time = time
+
+    def update(self, position: np.ndarray, time: float) -> bool:
+        """Fuse one fix; returns False when it was gated out."""
+        if self.time is None or time - self.time > self.config.max_prediction:
+            self.reset(position, time)
+            return True
+        self.predict_to(time)
+        residual = position.reshape(3, 1) - self.kalman.H @ self.kalman.x
+        innovation = self.kalman.H @ self.kalman.P @ self.kalman.H.T + self.kalman.R
+        distance = float((residual.T @ np.linalg.solve(innovation, residual))[0, 0])
+        if self.config.gate and distance > CHI2_GATE_3DOF:
+            self.rejected += 1
+            return False
+        self.kalman.update(position.reshape(3, 1))
+        return True
+
+    def estimate_at(self, time: float) -> tuple[np.ndarray, np.ndarray]:
+        """Position and velocity extrapolated to ``time`` (the filter itself is not changed)."""
+        dt = max(time - self.time, 0.0)
+        x = _transition(dt) @ self.kalman.x
+        return x[0:3, 0].copy(), x[3:6, 0].copy()
+
+
+class AttitudeFilter:
+    """Attitude and body rates of one rigid body from attitude fixes (multiplicative Kalman filter)."""
+
+    def __init__(self, config: EstimatorConfig) -> None:
+        """Create an uninitialized filter."""
+        self.config = config
+        self.kalman = _new_filter(config.attitude_noise)
+        self.quaternion = np.array([1.0, 0.0, 0.0, 0.0])
+        self.time: float | None = None
+        self.rejected = 0
+
+    def reset(self, quaternion: np.ndarray, time: float) -> None:
+        """Start at ``quaternion`` with zero body rate."""
+        self.quaternion = quaternion / np.linalg.norm(quaternion)
+        self.kalman.x = np.zeros((9, 1))
+        self.kalman.P = np.diag([self.config.attitude_noise**2] * 3 + [4.0] * 3 + [400.0] * 3)
+        self.time = time
+
+    def predict_to(self, time: float) -> None:
+        """Propagate the nominal attitude with the estimated body rate and the error covariance."""
+        dt = time - self.time
+        if dt <= 0:
+            return
+        x = self.kalman.x[:, 0]
+        omega, omega_dot = x[3:6], x[6:9]
+        self.quaternion = quat_multiply(self.quaternion, quat_exp(omega * dt + 0.5 * omega_dot * dt * dt))
+        self.quaternion /= np.linalg.norm(self.quaternion)
+        self.kalman.predict(F=_transition(dt), Q=_jerk_noise(dt, self.config.angular_jerk_density))
+        # The transition moved the rotation into the nominal quaternion: the error part restarts at 0.
+        self.kalman.x[0:3, 0] = 0.0
+        self.time = time
+
+    def update(self, quaternion: np.ndarray, time: float) -> bool:
+        """Fuse one attitude fix; returns False when it was gated out."""
+        if self.time is None or time - self.time > self.config.max_prediction:
+            self.reset(quaternion, time)
+            return True
+        self.predict_to(time)
+        error = quat_log(quat_multiply(quat_conjugate(self.quaternion), quaternion)).reshape(3, 1)
+        innovation = self.kalman.P[0:3, 0:3] + self.kalman.R
+        if self.config.gate and float((error.T @ np.linalg.solve(innovation, error))[0, 0]) > CHI2_GATE_3DOF:
+            self.rejected += 1
+            return False
+        self.kalman.update(error)
+        correction = self.kalman.x[0:3, 0].copy()
+        self.quaternion = quat_multiply(self.quaternion, quat_exp(correction))
+        self.quaternion /= np.linalg.norm(self.quaternion)
+        self.kalman.x[0:3, 0] = 0.0
+        return True
+
+    def estimate_at(self, time: float) -> tuple[np.ndarray, np.ndarray]:
+        """Attitude (w, x, y, z) and body rate extrapolated to ``time``."""
+        dt = max(time - self.time, 0.0)
+        x = self.kalman.x[:, 0]
+        omega = x[3:6] + x[6:9] * dt
+        quaternion = quat_multiply(self.quaternion, quat_exp(x[3:6] * dt + 0.5 * x[6:9] * dt * dt))
+        return quaternion / np.linalg.norm(quaternion), omega.copy()
+
+
+class DroneEstimator:
+    """Position/velocity and attitude/body-rate estimate of one drone from ``PoseSample``s."""
+
+    def __init__(self, name: str, config: EstimatorConfig | None = None,
+                 hover_rotor_speed: float = 0.0) -> None:
+        """Create the two filters for rigid body ``name``."""
+        self.name = name
+        self.config = config or EstimatorConfig()
+        self.position = PositionFilter(self.config)
+        self.attitude = AttitudeFilter(self.config)
+        self.hover_rotor_speed = float(hover_rotor_speed)
+        self.last_sample_time: float | None = None
+        self.late_frames = 0
+        self.frames = 0
+
+    def update(self, sample: PoseSample) -> None:
+        """Fuse one sample; samples not newer than the last fused one are counted as late and skipped."""
+        if self.last_sample_time is not None and sample.time <= self.last_sample_time:
+            self.late_frames += 1
+            return
+        self.position.update(np.asarray(sample.position, dtype=np.float64), sample.time)
+        self.attitude.update(np.asarray(sample.quaternion, dtype=np.float64), sample.time)
+        self.last_sample_time = sample.time
+        self.frames += 1
+
+    @property
+    def initialized(self) -> bool:
+        """True once a frame has been fused."""
+        return self.last_sample_time is not None
+
+    def age(self, time: float) -> float:
+        """Seconds since the last fused frame (inf before the first)."""
+        return math.inf if self.last_sample_time is None else time - self.last_sample_time
+
+    def estimate(self, time: float) -> dict[str, np.ndarray]:
+        """Return ``pos``, ``quat``, ``vel``, ``omega`` (numpy float64) extrapolated to ``time``."""
+        if not self.initialized:
+            raise RuntimeError(f"{self.name}: no motion-capture frame received yet")
+        pos, vel = self.position.estimate_at(time)
+        quat, omega = self.attitude.estimate_at(time)
+        return {"pos": pos, "quat": quat, "vel": vel, "omega": omega}
+
+
+def estimates_to_state(estimates: list[dict[str, np.ndarray]],
+                       hover_rotor_speed: float = 0.0) -> QuadrotorState:
+    """Stack per-drone estimates into a float32 ``QuadrotorState`` (rotors at ``hover_rotor_speed``)."""
+    fields = {name: np.stack([e[name] for e in estimates]).astype(np.float32)
+              for name in ("pos", "quat", "vel", "omega")}
+    rotor = np.full((len(estimates), 4), hover_rotor_speed, dtype=np.float32)
+    return QuadrotorState(rotor=rotor, **fields)

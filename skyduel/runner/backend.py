@@ -1,0 +1,73 @@
+"""The seam between the generation loop and the world it trains in: train, evaluate, roll out.
+
+The loop only handles ``Member`` records and folders; a ``Backend`` turns them into policies, trains
+best responses into a member folder, and evaluates matchups into outcome counts. ``toy`` is a fast
+analytic stand-in used by tests; ``quadrotor`` wires the paper's game, PPO and handcrafted oracles.
+"""
+
+from __future__ import annotations
+
+import zlib
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+import pandas as pd
+
+from skyduel.policy import Role
+from skyduel.runner.config import RunConfig
+from skyduel.runner.members import Member
+
+__all__ = ["Backend", "Rollout", "make_backend", "matchup_seed", "step_seed"]
+
+Rollout = dict[str, Any]
+"""One engagement for plots: ``pursuer`` (T,3), ``evader`` (T,3) positions, ``outcome`` int, labels."""
+
+
+class Backend(Protocol):
+    """What the generation loop needs from the environment, the oracle and the evaluation engine."""
+
+    def train(self, role: Role, opponents: Sequence[Member], probabilities: np.ndarray, frames: int,
+              warm_start: Member | None, seed: int, folder: Path) -> pd.DataFrame:
+        """Train a best response of ``role`` against the mixture; write its checkpoint files into
+        ``folder`` and return the training log (one row per iteration, a ``frames`` column first)."""
+        ...
+
+    def evaluate(self, pairs: Sequence[tuple[Member, Member]], episodes: int, condition: str,
+                 seed: int) -> pd.DataFrame:
+        """Return outcome counts (``OUTCOME_COLUMNS``) of each (pursuer, evader) pair under ``condition``
+        (``training``: randomized spawn and dynamics; ``evaluation``: paper's spawn, nominal dynamics,
+        deterministic actors), with the seed of each matchup derived from ``seed`` and the pair names."""
+        ...
+
+    def rollouts(self, pursuer: Member, evader: Member, count: int, seed: int) -> list[Rollout]:
+        """Return ``count`` evaluation-condition engagements of the pair for top-view plots."""
+        ...
+
+
+def _crc(text: str) -> int:
+    """Stable 32-bit hash of a string (Python's ``hash`` is salted per process)."""
+    return zlib.crc32(text.encode("utf-8"))
+
+
+def step_seed(run_seed: int, step: str) -> int:
+    """Seed of one step of a run, stable across processes and resumes."""
+    return int(np.random.SeedSequence([run_seed, _crc(step)]).generate_state(1)[0])
+
+
+def matchup_seed(seed: int, pursuer: str, evader: str, condition: str) -> int:
+    """Seed of one matchup's episodes, independent of which other matchups are evaluated with it."""
+    return int(np.random.SeedSequence([seed, _crc(pursuer), _crc(evader), _crc(condition)])
+               .generate_state(1)[0])
+
+
+def make_backend(config: RunConfig, members_root: Path, progress: bool = False) -> Backend:
+    """Return the backend named by ``config.backend``, resolving learned members under ``members_root``."""
+    if config.backend == "toy":
+        from skyduel.runner.toy import ToyBackend
+
+        return ToyBackend(config, members_root)
+    from skyduel.runner.quadrotor import QuadrotorBackend
+
+    return QuadrotorBackend(config, members_root, progress=progress)

@@ -1,0 +1,298 @@
+"""The run configuration: method (meta-solver and population mode), generations, budgets, evaluation.
+
+``RunConfig`` composes everything one population-training run needs into a single frozen dataclass that
+round-trips through TOML. The game and PPO settings are kept as TOML tables (``game``, ``ppo``) and are
+checked against ``GameConfig`` / ``PPOConfig`` by the quadrotor backend, so this module imports neither
+torch nor the simulator. Methods are presets over one runner (paper, Sec. "Population-Based Training"):
+
+- ``amspbh``: Hedge sampling, gamma_h 0.7, eta_h 2 (eq. 2), full populations.
+- ``amspb``: uniform sampling over the full populations (the eta_h = 0 fictitious-play case).
+- ``amsdrl``: the latest opponent only, including the current generation's counterpart (sequential).
+- any registered meta-solver name (``nash``, ``prd``, ``rm``, ``alpharank``, ...), full populations.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import sys
+from pathlib import Path
+from typing import Any
+
+from skyduel import config as config_io
+from skyduel.errors import ConfigError, UnknownNameError
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - Python 3.10 only
+    import tomli as tomllib
+
+__all__ = [
+    "METHOD_PRESETS",
+    "EvaluationConfig",
+    "MethodConfig",
+    "OpponentMode",
+    "PretrainConfig",
+    "RunConfig",
+    "known_meta_solvers",
+    "known_policies",
+    "load_run_config",
+    "method_preset",
+    "quick_default",
+]
+
+# Meta-solver names the egta engineer's registry is specified to hold; the registry itself is asked
+# first (``skyduel.meta_solvers``) and this list is only used while it is not importable.
+_SPECIFIED_META_SOLVERS = ("uniform", "latest", "hedge", "nash", "prd", "rm", "alpharank")
+
+# Handcrafted policy names of the oracles registry (issue: make_policy), used as a fallback list.
+_SPECIFIED_POLICIES = ("frpn", "hover", "circle", "lemniscate", "trajectories", "apf",
+                       "mpc_pursuer", "mpc_evader")
+
+
+class OpponentMode(str, enum.Enum):
+    """Which opponents a role trains against at generation k."""
+
+    POPULATION = "population"  # every frozen member of the opposite population after generation k-1
+    LATEST_SEQUENTIAL = "latest_sequential"  # AMSDRL: only the newest opponent, same generation included
+
+
+def known_meta_solvers() -> tuple[str, ...]:
+    """Return the registered meta-solver names (the registry's, or the specified list before it lands)."""
+    try:
+        from skyduel import meta_solvers
+    except ImportError:  # pragma: no cover - the package always exists
+        return _SPECIFIED_META_SOLVERS
+    names = getattr(meta_solvers, "names", None)
+    if callable(names):
+        return tuple(names())
+    registry = getattr(meta_solvers, "REGISTRY", None)
+    if isinstance(registry, dict) and registry:
+        return tuple(sorted(registry))
+    return _SPECIFIED_META_SOLVERS
+
+
+def known_policies() -> tuple[str, ...]:
+    """Return the handcrafted policy names (the oracles registry's, or the specified list)."""
+    try:
+        from skyduel import oracles
+    except ImportError:  # pragma: no cover
+        return _SPECIFIED_POLICIES
+    names = getattr(oracles, "policy_names", None)
+    if callable(names):
+        return tuple(names())
+    registry = getattr(oracles, "POLICIES", None)
+    if isinstance(registry, dict) and registry:
+        return tuple(sorted(registry))
+    return _SPECIFIED_POLICIES
+
+
+@dataclasses.dataclass(frozen=True)
+class MethodConfig:
+    """How opponent mixtures are formed: the meta-solver, its parameters and the opponent mode."""
+
+    name: str = "amspbh"
+    """Label of the method (a preset name or a custom one), used in reports."""
+    meta_solver: str = "hedge"
+    """Registered meta-solver name turning win rates into an opponent mixture."""
+    params: dict[str, Any] = dataclasses.field(default_factory=lambda: {"gamma": 0.7, "eta": 2.0})
+    """Keyword parameters of the meta-solver (Hedge: gamma, eta)."""
+    opponents: OpponentMode = OpponentMode.POPULATION
+    """Population (AMSPBH, AMSPB) or latest opponent incl. the same generation (AMSDRL)."""
+
+    def __post_init__(self) -> None:
+        """Refuse an unknown meta-solver and Hedge parameters outside the paper's ranges."""
+        known = known_meta_solvers()
+        if self.meta_solver not in known:
+            raise UnknownNameError(f"method.meta_solver: unknown meta-solver {self.meta_solver!r}; "
+                                   f"known: {', '.join(known)}")
+        if self.meta_solver == "hedge":
+            gamma = self.params.get("gamma", 0.7)
+            eta = self.params.get("eta", 2.0)
+            if not 0.0 <= float(gamma) <= 1.0:
+                raise ConfigError(f"method.params.gamma: {gamma} is outside [0, 1]")
+            if float(eta) < 0.0:
+                raise ConfigError(f"method.params.eta: {eta} must be >= 0")
+
+
+METHOD_PRESETS: dict[str, MethodConfig] = {}
+
+
+def _register_presets() -> None:
+    """Fill the preset table (called once at import)."""
+    METHOD_PRESETS["amspbh"] = MethodConfig("amspbh", "hedge", {"gamma": 0.7, "eta": 2.0})
+    METHOD_PRESETS["amspb"] = MethodConfig("amspb", "uniform", {})
+    METHOD_PRESETS["amsdrl"] = MethodConfig("amsdrl", "latest", {}, OpponentMode.LATEST_SEQUENTIAL)
+
+
+_register_presets()
+
+
+def method_preset(name: str, **params: Any) -> MethodConfig:
+    """Return the method preset ``name`` (amspbh, amspb, amsdrl) or a population method over a meta-solver.
+
+    ``params`` override the meta-solver parameters (e.g. ``method_preset("amspbh", gamma=0.5, eta=1)``).
+    """
+    if name in METHOD_PRESETS:
+        preset = METHOD_PRESETS[name]
+        merged = {**preset.params, **params}
+        return dataclasses.replace(preset, params=merged)
+    if name in known_meta_solvers():
+        return MethodConfig(name, name, dict(params))
+    raise UnknownNameError(f"unknown method {name!r}; known: {', '.join(sorted(METHOD_PRESETS))} "
+                           f"or a meta-solver: {', '.join(known_meta_solvers())}")
+
+
+@dataclasses.dataclass(frozen=True)
+class PretrainConfig:
+    """Generation 0: each role is pretrained against handcrafted opponents (paper, Population training)."""
+
+    pursuer_opponents: tuple[str, ...] = ("trajectories",)
+    """Handcrafted evaders the generation-0 pursuer trains against (and that stay evader members)."""
+    evader_opponents: tuple[str, ...] = ("frpn",)
+    """Handcrafted pursuers the generation-0 evader trains against (and that stay pursuer members)."""
+    frames: int = 0
+    """Frames of pretraining per role; 0 means the same budget as one generation (``frames_per_oracle``)."""
+
+    def __post_init__(self) -> None:
+        """Check that each role has opponents and that every name is a known policy."""
+        known = known_policies()
+        for field in ("pursuer_opponents", "evader_opponents"):
+            names = getattr(self, field)
+            if not names:
+                raise ConfigError(f"pretrain.{field}: needs at least one handcrafted opponent")
+            for name in names:
+                if name not in known:
+                    raise UnknownNameError(f"pretrain.{field}: unknown policy {name!r}; "
+                                           f"known: {', '.join(known)}")
+        if self.frames < 0:
+            raise ConfigError(f"pretrain.frames: {self.frames} must be >= 0")
+
+
+@dataclasses.dataclass(frozen=True)
+class EvaluationConfig:
+    """Episode budgets of the per-generation and final evaluations (paper, Population training)."""
+
+    training_episodes: int = 600
+    """Episodes per matchup before each generation, under training conditions (randomization on)."""
+    final_episodes: int = 1024
+    """Episodes per matchup of the final evaluation (evaluation spawn, nominal dynamics, deterministic)."""
+    final_opponents: tuple[str, ...] = ("hover", "circle", "lemniscate", "apf", "frpn")
+    """Handcrafted policies the final members also meet in the final evaluation."""
+    num_envs: int = 1024
+    """Games simulated at once by the evaluation engine."""
+    trajectory_plots: int = 3
+    """Representative engagements drawn as top-view trajectories in the report (0: none)."""
+
+    def __post_init__(self) -> None:
+        """Validate the budgets and handcrafted names."""
+        for field in ("training_episodes", "final_episodes", "num_envs"):
+            if getattr(self, field) < 1:
+                raise ConfigError(f"evaluation.{field}: {getattr(self, field)} must be >= 1")
+        if self.trajectory_plots < 0:
+            raise ConfigError(f"evaluation.trajectory_plots: {self.trajectory_plots} must be >= 0")
+        known = known_policies()
+        for name in self.final_opponents:
+            if name not in known:
+                raise UnknownNameError(f"evaluation.final_opponents: unknown policy {name!r}; "
+                                       f"known: {', '.join(known)}")
+
+
+@dataclasses.dataclass(frozen=True)
+class RunConfig:
+    """One population-training run: method, generations, oracle budgets, game/PPO settings, evaluation."""
+
+    method: MethodConfig = dataclasses.field(default_factory=MethodConfig)
+    """Meta-solver and opponent mode (see ``method_preset``)."""
+    generations: int = 13
+    """Generations K after generation 0 (paper: K = 13)."""
+    frames_per_oracle: int = 50_000_000
+    """Environment frames of PPO per oracle and generation (paper: 50M)."""
+    num_envs: int = 6144
+    """Parallel environments of PPO training (paper: 6144)."""
+    seed: int = 0
+    """Seed of the whole run; every step derives its own seed from it."""
+    backend: str = "quadrotor"
+    """Environment backend: ``quadrotor`` (the paper's game) or ``toy`` (a fast stand-in for tests)."""
+    device: str = "cpu"
+    """Torch device of training and evaluation (``cpu``, ``cuda``)."""
+    pretrain: PretrainConfig = dataclasses.field(default_factory=PretrainConfig)
+    """Generation-0 seeding."""
+    evaluation: EvaluationConfig = dataclasses.field(default_factory=EvaluationConfig)
+    """Evaluation budgets."""
+    ppo_preset: str = "paper"
+    """Base ``PPOConfig`` preset (``paper`` or ``cpu``) that the ``ppo`` table overrides."""
+    ppo: dict[str, Any] = dataclasses.field(default_factory=dict)
+    """Overrides of ``PPOConfig`` fields (checked by the quadrotor backend)."""
+    game: dict[str, Any] = dataclasses.field(default_factory=dict)
+    """Overrides of ``GameConfig`` fields (checked by the quadrotor backend)."""
+
+    def __post_init__(self) -> None:
+        """Validate ranges and names."""
+        if self.generations < 1:
+            raise ConfigError(f"generations: {self.generations} must be >= 1")
+        if self.frames_per_oracle < 1:
+            raise ConfigError(f"frames_per_oracle: {self.frames_per_oracle} must be >= 1")
+        if self.num_envs < 1:
+            raise ConfigError(f"num_envs: {self.num_envs} must be >= 1")
+        if self.backend not in ("quadrotor", "toy"):
+            raise UnknownNameError(f"backend: unknown backend {self.backend!r}; known: quadrotor, toy")
+        if self.ppo_preset not in ("paper", "cpu"):
+            raise UnknownNameError(f"ppo_preset: unknown preset {self.ppo_preset!r}; known: paper, cpu")
+
+    @property
+    def pretrain_frames(self) -> int:
+        """Frames of generation-0 pretraining per role."""
+        return self.pretrain.frames or self.frames_per_oracle
+
+    @classmethod
+    def from_toml(cls, path: str | Path) -> RunConfig:
+        """Load a run config; a ``method = "name"`` string expands to its preset."""
+        return load_run_config(path)
+
+    @classmethod
+    def from_mapping(cls, data: dict[str, Any]) -> RunConfig:
+        """Build a run config from a TOML-like mapping; a method given as a string expands to its preset."""
+        data = dict(data)
+        method = data.get("method")
+        if isinstance(method, str):
+            data["method"] = config_io.to_dict(method_preset(method))
+        elif isinstance(method, dict) and "meta_solver" not in method and method.get("name"):
+            base = config_io.to_dict(method_preset(method["name"]))
+            params = {**base["params"], **method.get("params", {})}
+            data["method"] = {**base, **method, "params": params}
+        return config_io.from_dict(cls, data)
+
+    def to_toml(self) -> str:
+        """Return the resolved config as TOML text (every default written out)."""
+        return config_io.to_toml(self)
+
+    def with_changes(self, **changes: Any) -> RunConfig:
+        """Return a validated copy with top-level fields changed."""
+        return config_io.replace(self, **changes)
+
+
+def load_run_config(path: str | Path) -> RunConfig:
+    """Read a run config TOML file (``method`` may be a preset name)."""
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"config file {path} does not exist")
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as error:
+        raise ConfigError(f"config file {path} is not valid TOML: {error}") from error
+    return RunConfig.from_mapping(data)
+
+
+def quick_default(method: str = "amspbh", seed: int = 0) -> RunConfig:
+    """Return the embedded quick default: small nets, a few generations, ~10-15 minutes on 2 CPU cores."""
+    return RunConfig(
+        method=method_preset(method),
+        generations=3,
+        frames_per_oracle=400_000,
+        num_envs=256,
+        seed=seed,
+        pretrain=PretrainConfig(frames=600_000),
+        evaluation=EvaluationConfig(training_episodes=128, final_episodes=256, num_envs=512),
+        ppo_preset="cpu",
+    )

@@ -1,0 +1,230 @@
+"""The generation loop: pretraining, then per generation and role evaluate -> meta-solve -> train -> append.
+
+Every step has a stable id (``gen03/pursuer/train``), is idempotent, and is recorded in ``progress.json``
+only after its results are on disk, so ``run`` resumes a killed run from its first unrecorded step.
+Both roles of generation k train against the populations after generation k-1 (asynchronous multi-stage);
+the ``latest_sequential`` opponent mode (AMSDRL) instead trains the pursuer against the latest evader and
+then the evader against that new pursuer.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import time
+from collections.abc import Callable, Sequence
+
+import numpy as np
+import pandas as pd
+
+from skyduel.errors import ConfigError
+from skyduel.io import atomic_write_with
+from skyduel.policy import ROLES, Role, opposite
+from skyduel.runner.backend import Backend, step_seed
+from skyduel.runner.config import OpponentMode
+from skyduel.runner.members import Member, handcrafted_role, learned_name, read_member, write_member_json
+from skyduel.runner.mixtures import ROW_SOLVERS, solve_mixture
+from skyduel.runner.rundir import RunDirectory
+from skyduel.runner.store import pursuer_win_rate
+
+__all__ = ["KILL_ENV", "GenerationLoop"]
+
+KILL_ENV = "SKYDUEL_RUNNER_KILL_AT"
+"""Test hook: ``<step id>:staged`` or ``<step id>:written`` makes the process SIGKILL itself there."""
+
+TRAINING = "training"
+EVALUATION = "evaluation"
+
+
+def _maybe_kill(point: str) -> None:
+    """SIGKILL this process at ``point`` when the test hook names it."""
+    if os.environ.get(KILL_ENV) == point:
+        os.kill(os.getpid(), signal.SIGKILL)
+
+
+class GenerationLoop:
+    """Runs (or resumes) one run directory to completion."""
+
+    def __init__(self, directory: RunDirectory, backend: Backend,
+                 log: Callable[[str], None] | None = None) -> None:
+        """Bind the run directory and the backend; ``log`` receives one line per completed step."""
+        self.directory = directory
+        self.config = directory.config
+        self.backend = backend
+        self.log = log or (lambda line: None)
+        self.handcrafted = {
+            Role.EVADER: [Member.handcrafted(Role.EVADER, name)
+                          for name in self.config.pretrain.pursuer_opponents],
+            Role.PURSUER: [Member.handcrafted(Role.PURSUER, name)
+                           for name in self.config.pretrain.evader_opponents],
+        }
+        for role, members in self.handcrafted.items():
+            for member in members:
+                if handcrafted_role(member.name) is not role:
+                    raise ConfigError(f"pretrain: {member.name!r} is a {handcrafted_role(member.name).value} "
+                                      f"policy, but is listed as an opponent of the {opposite(role).value}")
+
+    # ----- steps ---------------------------------------------------------------------------------
+
+    def _step(self, step: str, action: Callable[[], None]) -> None:
+        """Run ``action`` unless ``step`` is recorded, then record it."""
+        if self.directory.progress.done(step):
+            return
+        start = time.perf_counter()
+        action()
+        _maybe_kill(f"{step}:written")
+        self.directory.progress.complete(step, time.perf_counter() - start)
+        self.log(f"done {step} ({time.perf_counter() - start:.1f} s)")
+
+    def population(self, role: Role, generation: int) -> list[Member]:
+        """Members of ``role`` after ``generation``: handcrafted first, then learned by generation."""
+        learned = [m for m in self.directory.learned_members(role) if m.generation <= generation]
+        return [*self.handcrafted[role], *learned]
+
+    def _learned(self, role: Role, generation: int) -> Member:
+        """The learned member of ``role`` at ``generation`` (it must exist)."""
+        member = read_member(self.directory.member_folder(role, learned_name(generation)))
+        if member is None:
+            raise RuntimeError(f"member {role.value}/{learned_name(generation)} is missing")
+        return member
+
+    def _evaluate(self, pairs: Sequence[tuple[Member, Member]], episodes: int, condition: str,
+                  seed: int, chunk: int = 0) -> None:
+        """Evaluate the pairs without stored counts, saving after every ``chunk`` pairs (0: all at once)."""
+        names = [(pursuer.name, evader.name) for pursuer, evader in pairs]
+        missing = set(self.directory.outcomes.missing(names, condition))
+        todo = [pair for pair, key in zip(pairs, names, strict=True) if key in missing]
+        size = chunk or max(len(todo), 1)
+        for start in range(0, len(todo), size):
+            rows = self.backend.evaluate(todo[start:start + size], episodes, condition, seed)
+            self.directory.outcomes.add(rows)
+
+    def _mixture(self, generation: int, role: Role, opponents: list[Member]) -> None:
+        """Evaluate the gen k-1 policy against ``opponents`` and store the meta-solver's mixture."""
+        method = self.config.method
+        current = self._learned(role, generation - 1)
+        trainees = [current]
+        if method.meta_solver not in ROW_SOLVERS:
+            trainees = list(self.population(role, generation - 1))
+        pairs = [(t, o) if role is Role.PURSUER else (o, t) for t in trainees for o in opponents]
+        seed = step_seed(self.config.seed, f"gen{generation:02d}/{role.value}/evaluate")
+        self._evaluate(pairs, self.config.evaluation.training_episodes, TRAINING, seed)
+        rates = self.directory.outcomes.win_rates(TRAINING)
+        names = [member.name for member in opponents]
+        if role is Role.PURSUER:
+            payoff = rates.loc[[t.name for t in trainees], names].to_numpy(dtype=np.float64)
+        else:
+            payoff = 1.0 - rates.loc[names, [t.name for t in trainees]].to_numpy(dtype=np.float64).T
+        win_rates = payoff[trainees.index(current)]
+        probabilities = solve_mixture(method.meta_solver, method.params, win_rates, payoff)
+        episodes = np.full(len(opponents), self.config.evaluation.training_episodes)
+        self.directory.mixtures.set(generation, role.value, names, probabilities, win_rates, episodes)
+
+    def _train(self, generation: int, role: Role, opponents: list[Member]) -> None:
+        """Train the generation's best response of ``role`` and move it into the population."""
+        step = f"gen{generation:02d}/{role.value}/train"
+        name = learned_name(generation)
+        folder = self.directory.member_folder(role, name)
+        if read_member(folder) is not None:
+            return  # written before a kill, not yet recorded
+        mixture = self.directory.mixtures.get(generation, role.value)
+        if list(mixture["opponent"]) != [member.name for member in opponents]:
+            raise RuntimeError(f"{step}: stored mixture does not match the opponents")
+        probabilities = mixture["probability"].to_numpy()
+        warm_start = self._learned(role, generation - 1) if generation > 0 else None
+        frames = self.config.pretrain_frames if generation == 0 else self.config.frames_per_oracle
+        seed = step_seed(self.config.seed, step)
+        member = Member(role, name, "learned", generation)
+        staging = self.directory.staging_folder(role, name)
+        log = self.backend.train(role, opponents, probabilities, frames, warm_start, seed, staging)
+        atomic_write_with(staging / "train_log.csv", lambda path: log.to_csv(path, index=False))
+        write_member_json(staging, member, {"frames": frames, "seed": seed,
+                                            "warm_start": warm_start.name if warm_start else None,
+                                            "opponents": [m.name for m in opponents],
+                                            "probabilities": [float(p) for p in probabilities]})
+        _maybe_kill(f"{step}:staged")
+        if folder.exists():
+            shutil.rmtree(folder)
+        os.replace(staging, folder)
+        self._write_members_table()
+
+    def _write_members_table(self) -> None:
+        """Snapshot both populations to ``game/members.parquet``."""
+        rows = [member.to_dict() for role in ROLES for member in self.population(role, 10**6)]
+        frame = pd.DataFrame(rows)
+        atomic_write_with(self.directory.root / "game" / "members.parquet",
+                          lambda path: frame.to_parquet(path, index=False))
+
+    # ----- the loop ------------------------------------------------------------------------------
+
+    def _opponents(self, generation: int, role: Role) -> list[Member]:
+        """Opponents of ``role`` at ``generation`` under the configured opponent mode."""
+        other = opposite(role)
+        if generation == 0:
+            return list(self.handcrafted[other])
+        if self.config.method.opponents is OpponentMode.LATEST_SEQUENTIAL:
+            latest = generation if role is Role.EVADER else generation - 1
+            return [self._learned(other, latest)]
+        return self.population(other, generation - 1)
+
+    def _generation(self, generation: int) -> None:
+        """Run the steps of one generation for both roles (pursuer first)."""
+        for role in ROLES:
+            prefix = f"gen{generation:02d}/{role.value}"
+            opponents = self._opponents(generation, role)
+            if generation == 0:
+                def pretrain_mixture(role: Role = role, opponents: list[Member] = opponents) -> None:
+                    count = len(opponents)
+                    self.directory.mixtures.set(0, role.value, [m.name for m in opponents],
+                                                np.full(count, 1.0 / count), np.full(count, np.nan),
+                                                np.zeros(count, dtype=np.int64))
+                self._step(f"{prefix}/mixture", pretrain_mixture)
+            else:
+                self._step(f"{prefix}/mixture",
+                           lambda role=role, opponents=opponents: self._mixture(generation, role, opponents))
+            self._step(f"{prefix}/train",
+                       lambda role=role, opponents=opponents: self._train(generation, role, opponents))
+
+    def final_pairs(self) -> list[tuple[Member, Member]]:
+        """Every final-evaluation matchup: all learned and handcrafted pursuers x all evaders."""
+        extra = {Role.PURSUER: [], Role.EVADER: []}
+        for name in self.config.evaluation.final_opponents:
+            role = handcrafted_role(name)
+            if all(member.name != name for member in self.handcrafted[role]):
+                extra[role].append(Member.handcrafted(role, name))
+        final = self.config.generations
+        pursuers = [*self.population(Role.PURSUER, final), *extra[Role.PURSUER]]
+        evaders = [*self.population(Role.EVADER, final), *extra[Role.EVADER]]
+        return [(p, e) for p in pursuers for e in evaders]
+
+    def final_evaluation(self) -> None:
+        """Paper's final evaluation: evaluation spawn, nominal dynamics, deterministic actors."""
+        pairs = self.final_pairs()
+        seed = step_seed(self.config.seed, "final/evaluate")
+        evaders = len({evader.name for _, evader in pairs})
+        self._evaluate(pairs, self.config.evaluation.final_episodes, EVALUATION, seed, chunk=evaders)
+
+    def run(self, report: Callable[[], None] | None = None, bar: bool = False) -> None:
+        """Run every remaining step; ``report`` (if given) builds the report as the last step."""
+        from tqdm.auto import tqdm
+
+        generations = range(self.config.generations + 1)
+        for generation in tqdm(generations, desc="generations", disable=not bar, unit="gen"):
+            self._generation(generation)
+        self._step("final/evaluate", self.final_evaluation)
+        if report is not None:
+            self._step("report", report)
+
+    @property
+    def finished(self) -> bool:
+        """True when every step, report included, is recorded."""
+        return self.directory.progress.done("report")
+
+
+def final_win_rates(directory: RunDirectory) -> pd.DataFrame:
+    """Pursuer win rates of the final evaluation (rows pursuers, columns evaders)."""
+    frame = directory.outcomes.frame
+    frame = frame[frame["condition"] == EVALUATION]
+    return frame.assign(win_rate=pursuer_win_rate(frame)).pivot(index="pursuer", columns="evader",
+                                                               values="win_rate")

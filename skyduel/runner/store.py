@@ -1,0 +1,115 @@
+"""The run's empirical game on disk: outcome counts per matchup and the opponent mixtures per generation.
+
+``game/outcomes.parquet`` holds one row per (pursuer, evader, condition) with the counts of each episode
+outcome; ``game/members.parquet`` lists the members of both populations. ``mixtures.parquet`` holds the
+mixture each role trained against at each generation. Every write is atomic.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from skyduel.io import atomic_write_with
+
+__all__ = ["COUNT_COLUMNS", "MIXTURE_COLUMNS", "OUTCOME_COLUMNS", "MixtureTable", "OutcomeStore",
+           "pursuer_win_rate"]
+
+COUNT_COLUMNS = ("capture", "escape", "pursuer_oob", "evader_oob")
+"""Outcome counts per matchup (``skyduel.game.Outcome`` 1..4, in that order)."""
+OUTCOME_COLUMNS = ("pursuer", "evader", "condition", *COUNT_COLUMNS, "episodes")
+MIXTURE_COLUMNS = ("generation", "role", "opponent", "probability", "win_rate", "episodes")
+
+
+def _write_parquet(frame: pd.DataFrame, path: Path) -> None:
+    """Write ``frame`` to ``path`` as parquet atomically."""
+    atomic_write_with(path, lambda temporary: frame.to_parquet(temporary, index=False))
+
+
+def pursuer_win_rate(frame: pd.DataFrame) -> pd.Series:
+    """Pursuer win rate of outcome rows: (capture + evader out-of-bounds) / episodes (paper's definition)."""
+    return (frame["capture"] + frame["evader_oob"]) / frame["episodes"].clip(lower=1)
+
+
+class OutcomeStore:
+    """Outcome counts per (pursuer, evader, condition); a matchup is evaluated at most once per condition."""
+
+    def __init__(self, path: Path) -> None:
+        """Load ``path`` (parquet) if it exists."""
+        self.path = Path(path)
+        if self.path.is_file():
+            self.frame = pd.read_parquet(self.path)
+        else:
+            self.frame = pd.DataFrame({column: pd.Series(dtype="int64" if column in COUNT_COLUMNS
+                                                          or column == "episodes" else "object")
+                                       for column in OUTCOME_COLUMNS})
+
+    def has(self, pursuer: str, evader: str, condition: str) -> bool:
+        """True when the matchup has counts under ``condition``."""
+        frame = self.frame
+        return bool(((frame["pursuer"] == pursuer) & (frame["evader"] == evader)
+                     & (frame["condition"] == condition)).any())
+
+    def missing(self, pairs: list[tuple[str, str]], condition: str) -> list[tuple[str, str]]:
+        """Return the (pursuer, evader) pairs without counts under ``condition``, in order."""
+        have = set(zip(self.frame["pursuer"][self.frame["condition"] == condition],
+                       self.frame["evader"][self.frame["condition"] == condition], strict=True))
+        return [pair for pair in pairs if pair not in have]
+
+    def add(self, rows: pd.DataFrame) -> None:
+        """Add outcome rows (columns ``OUTCOME_COLUMNS``), replacing existing rows of the same matchups."""
+        rows = rows.loc[:, list(OUTCOME_COLUMNS)]
+        key = ["pursuer", "evader", "condition"]
+        merged = pd.concat([self.frame, rows], ignore_index=True).drop_duplicates(key, keep="last")
+        self.frame = merged.reset_index(drop=True)
+        _write_parquet(self.frame, self.path)
+
+    def win_rates(self, condition: str) -> pd.DataFrame:
+        """Pursuer win-rate matrix (rows pursuers, columns evaders) under ``condition``; NaN where unknown."""
+        frame = self.frame[self.frame["condition"] == condition]
+        table = frame.assign(win_rate=pursuer_win_rate(frame))
+        return table.pivot(index="pursuer", columns="evader", values="win_rate")
+
+    def lookup(self, pursuer: str, evader: str, condition: str) -> pd.Series:
+        """Return the counts row of one matchup (KeyError when it is missing)."""
+        frame = self.frame
+        rows = frame[(frame["pursuer"] == pursuer) & (frame["evader"] == evader)
+                     & (frame["condition"] == condition)]
+        if rows.empty:
+            raise KeyError(f"no outcomes for {pursuer} vs {evader} under {condition}")
+        return rows.iloc[-1]
+
+
+class MixtureTable:
+    """The opponent mixture each role trained against at each generation (``mixtures.parquet``)."""
+
+    def __init__(self, path: Path) -> None:
+        """Load ``path`` if it exists."""
+        self.path = Path(path)
+        if self.path.is_file():
+            self.frame = pd.read_parquet(self.path)
+        else:
+            self.frame = pd.DataFrame({"generation": pd.Series(dtype="int64"),
+                                       "role": pd.Series(dtype="object"),
+                                       "opponent": pd.Series(dtype="object"),
+                                       "probability": pd.Series(dtype="float64"),
+                                       "win_rate": pd.Series(dtype="float64"),
+                                       "episodes": pd.Series(dtype="int64")})
+
+    def set(self, generation: int, role: str, opponents: list[str], probabilities: np.ndarray,
+            win_rates: np.ndarray, episodes: np.ndarray) -> None:
+        """Store (replacing) the mixture of ``role`` at ``generation`` and save atomically."""
+        keep = ~((self.frame["generation"] == generation) & (self.frame["role"] == role))
+        rows = pd.DataFrame({"generation": generation, "role": role, "opponent": opponents,
+                             "probability": np.asarray(probabilities, dtype=np.float64),
+                             "win_rate": np.asarray(win_rates, dtype=np.float64),
+                             "episodes": np.asarray(episodes, dtype=np.int64)})
+        self.frame = pd.concat([self.frame[keep], rows], ignore_index=True)
+        _write_parquet(self.frame, self.path)
+
+    def get(self, generation: int, role: str) -> pd.DataFrame:
+        """Return the mixture rows of ``role`` at ``generation`` (empty if not yet stored)."""
+        frame = self.frame
+        return frame[(frame["generation"] == generation) & (frame["role"] == role)].reset_index(drop=True)

@@ -1,3 +1,70 @@
-"""Meta-solvers that turn an empirical game into opponent mixtures: uniform, latest, Hedge, Nash, ..."""
+"""Meta-solvers that turn an empirical game into opponent mixtures: uniform, latest, Hedge, Nash, PRD, RM,
+alpha-Rank; plus the metrics that say how good a meta-strategy or a population is.
 
-__all__: list[str] = []
+Plain functions (``hedge(win_rates, gamma, eta)``, ``nash_zero_sum(A)``, ...) sit under one interface,
+``MetaSolver``: ``solver(game, role)`` returns probabilities over the population opposite to ``role``.
+``get(name, **params)`` builds one by name. Imports numpy and scipy only.
+"""
+
+from skyduel.meta_solvers._validation import MetaSolverError, check_probabilities
+from skyduel.meta_solvers.alpharank import (
+    alpharank_single_population,
+    alpharank_two_population,
+    fixation_probability,
+)
+from skyduel.meta_solvers.basic import hedge, latest, uniform
+from skyduel.meta_solvers.learning import projected_replicator_dynamics, regret_matching
+from skyduel.meta_solvers.metrics import (
+    balanced_score,
+    exploitability,
+    nash_conv,
+    relative_population_performance,
+    triangularity_index,
+)
+from skyduel.meta_solvers.nash import maximin_strategy, nash_zero_sum
+from skyduel.meta_solvers.solvers import (
+    AlphaRank,
+    Hedge,
+    Latest,
+    MetaGame,
+    MetaSolver,
+    Nash,
+    ProjectedReplicatorDynamics,
+    RegretMatching,
+    Uniform,
+    get,
+    meta_strategy_profile,
+    names,
+)
+
+__all__ = [
+    "AlphaRank",
+    "Hedge",
+    "Latest",
+    "MetaGame",
+    "MetaSolver",
+    "MetaSolverError",
+    "Nash",
+    "ProjectedReplicatorDynamics",
+    "RegretMatching",
+    "Uniform",
+    "alpharank_single_population",
+    "alpharank_two_population",
+    "balanced_score",
+    "check_probabilities",
+    "exploitability",
+    "fixation_probability",
+    "get",
+    "hedge",
+    "latest",
+    "maximin_strategy",
+    "meta_strategy_profile",
+    "names",
+    "nash_conv",
+    "nash_zero_sum",
+    "projected_replicator_dynamics",
+    "regret_matching",
+    "relative_population_performance",
+    "triangularity_index",
+    "uniform",
+]

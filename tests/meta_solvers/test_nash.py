@@ -1,0 +1,75 @@
+"""nash_zero_sum against an independent LP formulation and games with known equilibria."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.optimize import linprog
+
+from skyduel.meta_solvers import MetaSolverError, nash_conv, nash_zero_sum
+from tests.meta_solvers.conftest import BIASED_RPS, MATCHING_PENNIES, RPS
+
+
+def _independent_value(A: np.ndarray) -> tuple[float, np.ndarray]:
+    """The textbook positive-shift LP (min sum u s.t. A'^T u >= 1) solved by interior point: value, x."""
+    shift = 1.0 - A.min()
+    shifted = A + shift
+    result = linprog(np.ones(A.shape[0]), A_ub=-shifted.T, b_ub=-np.ones(A.shape[1]),
+                     bounds=[(0, None)] * A.shape[0], method="highs-ipm")
+    assert result.status == 0
+    total = result.x.sum()
+    return 1.0 / total - shift, result.x / total
+
+
+@pytest.mark.parametrize("shape", [(2, 2), (3, 5), (7, 4), (20, 20), (50, 30), (100, 100)])
+def test_random_games_match_independent_lp(shape: tuple[int, int]) -> None:
+    rng = np.random.default_rng(shape[0] * 1000 + shape[1])
+    for _ in range(3):
+        A = rng.normal(size=shape)
+        x, y, value = nash_zero_sum(A)
+        reference, _ = _independent_value(A)
+        assert value == pytest.approx(reference, abs=1e-6)
+        assert nash_conv(A, x, y) <= 1e-8
+        assert x.sum() == pytest.approx(1.0) and y.sum() == pytest.approx(1.0)
+        assert (x >= 0).all() and (y >= 0).all()
+
+
+@pytest.mark.parametrize(("game", "x_expected", "value_expected"), [
+    (RPS, np.full(3, 1 / 3), 0.0),
+    (MATCHING_PENNIES, np.full(2, 0.5), 0.0),
+    (BIASED_RPS, np.array([1, 10, 5]) / 16, 0.0),
+])
+def test_known_mixed_equilibria(game: np.ndarray, x_expected: np.ndarray, value_expected: float) -> None:
+    x, y, value = nash_zero_sum(game)
+    np.testing.assert_allclose(x, x_expected, atol=1e-8)
+    np.testing.assert_allclose(y, x_expected, atol=1e-8)  # both games are symmetric
+    assert value == pytest.approx(value_expected, abs=1e-9)
+
+
+def test_pure_equilibrium() -> None:
+    # Row 1 dominates; column 0 is the column player's best reply to it: saddle point at (1, 0), value 2.
+    A = np.array([[1.0, 4.0, 3.0], [2.0, 5.0, 6.0], [0.0, 1.0, 7.0]])
+    x, y, value = nash_zero_sum(A)
+    np.testing.assert_allclose(x, [0, 1, 0], atol=1e-9)
+    np.testing.assert_allclose(y, [1, 0, 0], atol=1e-9)
+    assert value == pytest.approx(2.0)
+
+
+def test_rectangular_value_of_dominated_game() -> None:
+    A = np.array([[3.0, -1.0], [-2.0, 1.0], [-5.0, -5.0]])  # third row is strictly dominated
+    x, _, value = nash_zero_sum(A)
+    assert x[2] == pytest.approx(0.0, abs=1e-9)
+    np.testing.assert_allclose(x[:2], [3 / 7, 4 / 7], atol=1e-8)
+    assert value == pytest.approx(1 / 7)
+
+
+def test_nan_payoffs_are_rejected_with_position() -> None:
+    A = RPS.copy()
+    A[1, 2] = np.nan
+    with pytest.raises(MetaSolverError, match=r"missing.*\(1, 2\)"):
+        nash_zero_sum(A)
+
+
+def test_empty_game_is_rejected() -> None:
+    with pytest.raises(MetaSolverError, match="empty"):
+        nash_zero_sum(np.zeros((0, 3)))

@@ -1,0 +1,45 @@
+"""The PPO oracle: rsl_rl-style PPO in torch that trains best responses against frozen opponent mixtures.
+
+Public API: ``PPOConfig`` (presets ``paper`` and ``cpu``), ``PPOOracle.best_response``, ``NeuralPolicy``,
+``load_policy``, checkpoint save/load and ONNX / TorchScript export with ``OnnxPolicy`` for deployment.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import torch
+
+from skyduel.errors import ConfigError
+from skyduel.oracles.ppo.algorithm import PPO
+from skyduel.oracles.ppo.checkpoint import (
+    OnnxPolicy,
+    agent_from_checkpoint,
+    export_onnx,
+    export_torchscript,
+    load_checkpoint,
+    policy_from_checkpoint,
+    save_agent,
+)
+from skyduel.oracles.ppo.config import PPOConfig, preset
+from skyduel.oracles.ppo.networks import ActorCritic, DeterministicActor, EmpiricalNormalizer
+from skyduel.oracles.ppo.oracle import PPOOracle
+from skyduel.oracles.ppo.policy import NeuralPolicy
+from skyduel.oracles.ppo.storage import RolloutStorage, compute_gae
+from skyduel.oracles.ppo.trainer import Trainer
+from skyduel.policy import Role
+
+__all__ = ["PPO", "ActorCritic", "DeterministicActor", "EmpiricalNormalizer", "NeuralPolicy", "OnnxPolicy",
+           "PPOConfig", "PPOOracle", "RolloutStorage", "Trainer", "agent_from_checkpoint", "compute_gae",
+           "export_onnx", "export_torchscript", "load_checkpoint", "load_policy", "policy_from_checkpoint",
+           "preset", "save_agent"]
+
+
+def load_policy(path: str | Path, role: Role | str | None = None, device: torch.device | str = "cpu",
+                name: str | None = None) -> NeuralPolicy:
+    """Load the deterministic policy of a ``policy.pt`` (or a folder holding one); check ``role`` if given."""
+    payload = load_checkpoint(path)
+    if role is not None and Role(role).value != payload["role"]:
+        raise ConfigError(f"{path}: holds a {payload['role']} policy, a {Role(role).value} was asked for")
+    folder = Path(path) if Path(path).is_dir() else Path(path).parent
+    return policy_from_checkpoint(payload, device, name=name or payload.get("name") or folder.name)

@@ -1,0 +1,130 @@
+"""``PPOOracle``: trains an approximate best response against a frozen opponent mixture (paper, PSRO)."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import torch
+
+from skyduel.errors import ConfigError
+from skyduel.io import atomic_write_with
+from skyduel.oracles.ppo.algorithm import PPO
+from skyduel.oracles.ppo.checkpoint import (
+    agent_from_checkpoint,
+    checkpoint_payload,
+    export_onnx,
+    load_checkpoint,
+)
+from skyduel.oracles.ppo.config import PPOConfig, WarmStartMode
+from skyduel.oracles.ppo.networks import DeterministicActor
+from skyduel.oracles.ppo.policy import NeuralPolicy
+from skyduel.oracles.ppo.trainer import Trainer
+from skyduel.policy import Policy, Role
+
+__all__ = ["ACTION_SIZE", "OBS_SIZE", "PPOOracle", "WarmStart"]
+
+OBS_SIZE = 24  # paper eq. (obs): o_t in R^24
+ACTION_SIZE = 4  # A = [-1, 1]^4: three body rates and collective thrust
+
+# Two spinning OpenMP threads on 2 shared cores collapse 4x (FACTS.md); must be set before OpenMP starts.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+
+WarmStart = str | Path | NeuralPolicy | dict | None
+EnvFactory = Callable[[int, int], Any]
+
+
+class PPOOracle:
+    """PPO best responses on ``OpponentMixtureEnv(PursuitEvasionEnv(...), role, opponents, probs)``."""
+
+    name = "ppo"
+
+    def __init__(self, config: PPOConfig | None = None, game_config: Any = None, *,
+                 env_factory: EnvFactory | None = None, progress: bool = True,
+                 tensorboard: bool = True) -> None:
+        """``env_factory(num_envs, seed)`` builds the two-player game (default: ``PursuitEvasionEnv`` in
+        training condition, on torch tensors when ``config.device`` is CUDA)."""
+        self.config = config or PPOConfig.paper()
+        self.game_config = game_config
+        self.env_factory = env_factory or self._default_env
+        self.progress = progress
+        self.tensorboard = tensorboard
+        self.last_trainer: Trainer | None = None
+
+    def _default_env(self, num_envs: int, seed: int) -> Any:
+        """The paper's training game with domain randomization, numpy on CPU or torch on an accelerator."""
+        from skyduel.game import PursuitEvasionEnv
+
+        device = torch.device(self.config.device)
+        backend = "numpy" if device.type == "cpu" else "torch"
+        return PursuitEvasionEnv(num_envs, self.game_config, seed, backend=backend, device=str(device),
+                                 condition="training")
+
+    def make_env(self, role: Role | str, opponents: Sequence[Policy], probabilities: Sequence[float],
+                 seed: int) -> Any:
+        """The single-agent training env for ``role`` against the opponent mixture."""
+        from skyduel.game import OpponentMixtureEnv
+
+        game = self.env_factory(self.config.num_envs, seed)
+        return OpponentMixtureEnv(game, Role(role), list(opponents), list(probabilities))
+
+    def best_response(self, role: Role | str, opponents: Sequence[Policy], probabilities: Sequence[float],
+                      frames: int | None = None, warm_start: WarmStart = None, seed: int = 0,
+                      log_dir: str | Path | None = None, *, warm_start_mode: WarmStartMode | None = None,
+                      name: str | None = None) -> NeuralPolicy:
+        """Train ``role`` for ``frames`` learner frames against the mixture; return the frozen policy.
+
+        ``warm_start`` (a ``policy.pt`` path or folder, a ``NeuralPolicy`` carrying its agent, or a checkpoint
+        dict) is loaded per ``warm_start_mode`` (default ``config.warm_start_mode``): "full" agent (networks,
+        normalizer, optimizer, learning rate; the paper's choice), "policy" (networks and normalizer, fresh
+        optimizer) or "fresh" (ignore it). With ``log_dir``: policy.pt, policy.onnx, train_log.csv there.
+        """
+        role = Role(role)
+        if len(opponents) == 0 or len(opponents) != len(probabilities):
+            raise ConfigError(f"best_response: need one probability per opponent, got {len(opponents)} "
+                              f"opponents and {len(probabilities)} probabilities")
+        mode = warm_start_mode or self.config.warm_start_mode
+        device = torch.device(self.config.device)
+        if device.type == "cpu":
+            torch.set_num_threads(self.config.torch_threads)
+        agent = self._initial_agent(role, warm_start, mode, seed)
+        env = self.make_env(role, opponents, probabilities, seed)
+        log_path = Path(log_dir) if log_dir is not None else None
+        trainer = Trainer(env, agent, role, env_seed=seed, log_dir=log_path, progress=self.progress,
+                          tensorboard=self.tensorboard)
+        self.last_trainer = trainer
+        trainer.learn(self.config.frames if frames is None else int(frames))
+        name = name or f"ppo-{role.value}-s{seed}"
+        start_frames = int(self._payload(warm_start).get("frames", 0)) if warm_start is not None and \
+            mode != "fresh" else 0
+        payload = checkpoint_payload(agent, role, name=name, frames=start_frames + trainer.frames,
+                                     iteration=trainer.iteration)
+        policy = NeuralPolicy(DeterministicActor(agent.model), role, name, device, agent_state=payload)
+        if log_path is not None:
+            atomic_write_with(log_path / "policy.pt", lambda temporary: torch.save(payload, temporary))
+            export_onnx(DeterministicActor(agent.model).cpu(), log_path / "policy.onnx")
+        return policy
+
+    @staticmethod
+    def _payload(warm_start: WarmStart) -> dict[str, Any]:
+        """The checkpoint dict behind a warm-start argument."""
+        if isinstance(warm_start, dict):
+            return warm_start
+        if isinstance(warm_start, NeuralPolicy):
+            if warm_start.agent_state is None:
+                raise ConfigError(f"warm start: policy {warm_start.name!r} carries no training agent; "
+                                  "pass its policy.pt instead")
+            return warm_start.agent_state
+        return load_checkpoint(warm_start)
+
+    def _initial_agent(self, role: Role, warm_start: WarmStart, mode: str, seed: int) -> PPO:
+        """A fresh agent, or one loaded from ``warm_start`` per ``mode``."""
+        if warm_start is None or mode == "fresh":
+            return PPO(OBS_SIZE, ACTION_SIZE, self.config, seed=seed)
+        payload = self._payload(warm_start)
+        if payload.get("role") != role.value:
+            raise ConfigError(f"warm start: checkpoint is a {payload.get('role')} policy, training a "
+                              f"{role.value}")
+        return agent_from_checkpoint(payload, config=self.config, optimizer=(mode == "full"), seed=seed)

@@ -1,0 +1,212 @@
+"""The rollout loop: collects transitions from a single-agent vectorized env, runs PPO updates, logs.
+
+The environment is anything with ``OpponentMixtureEnv``'s interface: ``num_envs``, ``reset(seed) ->
+(obs, info)`` and ``step(actions) -> (obs, reward, terminated, truncated, info)`` with
+``info["final_obs"]`` (the pre-reset observation of games that ended) and ``info["outcome"]``; arrays
+may be numpy (CPU game) or torch (torch game, e.g. on CUDA).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from skyduel.io import atomic_write_text
+from skyduel.oracles.ppo.algorithm import PPO
+from skyduel.oracles.ppo.storage import RolloutStorage
+from skyduel.policy import Role
+
+__all__ = ["Trainer", "win_mask"]
+
+# Outcome codes of the game contract (skyduel.game.Outcome): RUNNING=0, CAPTURE=1, ESCAPE=2,
+# PURSUER_OOB=3, EVADER_OOB=4. Paper: the pursuer wins on capture or evader out-of-bounds, the evader on
+# escape or pursuer out-of-bounds.
+OUTCOME_NAMES = {1: "capture", 2: "escape", 3: "pursuer_oob", 4: "evader_oob"}
+WINNING_OUTCOMES = {Role.PURSUER: (1, 4), Role.EVADER: (2, 3)}
+
+
+def win_mask(role: Role | str, outcome: torch.Tensor) -> torch.Tensor:
+    """Boolean mask of the games in ``outcome`` (ended games' codes) that ``role`` won."""
+    first, second = WINNING_OUTCOMES[Role(role)]
+    return (outcome == first) | (outcome == second)
+
+
+def to_tensor(array: Any, device: torch.device, dtype: torch.dtype = torch.float32) -> torch.Tensor:
+    """Return ``array`` (numpy or torch) as a tensor on ``device``."""
+    if isinstance(array, torch.Tensor):
+        return array.to(device=device, dtype=dtype)
+    return torch.as_tensor(np.asarray(array), device=device).to(dtype)
+
+
+class Trainer:
+    """Runs PPO on one vectorized env: ``learn(frames)`` collects rollouts and updates the agent."""
+
+    def __init__(self, env: Any, agent: PPO, role: Role | str, *, env_seed: int | None = None,
+                 log_dir: str | Path | None = None, progress: bool = True, tensorboard: bool = True) -> None:
+        """Wrap ``env`` and ``agent``; logs go to ``log_dir`` (CSV, plus TensorBoard if installed)."""
+        self.env = env
+        self.agent = agent
+        self.role = Role(role)
+        self.config = agent.config
+        self.device = agent.device
+        self.num_envs = int(env.num_envs)
+        self.env_seed = env_seed
+        self.progress = progress
+        self.log_dir = Path(log_dir) if log_dir is not None else None
+        self.history: list[dict[str, float]] = []
+        self.frames = 0
+        self.iteration = 0
+        self._obs: torch.Tensor | None = None
+        self._numpy_env = True
+        self._writer = self._tensorboard_writer() if tensorboard and self.log_dir is not None else None
+        self.storage: RolloutStorage | None = None
+        self._episode_return = torch.zeros(self.num_envs, device=self.device)
+        self._episode_length = torch.zeros(self.num_envs, device=self.device)
+
+    def _tensorboard_writer(self) -> Any:
+        """Return a SummaryWriter when tensorboard is installed, else None."""
+        try:
+            from torch.utils.tensorboard import SummaryWriter
+        except ImportError:
+            return None
+        return SummaryWriter(log_dir=str(self.log_dir / "tensorboard"))
+
+    def _reset(self) -> None:
+        """Reset the env and remember whether it speaks numpy or torch."""
+        obs, _ = self.env.reset(seed=self.env_seed)
+        self._numpy_env = not isinstance(obs, torch.Tensor)
+        self._obs = to_tensor(obs, self.device)
+        obs_size = self._obs.shape[1]
+        self.storage = RolloutStorage(self.config.rollout_steps, self.num_envs, obs_size,
+                                      self.agent.model.action_size, self.device)
+
+    def _env_actions(self, actions: torch.Tensor) -> Any:
+        """Actions for the env: clamped to [-1, 1], numpy for a numpy game."""
+        actions = actions.clamp(-1.0, 1.0)
+        return actions.cpu().numpy() if self._numpy_env else actions
+
+    def learn(self, frames: int) -> list[dict[str, float]]:
+        """Train for at least ``frames`` learner frames (whole rollouts); return the log rows."""
+        if self._obs is None:
+            self._reset()
+        iterations = math.ceil(int(frames) / (self.num_envs * self.config.rollout_steps))
+        bar = self._progress_bar(iterations * self.num_envs * self.config.rollout_steps)
+        start = time.perf_counter()
+        try:
+            for _ in range(iterations):
+                row = self._iteration()
+                row["time/total_s"] = time.perf_counter() - start
+                self._log(row)
+                if bar is not None:
+                    bar.update(self.num_envs * self.config.rollout_steps)
+                    bar.set_postfix({"fps": f"{row['time/frames_per_second']:.0f}",
+                                     "win": f"{row['episode/win_rate']:.2f}"})
+        finally:
+            if bar is not None:
+                bar.close()
+            if self._writer is not None:
+                self._writer.flush()
+        return self.history
+
+    def _progress_bar(self, total: int) -> Any:
+        """A tqdm bar over frames, or None when progress is off."""
+        if not self.progress:
+            return None
+        from tqdm.auto import tqdm
+        return tqdm(total=total, unit="frame", unit_scale=True, desc=f"ppo {self.role.value}")
+
+    def _iteration(self) -> dict[str, float]:
+        """One rollout and one update; return its log row."""
+        tick = time.perf_counter()
+        outcomes = self._rollout()
+        rollout_s = time.perf_counter() - tick
+        tick = time.perf_counter()
+        stats = self.agent.update(self.storage)
+        self.agent.model.update_normalizer(self.storage.obs)
+        update_s = time.perf_counter() - tick
+        frames = self.num_envs * self.config.rollout_steps
+        self.frames += frames
+        self.iteration += 1
+        row: dict[str, float] = {"iteration": self.iteration, "frames": self.frames}
+        row.update(stats)
+        row.update(outcomes)
+        row["time/rollout_s"] = rollout_s
+        row["time/update_s"] = update_s
+        row["time/frames_per_second"] = frames / max(rollout_s + update_s, 1e-9)
+        return row
+
+    @torch.no_grad()
+    def _rollout(self) -> dict[str, float]:
+        """Fill the storage with one rollout; return the episode statistics of the games that ended."""
+        storage = self.storage
+        storage.clear()
+        counts = torch.zeros(5, device=self.device)
+        returns_sum = 0.0
+        lengths_sum = 0.0
+        wins = 0.0
+        obs = self._obs
+        while not storage.full:
+            step = self.agent.act(obs)
+            next_obs, reward, terminated, truncated, info = self.env.step(self._env_actions(step["actions"]))
+            next_obs = to_tensor(next_obs, self.device)
+            reward = to_tensor(reward, self.device)
+            terminated = to_tensor(terminated, self.device, torch.bool)
+            truncated = to_tensor(truncated, self.device, torch.bool)
+            final_values = torch.zeros_like(reward)
+            bootstrap = truncated & ~terminated
+            if bool(bootstrap.any()):
+                final_obs = to_tensor(info["final_obs"], self.device)
+                final_values[bootstrap] = self.agent.value(final_obs[bootstrap])
+            storage.add(obs, step["actions"], step["log_probs"], step["values"], step["action_means"],
+                        step["action_stds"], reward, terminated, truncated, final_values)
+            self._episode_return += reward
+            self._episode_length += 1
+            done = terminated | truncated
+            if bool(done.any()):
+                outcome = to_tensor(info["outcome"], self.device, torch.long)[done]
+                counts += torch.bincount(outcome.clamp(0, 4), minlength=5).to(counts.dtype)
+                wins += float(win_mask(self.role, outcome).sum())
+                returns_sum += float(self._episode_return[done].sum())
+                lengths_sum += float(self._episode_length[done].sum())
+                self._episode_return[done] = 0.0
+                self._episode_length[done] = 0.0
+            obs = next_obs
+        self._obs = obs
+        storage.compute_returns(self.agent.value(obs), self.config.gamma, self.config.lam)
+        episodes = float(counts[1:].sum())
+        result = {"episode/count": episodes,
+                  "episode/win_rate": wins / episodes if episodes else float("nan"),
+                  "episode/return": returns_sum / episodes if episodes else float("nan"),
+                  "episode/length": lengths_sum / episodes if episodes else float("nan"),
+                  "rollout/reward": float(storage.rewards.mean())}
+        for code, name in OUTCOME_NAMES.items():
+            result[f"episode/{name}"] = float(counts[code]) / episodes if episodes else float("nan")
+        return result
+
+    def _log(self, row: dict[str, float]) -> None:
+        """Keep the row; rewrite the CSV atomically and add TensorBoard scalars."""
+        self.history.append(row)
+        if self._writer is not None:
+            for key, value in row.items():
+                if key not in ("iteration", "frames"):
+                    self._writer.add_scalar(key, value, int(row["frames"]))
+        if self.log_dir is not None:
+            self.write_csv(self.log_dir / "train_log.csv")
+
+    def write_csv(self, path: str | Path) -> None:
+        """Write the log rows so far to ``path`` as CSV (atomically)."""
+        if not self.history:
+            return
+        columns = list(self.history[0])
+        buffer = io.StringIO()
+        writer = csv.DictWriter(buffer, fieldnames=columns, extrasaction="ignore")
+        writer.writeheader()
+        writer.writerows(self.history)
+        atomic_write_text(path, buffer.getvalue())

@@ -125,7 +125,7 @@ class PPO:
                 count += 1
         result = {key: value / count for key, value in sums.items()}
         result["policy/learning_rate"] = self.learning_rate
-        result["policy/mean_std"] = float(self.model.action_std().mean())
+        result["policy/mean_std"] = float(self.model.action_std().detach().mean())
         result["value/explained_variance"] = explained_variance(data["values"], data["returns"])
         return result
 

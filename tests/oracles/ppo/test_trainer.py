@@ -1,0 +1,125 @@
+"""The rollout loop on the toy env: truncations bootstrap from V(final_obs), logging, learning, the oracle."""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+
+import numpy as np
+import pytest
+import torch
+
+from skyduel.oracles.ppo import PPO, DeterministicActor, NeuralPolicy, PPOOracle, Trainer, load_policy
+from skyduel.oracles.ppo.trainer import win_mask
+from skyduel.policy import Role
+
+
+class _RecordingEnv:
+    """Wraps an env and keeps every step's info."""
+
+    def __init__(self, env):
+        self.env = env
+        self.num_envs = env.num_envs
+        self.infos = []
+
+    def reset(self, seed=None):
+        return self.env.reset(seed=seed)
+
+    def step(self, actions):
+        result = self.env.step(actions)
+        self.infos.append(result[4])
+        return result
+
+
+def test_truncated_rows_store_critic_value_of_final_observation(toy_env_factory, tiny_config):
+    env = _RecordingEnv(toy_env_factory(32, seed=0, horizon=5))  # short horizon: many timeouts
+    agent = PPO(24, 4, tiny_config, seed=0)
+    trainer = Trainer(env, agent, Role.PURSUER, env_seed=0, progress=False)
+    trainer._reset()
+    trainer._rollout()
+    storage = trainer.storage
+    assert storage.truncated.any()
+    for t, info in enumerate(env.infos):
+        truncated = storage.truncated[t] & ~storage.terminated[t]
+        expected = agent.value(torch.from_numpy(info["final_obs"]))[truncated]
+        torch.testing.assert_close(storage.final_values[t][truncated], expected)
+        assert (storage.final_values[t][~truncated] == 0).all()
+
+
+def test_win_mask_follows_paper_definition():
+    outcome = torch.tensor([1, 2, 3, 4])
+    assert win_mask("pursuer", outcome).tolist() == [True, False, False, True]
+    assert win_mask("evader", outcome).tolist() == [False, True, True, False]
+
+
+def test_trainer_learns_toy_task_and_logs(toy_env_factory, tiny_config, tmp_path):
+    env = toy_env_factory(tiny_config.num_envs, seed=1)
+    agent = PPO(24, 4, tiny_config, seed=1)
+    trainer = Trainer(env, agent, Role.PURSUER, env_seed=1, log_dir=tmp_path, progress=False)
+    history = trainer.learn(tiny_config.frames)
+    assert trainer.frames == len(history) * tiny_config.frames_per_rollout >= tiny_config.frames
+    early = np.nanmean([row["episode/win_rate"] for row in history[:3]])
+    late = np.nanmean([row["episode/win_rate"] for row in history[-3:]])
+    assert late > 0.9 and late > early + 0.2, (early, late)
+    with open(tmp_path / "train_log.csv") as stream:
+        rows = list(csv.DictReader(stream))
+    assert len(rows) == len(history)
+    for column in ("loss/surrogate", "loss/value", "policy/kl", "policy/learning_rate",
+                   "value/explained_variance", "episode/capture", "time/frames_per_second"):
+        assert column in rows[0]
+
+
+class _ToyOracle(PPOOracle):
+    """The PPO oracle on the toy env (the opponent mixture is ignored)."""
+
+    def __init__(self, config, env_class):
+        super().__init__(config, progress=False, tensorboard=False)
+        self.env_class = env_class
+
+    def make_env(self, role, opponents, probabilities, seed):
+        return self.env_class(self.config.num_envs, seed=seed)
+
+
+class _Idle:
+    name, role = "idle", Role.EVADER
+
+    def act(self, obs, index=None):
+        return np.zeros((len(obs), 4), dtype=np.float32)
+
+    def reset(self, mask=None, rng=None):
+        pass
+
+
+def test_oracle_writes_outputs_and_warm_starts(toy_env_factory, tiny_config, tmp_path):
+    config = dataclasses.replace(tiny_config, frames=tiny_config.frames_per_rollout * 2)
+    oracle = _ToyOracle(config, toy_env_factory)
+    first = oracle.best_response("pursuer", [_Idle()], [1.0], seed=0, log_dir=tmp_path / "g0")
+    assert isinstance(first, NeuralPolicy) and first.role is Role.PURSUER
+    for name in ("policy.pt", "policy.onnx", "train_log.csv"):
+        assert (tmp_path / "g0" / name).is_file()
+    loaded = load_policy(tmp_path / "g0")
+    obs = np.random.default_rng(0).normal(size=(8, 24)).astype(np.float32)
+    np.testing.assert_allclose(loaded.act(obs), first.act(obs), atol=1e-6)
+    learning_rate = first.agent_state["agent"]["learning_rate"]
+
+    oracle.best_response("pursuer", [_Idle()], [1.0], frames=0, warm_start=tmp_path / "g0", seed=1)
+    full = oracle.last_trainer.agent
+    assert full.learning_rate == learning_rate and full.optimizer.state_dict()["state"]
+    np.testing.assert_array_equal(NeuralPolicy(DeterministicActor(full.model), "pursuer").act(obs),
+                                  first.act(obs))
+
+    oracle.best_response("pursuer", [_Idle()], [1.0], frames=0, warm_start=first, seed=1,
+                         warm_start_mode="policy")
+    policy_only = oracle.last_trainer.agent
+    assert policy_only.learning_rate == config.learning_rate
+    assert not policy_only.optimizer.state_dict()["state"]
+    assert torch.equal(policy_only.model.actor[0].weight, full.model.actor[0].weight)
+
+    oracle.best_response("pursuer", [_Idle()], [1.0], frames=0, warm_start=first, seed=1,
+                         warm_start_mode="fresh")
+    assert not torch.equal(oracle.last_trainer.agent.model.actor[0].weight, full.model.actor[0].weight)
+
+    with pytest.raises(ValueError, match="pursuer policy, training a evader"):
+        oracle.best_response("evader", [_Idle()], [1.0], frames=0, warm_start=first)
+    with pytest.raises(ValueError, match="one probability per opponent"):
+        oracle.best_response("pursuer", [_Idle()], [0.5, 0.5])

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -26,7 +26,7 @@ class QuadrotorState:
     rotor: Any  # (N, 4) rotor speeds Omega [rad/s]
 
     FIELDS = ("pos", "quat", "vel", "omega", "rotor")
-    WIDTHS = {"pos": 3, "quat": 4, "vel": 3, "omega": 3, "rotor": 4}
+    WIDTHS: ClassVar[dict[str, int]] = {"pos": 3, "quat": 4, "vel": 3, "omega": 3, "rotor": 4}
 
     def __post_init__(self) -> None:
         """Check that every field is (N, width) with a common N."""
@@ -35,7 +35,8 @@ class QuadrotorState:
             value = getattr(self, name)
             shape = tuple(value.shape)
             if len(shape) != 2 or shape[1] != self.WIDTHS[name]:
-                raise ValueError(f"QuadrotorState.{name} must have shape (N, {self.WIDTHS[name]}), got {shape}")
+                width = self.WIDTHS[name]
+                raise ValueError(f"QuadrotorState.{name} must have shape (N, {width}), got {shape}")
             sizes.add(shape[0])
         if len(sizes) != 1:
             raise ValueError(f"QuadrotorState fields disagree on the batch size: {sorted(sizes)}")
@@ -76,7 +77,8 @@ class QuadrotorState:
         quat = np.zeros((count, 4), dtype=dtype)
         quat[:, 0] = 1.0
         return cls(pos=pos.copy(), quat=quat, vel=np.zeros((count, 3), dtype=dtype),
-                   omega=np.zeros((count, 3), dtype=dtype), rotor=np.full((count, 4), rotor_speed, dtype=dtype))
+                   omega=np.zeros((count, 3), dtype=dtype),
+                   rotor=np.full((count, 4), rotor_speed, dtype=dtype))
 
 
 def _copy(array: Any) -> Any:

@@ -1,0 +1,39 @@
+"""``step``: one physics step of eq. (1) for a batch of drones under rotor speed commands."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from skyduel.dynamics.backend import namespace
+from skyduel.dynamics.engine import Engine
+from skyduel.dynamics.params import QuadrotorParams
+from skyduel.dynamics.randomization import ParameterMultipliers
+from skyduel.dynamics.state import QuadrotorState
+
+__all__ = ["step"]
+
+
+def step(state: QuadrotorState, params: QuadrotorParams, rotor_cmd: Any, dt: float,
+         multipliers: ParameterMultipliers | None = None) -> QuadrotorState:
+    """Advance ``state`` by ``dt`` seconds under rotor speed commands ``rotor_cmd`` (N, 4) [rad/s].
+
+    Eq. (1) of the paper with the exact motor update and clamping to [0, omega_max]; commands outside
+    that range are clamped. ``multipliers`` (N rows) gives each drone its own parameters (nominal times
+    multiplier), so a randomized batch steps in one call. Returns a new state on the same backend and
+    dtype as ``state.pos``; ``state`` is not modified. The integrator is described in
+    ``skyduel.dynamics.kernel``.
+    """
+    if not dt > 0:
+        raise ValueError(f"dt must be positive, got {dt!r}")
+    ops = namespace(state.pos)
+    num = state.num_drones
+    shape = tuple(rotor_cmd.shape)
+    if shape != (num, 4):
+        raise ValueError(f"rotor_cmd must have shape ({num}, 4) to match the state, got {shape}")
+    engine = Engine(num, params, dt, ops, chunk=num)
+    index = ops.arange(num)
+    engine.write_state(index, state)
+    if multipliers is not None:
+        engine.write_multipliers(index, multipliers)
+    engine.run_open_loop(ops.asarray(rotor_cmd))
+    return engine.state.copy()

@@ -1,0 +1,211 @@
+"""Cascaded position/velocity controller that outputs the paper's normalized body-rate/thrust action.
+
+The velocity-level baselines of the paper (section "Baselines") "use a cascaded PID controller and the same
+500 Hz body-rate controller as the learned policies". This module is that cascade, run at the policy rate
+(50 Hz) on top of the simulator's rate PID:
+
+    position reference --P--> velocity reference --PI--> desired acceleration
+        --> thrust direction (tilt-limited) + collective thrust --P on the tilt error--> body rates
+        --> normalized action a in [-1, 1]^4 (inverse of ``skyduel.dynamics.action_to_command``)
+
+Every array is batched ``(M, ...)``, numpy float32. The controller is stateful only through the integral of
+the velocity error (needed to hold altitude within centimetres when mass and thrust coefficient are
+randomized by Table I); that state is kept per game slot and addressed by ``index`` as in the ``Policy``
+protocol (``skyduel.policy``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Any
+
+import numpy as np
+
+from skyduel.dynamics.params import GRAVITY, QuadrotorParams
+from skyduel.errors import ConfigError
+
+__all__ = ["CascadeController", "CascadeGains", "command_to_action", "rotation_from_quaternion"]
+
+_E3 = np.array([0.0, 0.0, 1.0], dtype=np.float32)
+
+
+@dataclasses.dataclass(frozen=True)
+class CascadeGains:
+    """Gains and limits of the cascade (tuned in tests/dynamics/test_cascade.py on the nominal Crazyflie)."""
+
+    position_kp: tuple[float, float, float] = (2.5, 2.5, 4.0)
+    """Position error -> velocity reference [1/s]."""
+    velocity_kp: tuple[float, float, float] = (5.0, 5.0, 8.0)
+    """Velocity error -> acceleration [1/s]."""
+    velocity_ki: tuple[float, float, float] = (1.5, 1.5, 20.0)
+    """Integral of the velocity error -> acceleration [1/s^2]; removes thrust and drag biases."""
+    integral_limit: float = 4.0
+    """Clamp on each component of the integral term [m/s^2] (anti-windup)."""
+    attitude_kp: float = 10.0
+    """Tilt error -> roll/pitch rate [rad/s per rad]; well below the 50 Hz loop's limit of 2/dt."""
+    yaw_kp: float = 2.0
+    """Yaw error -> yaw rate [rad/s per rad], used only when a yaw reference is given."""
+    max_tilt: float = math.radians(50.0)
+    """Largest commanded tilt of the thrust axis [rad]."""
+    min_vertical_accel: float = 0.3 * GRAVITY
+    """Smallest commanded upward specific force [m/s^2], so the cascade never asks to fly inverted."""
+    max_speed: float = 3.0
+    """Clamp on the velocity reference made by the position loop [m/s]."""
+
+    def __post_init__(self) -> None:
+        """Reject negative gains and impossible limits, naming the field."""
+        for name in ("position_kp", "velocity_kp", "velocity_ki"):
+            values = getattr(self, name)
+            if len(values) != 3 or not all(math.isfinite(v) and v >= 0 for v in values):
+                raise ConfigError(f"{name} must be three finite non-negative numbers, got {values!r}")
+        for name in ("integral_limit", "attitude_kp", "yaw_kp", "min_vertical_accel", "max_speed"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0):
+                raise ConfigError(f"{name} must be a finite non-negative number, got {value!r}")
+        if not 0 < self.max_tilt < math.pi / 2:
+            raise ConfigError(f"max_tilt must be in (0, pi/2) rad, got {self.max_tilt!r}")
+
+
+def rotation_from_quaternion(quat: np.ndarray) -> np.ndarray:
+    """Return body->world rotation matrices (M, 3, 3) of unit quaternions (M, 4) scalar-first."""
+    w, x, y, z = (np.asarray(quat)[:, i] for i in range(4))
+    return np.stack(
+        [
+            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], axis=-1),
+            np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], axis=-1),
+            np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], axis=-1),
+        ],
+        axis=1,
+    )
+
+
+def command_to_action(omega_cmd: np.ndarray, thrust_cmd: np.ndarray, params: QuadrotorParams) -> np.ndarray:
+    """Invert the paper's action mapping: body rates (M, 3), thrust (M,) [N] -> actions (M, 4) in [-1, 1]."""
+    action = np.empty((omega_cmd.shape[0], 4), dtype=np.float32)
+    action[:, 0] = omega_cmd[:, 0] / params.omega_max_xy
+    action[:, 1] = omega_cmd[:, 1] / params.omega_max_xy
+    action[:, 2] = omega_cmd[:, 2] / params.omega_max_z
+    action[:, 3] = 2.0 * thrust_cmd / params.thrust_max - 1.0
+    return np.clip(action, -1.0, 1.0, out=action)
+
+
+class CascadeController:
+    """Batched position/velocity -> normalized-action cascade for ``num_slots`` drones at the policy rate."""
+
+    def __init__(self, params: QuadrotorParams | None = None, gains: CascadeGains | None = None,
+                 dt: float = 0.02, num_slots: int | None = None) -> None:
+        """Build the cascade for nominal ``params`` (thrust mapping) and loop period ``dt`` [s]."""
+        if not (math.isfinite(dt) and dt > 0):
+            raise ConfigError(f"dt must be a positive number of seconds, got {dt!r}")
+        self.params = params or QuadrotorParams.crazyflie_brushless()
+        self.gains = gains or CascadeGains()
+        self.dt = float(dt)
+        self._position_kp = np.asarray(self.gains.position_kp, dtype=np.float32)
+        self._velocity_kp = np.asarray(self.gains.velocity_kp, dtype=np.float32)
+        self._velocity_ki = np.asarray(self.gains.velocity_ki, dtype=np.float32)
+        self._integral: np.ndarray | None = None  # (N, 3) integral term [m/s^2], one row per slot
+        if num_slots is not None:
+            self._integral = np.zeros((int(num_slots), 3), dtype=np.float32)
+
+    @property
+    def num_slots(self) -> int | None:
+        """Number of slots the integral state is sized for (None until the first call)."""
+        return None if self._integral is None else int(self._integral.shape[0])
+
+    def reset(self, mask: Any | None = None) -> None:
+        """Clear the integral of the slots where ``mask`` (N,) is true (None: all, resized on next use)."""
+        if mask is None or self._integral is None:
+            if mask is None:
+                self._integral = None
+            else:
+                self._integral = np.zeros((len(mask), 3), dtype=np.float32)
+            return
+        self._integral[np.asarray(mask, dtype=bool)] = 0.0
+
+    def _slots(self, count: int, index: Any | None) -> np.ndarray | slice:
+        """Size the integral state on first use and return the rows ``index`` addresses."""
+        if index is None:
+            if self._integral is None or self._integral.shape[0] != count:
+                self._integral = np.zeros((count, 3), dtype=np.float32)
+            return slice(None)
+        index = np.asarray(index, dtype=np.int64)
+        if self._integral is None:
+            self._integral = np.zeros((int(index.max()) + 1 if index.size else 0, 3), dtype=np.float32)
+        elif index.size and index.max() >= self._integral.shape[0]:
+            grown = np.zeros((int(index.max()) + 1, 3), dtype=np.float32)
+            grown[: self._integral.shape[0]] = self._integral
+            self._integral = grown
+        return index
+
+    def position_action(self, rotation: np.ndarray, position: np.ndarray, velocity: np.ndarray,
+                        position_ref: np.ndarray, velocity_ff: np.ndarray | None = None,
+                        accel_ff: np.ndarray | None = None, jerk_ff: np.ndarray | None = None,
+                        yaw_ref: np.ndarray | None = None, index: Any | None = None) -> np.ndarray:
+        """Track a position reference (M, 3) with optional velocity/acceleration/jerk feed-forward."""
+        error = np.asarray(position_ref, dtype=np.float32) - position
+        velocity_ref = self._position_kp * error
+        if velocity_ff is not None:
+            velocity_ref = velocity_ref + velocity_ff
+        velocity_ref = _clip_norm(velocity_ref, self.gains.max_speed)
+        return self.velocity_action(rotation, velocity, velocity_ref, accel_ff, jerk_ff, yaw_ref, index)
+
+    def velocity_action(self, rotation: np.ndarray, velocity: np.ndarray, velocity_ref: np.ndarray,
+                        accel_ff: np.ndarray | None = None, jerk_ff: np.ndarray | None = None,
+                        yaw_ref: np.ndarray | None = None, index: Any | None = None) -> np.ndarray:
+        """Track a world velocity reference (M, 3) [m/s]; returns actions (M, 4) in [-1, 1]."""
+        rotation = np.asarray(rotation, dtype=np.float32)
+        error = np.asarray(velocity_ref, dtype=np.float32) - np.asarray(velocity, dtype=np.float32)
+        rows = self._slots(rotation.shape[0], index)
+        limit = self.gains.integral_limit
+        integral = np.clip(self._integral[rows] + self._velocity_ki * error * self.dt, -limit, limit)
+        self._integral[rows] = integral
+        accel = self._velocity_kp * error + integral
+        if accel_ff is not None:
+            accel = accel + accel_ff
+        return self.acceleration_action(rotation, accel, jerk_ff, yaw_ref)
+
+    def acceleration_action(self, rotation: np.ndarray, accel: np.ndarray, jerk_ff: np.ndarray | None = None,
+                            yaw_ref: np.ndarray | None = None) -> np.ndarray:
+        """Turn a desired world acceleration (M, 3) into thrust and body-rate actions (stateless)."""
+        gains, params = self.gains, self.params
+        rotation = np.asarray(rotation, dtype=np.float32)
+        force = np.asarray(accel, dtype=np.float32) + GRAVITY * _E3  # desired specific force [m/s^2]
+        force[:, 2] = np.maximum(force[:, 2], gains.min_vertical_accel)
+        horizontal = np.linalg.norm(force[:, :2], axis=1)
+        cap = math.tan(gains.max_tilt) * force[:, 2]
+        scale = np.where(horizontal > cap, cap / np.maximum(horizontal, 1e-9), 1.0)
+        force[:, :2] *= scale[:, None]
+        magnitude = np.linalg.norm(force, axis=1)
+        axis_des = force / magnitude[:, None]
+        axis = rotation[:, :, 2]  # current body z in the world frame
+        # Collective thrust: the component of the desired force along the current thrust axis.
+        thrust = params.mass * np.maximum(np.einsum("ni,ni->n", force, axis), 0.0)
+        # Tilt error as a rotation vector (world frame), then in the body frame.
+        cross = np.cross(axis, axis_des)
+        sin_angle = np.linalg.norm(cross, axis=1)
+        angle = np.arctan2(sin_angle, np.einsum("ni,ni->n", axis, axis_des))
+        rotvec = cross * (angle / np.maximum(sin_angle, 1e-9))[:, None]
+        body = np.einsum("nji,nj->ni", rotation, rotvec)
+        omega = gains.attitude_kp * body
+        if jerk_ff is not None:
+            # d(axis_des)/dt from the jerk; its body-frame components give the roll/pitch rate feed-forward.
+            jerk = np.asarray(jerk_ff, dtype=np.float32)
+            along = np.einsum("ni,ni->n", jerk, axis_des)[:, None]
+            axis_rate = (jerk - along * axis_des) / magnitude[:, None]
+            axis_rate_body = np.einsum("nji,nj->ni", rotation, axis_rate)
+            omega[:, 0] -= axis_rate_body[:, 1]
+            omega[:, 1] += axis_rate_body[:, 0]
+        if yaw_ref is None:
+            omega[:, 2] = 0.0
+        else:
+            yaw = np.arctan2(rotation[:, 1, 0], rotation[:, 0, 0])
+            yaw_error = np.angle(np.exp(1j * (np.asarray(yaw_ref) - yaw)))
+            omega[:, 2] = gains.yaw_kp * yaw_error
+        return command_to_action(omega, thrust.astype(np.float32), params)
+
+
+def _clip_norm(vectors: np.ndarray, limit: float) -> np.ndarray:
+    """Scale rows of ``vectors`` (M, 3) down to at most ``limit`` in norm."""
+    norm = np.linalg.norm(vectors, axis=1, keepdims=True)
+    return vectors * np.minimum(1.0, limit / np.maximum(norm, 1e-9))

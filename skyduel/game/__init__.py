@@ -1,3 +1,32 @@
 """The 1v1 pursuit-evasion Markov game: config, vectorized environment, observations, rewards."""
 
-__all__: list[str] = []
+from skyduel.game.config import EvaluationSpawn, GameConfig, TrainingSpawn
+from skyduel.game.observation import OBS_DIM, OBS_SLICES, observe, observe_arrays, rotation_matrix_flat
+from skyduel.game.outcome import Outcome, evader_wins, pursuer_wins, wins
+from skyduel.game.rewards import capture_factor, closing_speed, evader_reward, pursuer_reward, regularizer
+from skyduel.game.spawn import Condition, quaternion_from_euler, sample_spawn
+from skyduel.game.statistics import EPISODE_KEYS
+
+__all__ = [
+    "EPISODE_KEYS",
+    "OBS_DIM",
+    "OBS_SLICES",
+    "Condition",
+    "EvaluationSpawn",
+    "GameConfig",
+    "Outcome",
+    "TrainingSpawn",
+    "capture_factor",
+    "closing_speed",
+    "evader_reward",
+    "evader_wins",
+    "observe",
+    "observe_arrays",
+    "pursuer_reward",
+    "pursuer_wins",
+    "quaternion_from_euler",
+    "regularizer",
+    "rotation_matrix_flat",
+    "sample_spawn",
+    "wins",
+]

@@ -1,0 +1,54 @@
+"""Episode outcomes of the pursuit-evasion game and the paper's win definitions.
+
+The paper: "The pursuer win rate is defined as capture or evader out-of-bounds; the evader win rate as
+escape or pursuer out-of-bounds." Every finished episode is a win for exactly one side.
+
+Precedence when several events happen in the same policy step (the first that applies is recorded):
+``CAPTURE`` > ``PURSUER_OOB`` > ``EVADER_OOB`` > ``ESCAPE``. Capture comes first because it is the
+terminal event of the game (the paper treats it as termination and the rest as truncations). A drone
+leaving the arena is a more specific event than the clock running out, so a violation in the last step
+still counts as a violation. If both drones leave in the same step, the pursuer's violation is recorded
+(the evader wins): the pursuer is the one that must act to end the game, so a double violation does not
+count as its success. Rewards do not depend on this order: each agent's out-of-bounds penalty follows its
+own violation.
+"""
+
+from __future__ import annotations
+
+import enum
+from typing import Any
+
+import numpy as np
+
+from skyduel.policy import Role
+
+__all__ = ["Outcome", "evader_wins", "pursuer_wins", "wins"]
+
+
+class Outcome(enum.IntEnum):
+    """How a game stands after a step; anything but ``RUNNING`` ends the episode."""
+
+    RUNNING = 0
+    CAPTURE = 1
+    ESCAPE = 2
+    PURSUER_OOB = 3
+    EVADER_OOB = 4
+
+
+def pursuer_wins(outcome: Any) -> Any:
+    """True where the pursuer won: ``CAPTURE`` or ``EVADER_OOB`` (ints, numpy or torch arrays)."""
+    if isinstance(outcome, int | np.integer):
+        return int(outcome) in (Outcome.CAPTURE, Outcome.EVADER_OOB)
+    return (outcome == int(Outcome.CAPTURE)) | (outcome == int(Outcome.EVADER_OOB))
+
+
+def evader_wins(outcome: Any) -> Any:
+    """True where the evader won: ``ESCAPE`` or ``PURSUER_OOB`` (ints, numpy or torch arrays)."""
+    if isinstance(outcome, int | np.integer):
+        return int(outcome) in (Outcome.ESCAPE, Outcome.PURSUER_OOB)
+    return (outcome == int(Outcome.ESCAPE)) | (outcome == int(Outcome.PURSUER_OOB))
+
+
+def wins(outcome: Any, role: Role | str) -> Any:
+    """True where ``role`` won the finished game(s) ``outcome``."""
+    return pursuer_wins(outcome) if Role(role) is Role.PURSUER else evader_wins(outcome)

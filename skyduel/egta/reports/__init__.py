@@ -1,0 +1,43 @@
+"""Run reports: pandas tables, matplotlib figures, report.md/report.html (import as skyduel.egta.reports)."""
+
+from skyduel.egta.reports.figures import (
+    ablation_figure,
+    cross_method_figure,
+    heatmap_figure,
+    heatmaps_figure,
+    mixture_figure,
+    training_curves_figure,
+    trajectories_figure,
+)
+from skyduel.egta.reports.tables import (
+    baseline_scores,
+    cross_method_summary,
+    generation_label,
+    generation_matrix,
+    mixture_matrix,
+    triangularity,
+    win_rate_matrix,
+)
+from skyduel.egta.reports.writer import Report, build_report, load_training_logs, markdown_table, write_report
+
+__all__ = [
+    "Report",
+    "ablation_figure",
+    "baseline_scores",
+    "build_report",
+    "cross_method_figure",
+    "cross_method_summary",
+    "generation_label",
+    "generation_matrix",
+    "heatmap_figure",
+    "heatmaps_figure",
+    "load_training_logs",
+    "markdown_table",
+    "mixture_figure",
+    "mixture_matrix",
+    "training_curves_figure",
+    "trajectories_figure",
+    "triangularity",
+    "win_rate_matrix",
+    "write_report",
+]

@@ -1,0 +1,198 @@
+"""Report figures as functions of DataFrames; each returns a ``matplotlib.figure.Figure`` (no pyplot state).
+
+Heatmaps of pursuer win rate over generations (one run, or several methods side by side), cross-method
+bars, Hedge opponent-mixture stacked bars per generation, the (gamma_h, eta_h) ablation grid relative to
+AMSPB, training curves, and top-view trajectories of representative engagements.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
+
+__all__ = [
+    "ablation_figure",
+    "cross_method_figure",
+    "heatmap_figure",
+    "heatmaps_figure",
+    "mixture_figure",
+    "training_curves_figure",
+    "trajectories_figure",
+]
+
+_OUTCOME_NAMES = {1: "capture", 2: "escape", 3: "pursuer OOB", 4: "evader OOB"}
+_OUTCOME_COLORS = {1: "tab:green", 2: "tab:gray", 3: "tab:orange", 4: "tab:purple"}
+
+
+def _draw_heatmap(ax: Any, matrix: pd.DataFrame, title: str, annotate: bool = True) -> Any:
+    """Draw one win-rate matrix on ``ax`` and return the image."""
+    values = matrix.to_numpy(dtype=np.float64)
+    image = ax.imshow(values, vmin=0.0, vmax=1.0, cmap="RdBu_r", origin="upper", aspect="auto")
+    ax.set_xticks(range(values.shape[1]), [str(c) for c in matrix.columns], rotation=45)
+    ax.set_yticks(range(values.shape[0]), [str(i) for i in matrix.index])
+    ax.set_xlabel("evader generation")
+    ax.set_ylabel("pursuer generation")
+    ax.set_title(title)
+    if annotate and values.size <= 225:
+        for (row, column), value in np.ndenumerate(values):
+            if not np.isnan(value):
+                ax.text(column, row, f"{value:.2f}", ha="center", va="center", fontsize=7,
+                        color="white" if abs(value - 0.5) > 0.3 else "black")
+    return image
+
+
+def heatmap_figure(matrix: pd.DataFrame, title: str = "Pursuer win rate") -> Figure:
+    """Pursuer win-rate heatmap: cell (i, j) is pursuer generation i vs evader generation j."""
+    figure = Figure(figsize=(1.0 + 0.5 * max(matrix.shape[1], 4), 0.8 + 0.45 * max(matrix.shape[0], 4)),
+                    layout="constrained")
+    ax = figure.add_subplot()
+    image = _draw_heatmap(ax, matrix, title)
+    figure.colorbar(image, ax=ax, label="pursuer win rate")
+    return figure
+
+
+def heatmaps_figure(matrices: Mapping[str, pd.DataFrame]) -> Figure:
+    """Heatmaps of several methods side by side (the paper's Fig. heatmaps, one panel per method)."""
+    count = max(len(matrices), 1)
+    size = max((max(m.shape) for m in matrices.values()), default=4)
+    figure = Figure(figsize=(count * (1.0 + 0.45 * size), 1.0 + 0.45 * size), layout="constrained")
+    axes = figure.subplots(1, count, squeeze=False)[0]
+    image = None
+    for ax, (name, matrix) in zip(axes, matrices.items(), strict=False):
+        image = _draw_heatmap(ax, matrix, name)
+    if image is not None:
+        figure.colorbar(image, ax=list(axes), label="pursuer win rate")
+    return figure
+
+
+def cross_method_figure(summary: pd.DataFrame, metrics: Sequence[str] | None = None) -> Figure:
+    """Grouped bars of win rate per metric and method (``cross_method_summary`` rows), std as error bars."""
+    metrics = list(metrics or dict.fromkeys(summary["metric"]))
+    methods = list(dict.fromkeys(summary["method"]))
+    figure = Figure(figsize=(1.5 + 1.2 * len(metrics), 3.2), layout="constrained")
+    ax = figure.add_subplot()
+    width = 0.8 / max(len(methods), 1)
+    for index, method in enumerate(methods):
+        rows = summary[summary["method"] == method].set_index("metric").reindex(metrics)
+        positions = np.arange(len(metrics)) + (index - (len(methods) - 1) / 2) * width
+        ax.bar(positions, rows["mean"].fillna(0.0), width, yerr=rows["std"].fillna(0.0), label=method,
+               capsize=2)
+    ax.set_xticks(range(len(metrics)), metrics, rotation=20)
+    ax.set_ylim(0.0, 1.05)
+    ax.set_ylabel("win rate")
+    ax.legend(fontsize=8)
+    ax.grid(axis="y", alpha=0.3)
+    return figure
+
+
+def mixture_figure(tables: Mapping[str, pd.DataFrame]) -> Figure:
+    """Stacked bars of the opponent mixture per generation, one panel per role (``mixture_matrix`` output)."""
+    count = max(len(tables), 1)
+    figure = Figure(figsize=(5.0 * count, 3.4), layout="constrained")
+    axes = figure.subplots(1, count, squeeze=False)[0]
+    colormap = _colormap_for(max((t.shape[1] for t in tables.values()), default=1))
+    for ax, (title, table) in zip(axes, tables.items(), strict=False):
+        bottom = np.zeros(len(table))
+        for index, column in enumerate(table.columns):
+            values = table[column].to_numpy(dtype=np.float64)
+            ax.bar([str(g) for g in table.index], values, bottom=bottom, label=str(column),
+                   color=colormap[index])
+            bottom += values
+        ax.set_title(title)
+        ax.set_xlabel("generation")
+        ax.set_ylabel("opponent probability")
+        ax.set_ylim(0.0, 1.0)
+        ax.legend(fontsize=7, ncol=2, loc="upper left", bbox_to_anchor=(1.0, 1.0))
+    return figure
+
+
+def _colormap_for(count: int) -> list[Any]:
+    """``count`` distinguishable colours."""
+    from matplotlib import colormaps
+
+    palette = colormaps["tab20" if count > 10 else "tab10"]
+    return [palette(index % palette.N) for index in range(max(count, 1))]
+
+
+def ablation_figure(ablation: pd.DataFrame) -> Figure:
+    """Ablation grid over (gamma_h, eta_h): left, win-rate change vs AMSPB; right, win rate vs baselines.
+
+    ``ablation`` has columns ``gamma``, ``eta``, ``delta_vs_amspb`` and ``vs_baselines``.
+    """
+    figure = Figure(figsize=(9.0, 3.6), layout="constrained")
+    left, right = figure.subplots(1, 2)
+    for ax, column, title, cmap, limits in (
+            (left, "delta_vs_amspb", "win-rate change vs AMSPB", "RdBu_r", None),
+            (right, "vs_baselines", "win rate vs handcrafted", "viridis", (0.0, 1.0))):
+        grid = ablation.pivot_table(index="gamma", columns="eta", values=column, aggfunc="mean")
+        values = grid.to_numpy(dtype=np.float64)
+        if limits is None:
+            bound = float(np.nanmax(np.abs(values))) if np.isfinite(values).any() else 1.0
+            limits = (-max(bound, 1e-6), max(bound, 1e-6))
+        image = ax.imshow(values, cmap=cmap, vmin=limits[0], vmax=limits[1], origin="lower", aspect="auto")
+        ax.set_xticks(range(grid.shape[1]), [f"{v:g}" for v in grid.columns])
+        ax.set_yticks(range(grid.shape[0]), [f"{v:g}" for v in grid.index])
+        ax.set_xlabel(r"$\eta_h$")
+        ax.set_ylabel(r"$\gamma_h$")
+        ax.set_title(title)
+        for (row, col), value in np.ndenumerate(values):
+            if not np.isnan(value):
+                ax.text(col, row, f"{value:+.2f}" if column == "delta_vs_amspb" else f"{value:.2f}",
+                        ha="center", va="center", fontsize=8)
+        figure.colorbar(image, ax=ax)
+    return figure
+
+
+def training_curves_figure(logs: pd.DataFrame, value: str = "win_rate") -> Figure:
+    """Training curves: ``value`` over cumulative frames, one line per role, generation boundaries marked.
+
+    ``logs`` has columns ``role``, ``generation``, ``frames`` (within the generation) and ``value``.
+    """
+    figure = Figure(figsize=(7.0, 3.2), layout="constrained")
+    ax = figure.add_subplot()
+    for role, frame in logs.groupby("role", sort=False):
+        frame = frame.sort_values(["generation", "frames"])
+        offsets = frame.groupby("generation")["frames"].max().cumsum().shift(fill_value=0)
+        total = frame["frames"] + frame["generation"].map(offsets)
+        ax.plot(total.to_numpy(), frame[value].to_numpy(), label=str(role))
+    ax.set_xlabel("frames (cumulative over generations)")
+    ax.set_ylabel(value.replace("_", " "))
+    ax.grid(alpha=0.3)
+    ax.legend()
+    return figure
+
+
+def trajectories_figure(rollouts: pd.DataFrame) -> Figure:
+    """Top-view (x, y) trajectories, one panel per engagement, border coloured by the outcome.
+
+    ``rollouts`` has columns ``engagement``, ``title``, ``step``, ``role``, ``x``, ``y``, ``outcome``.
+    Lighter colours are earlier positions; dots mark starts and crosses ends, as in the paper's figure.
+    """
+    engagements = list(dict.fromkeys(rollouts["engagement"]))
+    count = max(len(engagements), 1)
+    figure = Figure(figsize=(2.8 * count, 3.2), layout="constrained")
+    axes = figure.subplots(1, count, squeeze=False)[0]
+    for ax, engagement in zip(axes, engagements, strict=False):
+        frame = rollouts[rollouts["engagement"] == engagement]
+        for role, cmap in (("pursuer", "Blues"), ("evader", "Reds")):
+            path = frame[frame["role"] == role].sort_values("step")
+            if path.empty:
+                continue
+            shade = np.linspace(0.3, 1.0, len(path))
+            ax.scatter(path["x"], path["y"], c=shade, cmap=cmap, vmin=0.0, vmax=1.0, s=3)
+            start, end = ("blue", "navy") if role == "pursuer" else ("red", "darkred")
+            ax.plot(path["x"].iloc[0], path["y"].iloc[0], "o", color=start)
+            ax.plot(path["x"].iloc[-1], path["y"].iloc[-1], "x", color=end)
+        outcome = int(frame["outcome"].iloc[0])
+        for spine in ax.spines.values():
+            spine.set_edgecolor(_OUTCOME_COLORS.get(outcome, "black"))
+            spine.set_linewidth(2.5)
+        ax.set_title(f"{frame['title'].iloc[0]}\n{_OUTCOME_NAMES.get(outcome, 'running')}", fontsize=8)
+        ax.set_aspect("equal")
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+    return figure

@@ -1,0 +1,205 @@
+"""``build_report``: read a run directory, write figures, CSV tables, ``report.md`` and ``report.html``.
+
+Reads only files of the run-directory layout (``config.toml``, ``game/outcomes.parquet``,
+``mixtures.parquet``, ``members/<role>/<member>/train_log.csv``, ``report/tables/rollouts.parquet``), so
+``skyduel report DIR`` can rebuild it at any time without the simulator.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import json
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
+
+from skyduel.egta.reports import figures, tables
+from skyduel.errors import ConfigError
+from skyduel.io import atomic_write_bytes, atomic_write_text, atomic_write_with
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+__all__ = ["Report", "build_report", "load_training_logs", "markdown_table", "write_report"]
+
+
+@dataclass
+class Report:
+    """A report under construction: titled sections of text, tables and figures."""
+
+    title: str
+    sections: list[tuple[str, list[Any]]] = field(default_factory=list)
+
+    def section(self, heading: str, *items: Any) -> None:
+        """Add a section; items are str (paragraphs), DataFrame (tables) or (name, Figure) pairs."""
+        self.sections.append((heading, list(items)))
+
+
+def markdown_table(frame: pd.DataFrame, digits: int = 2) -> str:
+    """Render a DataFrame as a GitHub markdown table (index included)."""
+    frame = frame.copy()
+    index_name = frame.index.name or ""
+    header = [str(index_name), *map(str, frame.columns)]
+
+    def cell(value: Any) -> str:
+        if isinstance(value, float | np.floating):
+            return "" if np.isnan(value) else f"{value:.{digits}f}"
+        return str(value)
+
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for index, *values in frame.itertuples(index=True, name=None):
+        label = " / ".join(map(str, index)) if isinstance(index, tuple) else cell(index)
+        lines.append("| " + " | ".join([label, *map(cell, values)]) + " |")
+    return "\n".join(lines)
+
+
+def _figure_png(figure: Figure) -> bytes:
+    """PNG bytes of a figure."""
+    import io
+
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format="png", dpi=110)
+    return buffer.getvalue()
+
+
+def write_report(report: Report, folder: Path) -> None:
+    """Write ``figures/*.png``, ``tables/*.csv``, ``report.md`` and ``report.html`` (figures embedded)."""
+    folder = Path(folder)
+    markdown = [f"# {report.title}", ""]
+    body = [f"<h1>{html.escape(report.title)}</h1>"]
+    table_index = 0
+    for heading, items in report.sections:
+        markdown += [f"## {heading}", ""]
+        body.append(f"<h2>{html.escape(heading)}</h2>")
+        for item in items:
+            if isinstance(item, str):
+                markdown += [item, ""]
+                body.append(f"<p>{html.escape(item)}</p>")
+            elif isinstance(item, pd.DataFrame):
+                table_index += 1
+                name = item.attrs.get("name", f"table{table_index}")
+                atomic_write_with(folder / "tables" / f"{name}.csv", lambda path, t=item: t.to_csv(path))
+                markdown += [markdown_table(item), ""]
+                body.append(item.to_html(float_format=lambda v: f"{v:.2f}", na_rep="", border=0))
+            else:
+                name, figure = item
+                png = _figure_png(figure)
+                atomic_write_bytes(folder / "figures" / f"{name}.png", png)
+                markdown += [f"![{name}](figures/{name}.png)", ""]
+                encoded = base64.b64encode(png).decode("ascii")
+                body.append(f'<img alt="{html.escape(name)}" src="data:image/png;base64,{encoded}">')
+    atomic_write_text(folder / "report.md", "\n".join(markdown))
+    style = ("body{font-family:sans-serif;max-width:1100px;margin:2em auto}img{max-width:100%}"
+             "table{border-collapse:collapse}td,th{padding:2px 8px;border-bottom:1px solid #ddd}")
+    atomic_write_text(folder / "report.html", f"<!doctype html><html><head><meta charset='utf-8'>"
+                      f"<title>{html.escape(report.title)}</title><style>{style}</style></head><body>"
+                      + "\n".join(body) + "</body></html>")
+
+
+def load_training_logs(root: Path) -> pd.DataFrame:
+    """All members' ``train_log.csv`` stacked, with ``role`` and ``generation`` columns."""
+    frames = []
+    for path in sorted(Path(root).glob("members/*/*/train_log.csv")):
+        member_file = path.parent / "member.json"
+        if not member_file.is_file():
+            continue
+        member = json.loads(member_file.read_text(encoding="utf-8"))
+        frame = pd.read_csv(path)
+        frames.append(frame.assign(role=member["role"], generation=int(member["generation"])))
+    return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+
+
+def _final_names(outcomes: pd.DataFrame, role: str) -> str | None:
+    """Name of the newest learned member of ``role`` found in the outcomes."""
+    names = [name for name in outcomes[role].unique() if str(name).startswith("gen")]
+    return max(names) if names else None
+
+
+def build_report(root: str | Path) -> Path:
+    """Rebuild ``root/report`` from the run directory; return the path of ``report.md``."""
+    root = Path(root)
+    if not (root / "config.toml").is_file():
+        raise ConfigError(f"{root} is not a run directory (no config.toml)")
+    config = tomllib.loads((root / "config.toml").read_text(encoding="utf-8"))
+    method = config.get("method", {}).get("name", "?")
+    outcomes_path = root / "game" / "outcomes.parquet"
+    if not outcomes_path.is_file():
+        raise ConfigError(f"{root} has no outcomes yet (game/outcomes.parquet); run it first")
+    outcomes = pd.read_parquet(outcomes_path)
+    report = Report(f"skyduel run report: {method}, seed {config.get('seed', 0)}")
+    report.section("Run", _run_summary(root, config))
+    _final_section(report, outcomes)
+    matrix = tables.generation_matrix(outcomes, "evaluation")
+    if not matrix.empty:
+        matrix.attrs["name"] = "generation_win_rates"
+        report.section("Pursuer win rate over generations",
+                       "Cell (i, j): final-evaluation win rate of pursuer generation i against evader "
+                       f"generation j. Triangularity index {tables.triangularity(matrix):.2f} (fraction of "
+                       "generation pairs where the newer side beats the older one in both directions).",
+                       ("heatmap", figures.heatmap_figure(matrix, f"{method}: pursuer win rate")), matrix)
+    mixtures_path = root / "mixtures.parquet"
+    if mixtures_path.is_file():
+        mixtures = pd.read_parquet(mixtures_path)
+        mixture_tables = {f"{role} training": tables.mixture_matrix(mixtures, role)
+                          for role in ("pursuer", "evader") if (mixtures["role"] == role).any()}
+        items: list[Any] = ["Probability of each opponent in the mixture a role trained against per "
+                            "generation (0 = pretraining)."]
+        items.append(("opponent_mixture", figures.mixture_figure(mixture_tables)))
+        for name, table in mixture_tables.items():
+            table.attrs["name"] = f"mixture_{name.split()[0]}"
+            items.append(table)
+        report.section("Opponent mixtures", *items)
+    logs = load_training_logs(root)
+    value = next((c for c in ("episode/win_rate", "win_rate") if c in logs.columns), None)
+    if value is not None:
+        report.section("Training curves", f"{value} during PPO training of each generation.",
+                       ("training_curves", figures.training_curves_figure(logs, value)))
+    rollouts_path = root / "report" / "tables" / "rollouts.parquet"
+    if rollouts_path.is_file():
+        rollouts = pd.read_parquet(rollouts_path)
+        if not rollouts.empty:
+            report.section("Representative engagements", "Top view; blue pursuer, red evader; lighter is "
+                           "earlier; dots start, crosses end; border colour = outcome.",
+                           ("trajectories", figures.trajectories_figure(rollouts)))
+    write_report(report, root / "report")
+    return root / "report" / "report.md"
+
+
+def _run_summary(root: Path, config: dict[str, Any]) -> str:
+    """One paragraph: method, budgets, wall time."""
+    progress_path = root / "progress.json"
+    seconds = 0.0
+    if progress_path.is_file():
+        seconds = sum(json.loads(progress_path.read_text(encoding="utf-8")).get("times", {}).values())
+    method = config.get("method", {})
+    return (f"Method {method.get('name')} (meta-solver {method.get('meta_solver')} "
+            f"{method.get('params', {})}, opponents {method.get('opponents')}); {config.get('generations')} "
+            f"generations after pretraining, {config.get('frames_per_oracle'):,} frames per oracle on "
+            f"{config.get('num_envs')} environments, backend {config.get('backend')}; step time so far "
+            f"{seconds / 60:.1f} min.")
+
+
+def _final_section(report: Report, outcomes: pd.DataFrame) -> None:
+    """Final members against the handcrafted opponents and each other."""
+    pursuer = _final_names(outcomes, "pursuer")
+    evader = _final_names(outcomes, "evader")
+    if pursuer is None or evader is None:
+        return
+    scores = tables.baseline_scores(outcomes, pursuer, evader)
+    if scores.empty:
+        return
+    scores = scores.set_index(["role", "opponent"])
+    scores.attrs["name"] = "final_scores"
+    report.section("Final evaluation",
+                   f"Final pursuer {tables.generation_label(pursuer)} and evader "
+                   f"{tables.generation_label(evader)}"
+                   " under evaluation conditions (paper's spawn, nominal dynamics, deterministic actors); "
+                   "win rate of the listed role against each opponent.", scores)

@@ -1,0 +1,438 @@
+"""``SimulatedCrazyflie``: a ``CrazyflieLink`` whose vehicle is simulated by ``skyduel.dynamics``.
+
+A ``SimulatedFleet`` owns one ``QuadrotorSim`` for all its drones (stepped at the 500 Hz physics rate,
+vectorized over drones) and emulates, per drone, what the firmware does with the packets it receives:
+
+- rate/thrust setpoints go straight to the simulator's body-rate PID (the same PID training used);
+- the high-level commander (takeoff, go_to, land) and velocity setpoints run the cascaded position/velocity
+  controller of ``skyduel.dynamics.cascade`` on minimum-jerk position references;
+- the supervisor's setpoint watchdog: with low-level streaming and no setpoint for 0.5 s the drone levels
+  out (roll/pitch to zero, last thrust kept), after 2 s the motors stop and the drone is locked;
+- the Brushless' arming: a takeoff without arming is ignored, like motors that refuse to spin;
+- the ground: the floor at z = 0 stops the drone (velocity and body rates zeroed, attitude levelled);
+  touching down faster than ``crash_speed`` is recorded as a crash.
+
+The radio can be degraded: every packet is delayed by ``latency`` and lost with ``packet_loss``;
+``cut_link(time)`` loses everything from ``time`` on. The simulated onboard estimator is perfect (it reads
+the true state), so ``send_extpose`` is only counted. The battery is a coarse model: it drains with the
+thrust and sags under load; ``set_battery`` injects a voltage.
+"""
+
+from __future__ import annotations
+
+import bisect
+import dataclasses
+import heapq
+import math
+from collections import deque
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from skyduel.dynamics import QuadrotorParams, QuadrotorState
+from skyduel.dynamics.actions import command_to_action
+from skyduel.dynamics.cascade import CascadeController, rotation_from_quaternion
+from skyduel.hardware.clock import SimulatedClock
+from skyduel.hardware.link import FlightPhase, LinkError, Telemetry
+from skyduel.hardware.rotations import quat_exp, yaw_of
+
+__all__ = ["FirmwareConfig", "SimulatedCrazyflie", "SimulatedFleet"]
+
+
+@dataclasses.dataclass(frozen=True)
+class FirmwareConfig:
+    """Behaviour of the simulated firmware and radio."""
+
+    level_out_after: float = 0.5
+    """Supervisor: no setpoint for this long -> level out [s] (firmware COMMANDER_WDT_TIMEOUT_STABILIZE)."""
+    motors_off_after: float = 2.0
+    """Supervisor: no setpoint for this long -> motors off, locked [s] (COMMANDER_WDT_TIMEOUT_SHUTDOWN)."""
+    latency: float = 0.004
+    """One-way radio latency of every packet [s] (Crazyradio 2M: a few ms)."""
+    packet_loss: float = 0.0
+    """Probability that a packet is lost."""
+    requires_arming: bool = True
+    """The 2.1 Brushless must be armed before its motors spin."""
+    crash_speed: float = 1.0
+    """Touch-down speed above which the landing counts as a crash [m/s]."""
+    battery_full: float = 4.15
+    """Battery voltage at rest, fully charged [V]."""
+    battery_drain: float = 0.002
+    """Voltage lost per second of hover-equivalent thrust [V/s] (350 mAh, ~4 min of flight)."""
+    battery_sag: float = 0.25
+    """Voltage sag at full thrust [V] (internal resistance)."""
+    level_out_gain: float = 8.0
+    """Attitude gain used while levelling out [rad/s per rad]."""
+
+
+@dataclasses.dataclass
+class _Plan:
+    """A minimum-jerk high-level trajectory from ``start`` to ``goal``."""
+
+    start: np.ndarray
+    goal: np.ndarray
+    yaw: float
+    t0: float
+    duration: float
+    landing: bool = False
+
+    def reference(self, time: float) -> tuple[np.ndarray, np.ndarray]:
+        """Position and velocity reference at ``time``."""
+        tau = min(max((time - self.t0) / self.duration, 0.0), 1.0)
+        s = tau**3 * (10 - 15 * tau + 6 * tau**2)
+        ds = 30 * tau**2 * (1 - tau) ** 2 / self.duration if tau < 1.0 else 0.0
+        delta = self.goal - self.start
+        return self.start + s * delta, ds * delta
+
+
+@dataclasses.dataclass
+class _Firmware:
+    """Per-drone firmware state."""
+
+    phase: FlightPhase = FlightPhase.IDLE
+    armed: bool = False
+    plan: _Plan | None = None
+    setpoint_kind: str = ""  # "rate" or "velocity" while streaming
+    setpoint: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(4))
+    last_setpoint: float = -math.inf
+    link_cut_at: float = math.inf
+    battery_offset: float = 0.0
+    battery_override: float | None = None
+    energy: float = 0.0  # hover-equivalent seconds of thrust
+    crashed: bool = False
+    packets_received: int = 0
+    packets_lost: int = 0
+    extposes: int = 0
+    log: list[tuple[float, str]] = dataclasses.field(default_factory=list)
+
+
+class SimulatedFleet:
+    """Simulated Crazyflies sharing one simulator and one clock; ``link(name)`` gives each one's link."""
+
+    def __init__(self, clock: SimulatedClock, names: Sequence[str], positions: np.ndarray, *,
+                 params: QuadrotorParams | None = None, firmware: FirmwareConfig | None = None,
+                 physics_hz: int = 500, seed: int | None = None, yaws: Sequence[float] | None = None) -> None:
+        """Place the drones at rest at ``positions`` (N, 3) (z = 0: on the floor)."""
+        from skyduel.dynamics import QuadrotorSim
+
+        self.clock = clock
+        self.names = tuple(names)
+        self.params = params or QuadrotorParams.crazyflie_brushless()
+        self.config = firmware or FirmwareConfig()
+        self.dt = 1.0 / physics_hz
+        count = len(self.names)
+        self.sim = QuadrotorSim(count, self.params, seed=seed, physics_hz=physics_hz, policy_hz=physics_hz)
+        state = QuadrotorState.at_rest(np.asarray(positions, dtype=np.float32).reshape(count, 3))
+        if yaws is not None:
+            state.quat[:] = np.stack([quat_exp(np.array([0.0, 0.0, yaw])) for yaw in yaws]).astype(np.float32)
+        self.sim.reset(np.ones(count, dtype=bool), state)
+        self.cascade = CascadeController(self.params, dt=self.dt, num_slots=count)
+        self.firmware = [_Firmware() for _ in self.names]
+        self._rng = np.random.default_rng(seed)
+        self._queue: list[tuple[float, int, int, str, tuple]] = []
+        self._sequence = 0
+        self.time = clock.now()
+        self._history_times: deque[float] = deque(maxlen=1000)
+        self._history: deque[tuple[np.ndarray, np.ndarray]] = deque(maxlen=1000)
+        self._record()
+        clock.on_advance(self._advance)
+
+    # ----------------------------------------------------------------------------- radio
+    def link(self, name: str) -> SimulatedCrazyflie:
+        """The ``CrazyflieLink`` of drone ``name``."""
+        if name not in self.names:
+            raise KeyError(f"no simulated drone {name!r}; drones: {', '.join(self.names)}")
+        return SimulatedCrazyflie(self, self.names.index(name))
+
+    def send(self, drone: int, kind: str, payload: tuple = ()) -> None:
+        """Queue a packet for delivery after the radio latency (or lose it)."""
+        firmware = self.firmware[drone]
+        now = self.clock.now()
+        if now >= firmware.link_cut_at or self._rng.random() < self.config.packet_loss:
+            firmware.packets_lost += 1
+            return
+        self._sequence += 1
+        heapq.heappush(self._queue, (now + self.config.latency, self._sequence, drone, kind, payload))
+
+    def cut_link(self, name: str, time: float) -> None:
+        """Lose every packet to and from ``name`` from ``time`` on."""
+        self.firmware[self.names.index(name)].link_cut_at = float(time)
+
+    def set_battery(self, name: str, voltage: float | None) -> None:
+        """Force the battery reading of ``name`` (None: back to the model)."""
+        self.firmware[self.names.index(name)].battery_override = voltage
+
+    # ----------------------------------------------------------------------------- truth
+    def true_state(self) -> QuadrotorState:
+        """A numpy copy of the simulated state of all drones."""
+        return self.sim.state.to_numpy()
+
+    def true_pose_at(self, name: str, time: float) -> tuple[np.ndarray, np.ndarray]:
+        """Position and attitude of ``name`` at the physics step nearest ``time`` (last ~2 s kept)."""
+        index = self.names.index(name)
+        position = bisect.bisect_left(self._history_times, time)
+        position = min(max(position, 0), len(self._history_times) - 1)
+        times = self._history_times
+        if position > 0 and abs(times[position - 1] - time) < abs(times[position] - time):
+            position -= 1
+        pos, quat = self._history[position]
+        return pos[index].astype(np.float64), quat[index].astype(np.float64)
+
+    def _record(self) -> None:
+        """Append the current poses to the history."""
+        state = self.sim.state
+        self._history_times.append(self.time)
+        self._history.append((np.array(state.pos, dtype=np.float64), np.array(state.quat, dtype=np.float64)))
+
+    # ----------------------------------------------------------------------------- firmware
+    def _advance(self, now: float) -> None:
+        """Run physics steps up to ``now``."""
+        while self.time + self.dt <= now + 1e-9:
+            self.time += self.dt
+            while self._queue and self._queue[0][0] <= self.time + 1e-12:
+                _, _, drone, kind, payload = heapq.heappop(self._queue)
+                self._deliver(drone, kind, payload)
+            self.sim.step(self._actions())
+            self._ground_contact()
+            self._record()
+
+    def _deliver(self, drone: int, kind: str, payload: tuple) -> None:
+        """Apply one received packet to the firmware state of ``drone``."""
+        firmware = self.firmware[drone]
+        firmware.packets_received += 1
+        if kind == "extpose":
+            firmware.extposes += 1
+            return
+        if kind == "emergency_stop":
+            self._lock(drone, "emergency stop")
+            return
+        if firmware.phase is FlightPhase.LOCKED:
+            return  # locked until restart
+        if kind == "arm":
+            firmware.armed = bool(payload[0])
+        elif kind in ("rate", "velocity"):
+            if firmware.phase is FlightPhase.IDLE and not firmware.armed and self.config.requires_arming:
+                return
+            firmware.phase, firmware.setpoint_kind = FlightPhase.LOW_LEVEL, kind
+            firmware.setpoint = np.asarray(payload, dtype=np.float64)
+            firmware.last_setpoint = self.time
+        elif kind == "notify_stop":
+            if firmware.phase in (FlightPhase.LOW_LEVEL, FlightPhase.LEVEL_OUT):
+                self._plan(drone, self._position(drone), None, 0.0)
+        elif kind in ("takeoff", "go_to", "land"):
+            if firmware.phase is FlightPhase.IDLE and (kind != "takeoff" or (
+                    self.config.requires_arming and not firmware.armed)):
+                return
+            self._high_level(drone, kind, payload)
+        elif kind == "stop":
+            firmware.phase, firmware.plan = FlightPhase.IDLE, None
+            firmware.log.append((self.time, "motors stopped by high-level stop"))
+
+    def _position(self, drone: int) -> np.ndarray:
+        """Current true position of ``drone``."""
+        return np.array(self.sim.state.pos[drone], dtype=np.float64)
+
+    def _plan(self, drone: int, goal: np.ndarray, yaw: float | None, duration: float,
+              landing: bool = False) -> None:
+        """Start a high-level trajectory to ``goal``."""
+        firmware = self.firmware[drone]
+        if yaw is None:
+            yaw = yaw_of(np.asarray(self.sim.state.quat[drone], dtype=np.float64))
+        if firmware.phase is not FlightPhase.HIGH_LEVEL:
+            mask = np.zeros(len(self.names), dtype=bool)
+            mask[drone] = True
+            self.cascade.reset(mask)
+        firmware.plan = _Plan(self._position(drone), np.asarray(goal, dtype=np.float64), float(yaw),
+                              self.time, max(float(duration), 1e-3), landing)
+        firmware.phase = FlightPhase.HIGH_LEVEL
+
+    def _high_level(self, drone: int, kind: str, payload: tuple) -> None:
+        """Takeoff, go_to or land."""
+        here = self._position(drone)
+        if kind == "takeoff":
+            height, duration = payload
+            self._plan(drone, np.array([here[0], here[1], height]), None, duration)
+        elif kind == "go_to":
+            position, yaw, duration = payload
+            self._plan(drone, np.asarray(position, dtype=np.float64), yaw, duration)
+        else:
+            height, duration = payload
+            self._plan(drone, np.array([here[0], here[1], height]), None, duration, landing=True)
+
+    def _lock(self, drone: int, reason: str) -> None:
+        """Motors off until restart."""
+        firmware = self.firmware[drone]
+        firmware.phase, firmware.plan = FlightPhase.LOCKED, None
+        firmware.log.append((self.time, f"locked: {reason}"))
+
+    def _actions(self) -> np.ndarray:
+        """Normalized actions (N, 4) of every drone for the next physics step."""
+        state = self.sim.state
+        count = len(self.names)
+        actions = np.zeros((count, 4), dtype=np.float32)
+        actions[:, 3] = -1.0  # motors off unless something commands them
+        rotation = rotation_from_quaternion(np.asarray(state.quat, dtype=np.float32))
+        position = np.asarray(state.pos, dtype=np.float32)
+        velocity = np.asarray(state.vel, dtype=np.float32)
+        for drone, firmware in enumerate(self.firmware):
+            self._watchdog(drone)
+            phase = firmware.phase
+            if phase is FlightPhase.HIGH_LEVEL and firmware.plan is not None:
+                reference, feed_forward = firmware.plan.reference(self.time)
+                actions[drone] = self.cascade.position_action(
+                    rotation[drone:drone + 1], position[drone:drone + 1], velocity[drone:drone + 1],
+                    reference[None].astype(np.float32), feed_forward[None].astype(np.float32),
+                    yaw_ref=np.array([firmware.plan.yaw], dtype=np.float32), index=np.array([drone]))[0]
+            elif phase is FlightPhase.LOW_LEVEL and firmware.setpoint_kind == "rate":
+                omega, thrust = firmware.setpoint[:3], firmware.setpoint[3]
+                actions[drone] = command_to_action(omega[None], np.array([thrust]), self.params)[0]
+            elif phase is FlightPhase.LOW_LEVEL:
+                velocity_ref = firmware.setpoint[None, :3].astype(np.float32)
+                action = self.cascade.velocity_action(rotation[drone:drone + 1], velocity[drone:drone + 1],
+                                                      velocity_ref, index=np.array([drone]))[0]
+                action[2] = firmware.setpoint[3] / self.params.omega_max_z
+                actions[drone] = action
+            elif phase is FlightPhase.LEVEL_OUT:
+                actions[drone] = self._level_out(rotation[drone], firmware)
+            self._drain_battery(firmware, actions[drone])
+        return actions
+
+    def _watchdog(self, drone: int) -> None:
+        """The supervisor's setpoint watchdog (low-level streaming only) and the end of a landing."""
+        firmware = self.firmware[drone]
+        plan = firmware.plan
+        if plan is not None and plan.landing and self.time >= plan.t0 + plan.duration and \
+                float(self.sim.state.pos[drone, 2]) < plan.goal[2] + 0.03:
+            firmware.phase, firmware.plan = FlightPhase.IDLE, None
+            firmware.log.append((self.time, "landed: motors off"))
+            return
+        if firmware.phase not in (FlightPhase.LOW_LEVEL, FlightPhase.LEVEL_OUT):
+            return
+        silence = self.time - firmware.last_setpoint
+        if silence > self.config.motors_off_after:
+            self._lock(drone, f"watchdog: no setpoint for {silence:.2f} s")
+        elif silence > self.config.level_out_after and firmware.phase is FlightPhase.LOW_LEVEL:
+            firmware.phase = FlightPhase.LEVEL_OUT
+            firmware.log.append((self.time, f"watchdog: level out after {silence:.2f} s without setpoint"))
+
+    def _level_out(self, rotation: np.ndarray, firmware: _Firmware) -> np.ndarray:
+        """Roll and pitch back to level, yaw rate zero, last thrust kept."""
+        axis = rotation[:, 2]
+        tilt_world = np.cross(axis, np.array([0.0, 0.0, 1.0]))
+        body = rotation.T @ tilt_world
+        omega = np.array([self.config.level_out_gain * body[0], self.config.level_out_gain * body[1], 0.0])
+        thrust = firmware.setpoint[3] if firmware.setpoint_kind == "rate" else self.params.mass * 9.81
+        return command_to_action(omega[None], np.array([thrust]), self.params)[0]
+
+    def _drain_battery(self, firmware: _Firmware, action: np.ndarray) -> None:
+        """Integrate the hover-equivalent thrust time."""
+        thrust = (float(action[3]) + 1.0) * 0.5 * self.params.thrust_max
+        firmware.energy += thrust / (self.params.mass * 9.81) * self.dt
+        firmware.battery_offset = self.config.battery_sag * thrust / self.params.thrust_max
+
+    def _ground_contact(self) -> None:
+        """Stop drones at the floor z = 0; a hard touch-down is a crash."""
+        state = self.sim.state
+        below = np.asarray(state.pos[:, 2]) < 0.0
+        if not below.any():
+            return
+        grounded = self.sim.state.to_numpy()[below]
+        for row, drone in enumerate(np.flatnonzero(below)):
+            speed = float(np.linalg.norm(grounded.vel[row]))
+            firmware = self.firmware[drone]
+            if speed > self.config.crash_speed and not firmware.crashed:
+                firmware.crashed = True
+                firmware.log.append((self.time, f"crash: hit the floor at {speed:.2f} m/s"))
+            yaw = yaw_of(grounded.quat[row].astype(np.float64))
+            grounded.quat[row] = quat_exp(np.array([0.0, 0.0, yaw])).astype(np.float32)
+        grounded.pos[:, 2] = 0.0
+        grounded.vel[:] = 0.0
+        grounded.omega[:] = 0.0
+        self.sim.reset(below, grounded)
+
+    def battery_voltage(self, drone: int) -> float:
+        """Battery voltage of ``drone`` [V]."""
+        firmware = self.firmware[drone]
+        if firmware.battery_override is not None:
+            return float(firmware.battery_override)
+        drained = self.config.battery_drain * firmware.energy
+        return self.config.battery_full - drained - firmware.battery_offset
+
+
+class SimulatedCrazyflie:
+    """The ``CrazyflieLink`` of one drone of a ``SimulatedFleet``."""
+
+    def __init__(self, fleet: SimulatedFleet, index: int) -> None:
+        """Wrap drone ``index`` of ``fleet``."""
+        self.fleet = fleet
+        self.index = index
+        self.name = fleet.names[index]
+        self.connected = False
+
+    @property
+    def firmware(self) -> Any:
+        """The simulated firmware state (tests and logs read it)."""
+        return self.fleet.firmware[self.index]
+
+    def connect(self) -> None:
+        """Nothing to open; a cut link refuses to connect."""
+        if self.fleet.clock.now() >= self.firmware.link_cut_at:
+            raise LinkError(f"{self.name}: no answer from the simulated Crazyflie")
+        self.connected = True
+
+    def close(self) -> None:
+        """Refuse while flying, like ``CflibLink``."""
+        if self.firmware.phase not in (FlightPhase.IDLE, FlightPhase.LOCKED):
+            raise LinkError(f"{self.name}: refusing to close the link while flying; land or stop first")
+        self.connected = False
+
+    def arm(self, armed: bool = True) -> None:
+        """Send an arming request."""
+        self.fleet.send(self.index, "arm", (bool(armed),))
+
+    def takeoff(self, height: float, duration: float) -> None:
+        """High-level takeoff."""
+        self.fleet.send(self.index, "takeoff", (float(height), float(duration)))
+
+    def go_to(self, position: tuple[float, float, float], yaw: float, duration: float) -> None:
+        """High-level go-to."""
+        self.fleet.send(self.index, "go_to", (tuple(map(float, position)), float(yaw), float(duration)))
+
+    def land(self, height: float, duration: float) -> None:
+        """High-level land."""
+        self.fleet.send(self.index, "land", (float(height), float(duration)))
+
+    def stop_motors(self) -> None:
+        """High-level stop."""
+        self.fleet.send(self.index, "stop")
+
+    def send_rate_thrust(self, roll_rate: float, pitch_rate: float, yaw_rate: float,
+                         thrust_newton: float) -> None:
+        """Stream a body-rate and thrust setpoint."""
+        self.fleet.send(self.index, "rate", (float(roll_rate), float(pitch_rate), float(yaw_rate),
+                                             float(thrust_newton)))
+
+    def send_velocity_world(self, vx: float, vy: float, vz: float, yaw_rate: float) -> None:
+        """Stream a world velocity setpoint."""
+        self.fleet.send(self.index, "velocity", (float(vx), float(vy), float(vz), float(yaw_rate)))
+
+    def send_extpose(self, position: tuple[float, float, float],
+                     quaternion_wxyz: tuple[float, float, float, float]) -> None:
+        """Counted only: the simulated estimator reads the true state."""
+        self.fleet.send(self.index, "extpose", ())
+
+    def notify_setpoint_stop(self) -> None:
+        """Hand back to the high-level commander."""
+        self.fleet.send(self.index, "notify_stop")
+
+    def emergency_stop(self) -> None:
+        """Motors off, locked."""
+        self.fleet.send(self.index, "emergency_stop")
+
+    def telemetry(self) -> Telemetry:
+        """Battery, phase, arming and link state (a cut link reads as lost)."""
+        firmware = self.firmware
+        link_ok = self.fleet.clock.now() < firmware.link_cut_at
+        return Telemetry(battery_voltage=self.fleet.battery_voltage(self.index), phase=firmware.phase,
+                         armed=firmware.armed, link_ok=link_ok, link_quality=1.0 if link_ok else 0.0)

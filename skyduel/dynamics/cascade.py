@@ -22,10 +22,11 @@ from typing import Any
 
 import numpy as np
 
+from skyduel.dynamics.actions import command_to_action
 from skyduel.dynamics.params import GRAVITY, QuadrotorParams
 from skyduel.errors import ConfigError
 
-__all__ = ["CascadeController", "CascadeGains", "command_to_action", "rotation_from_quaternion"]
+__all__ = ["CascadeController", "CascadeGains", "rotation_from_quaternion"]
 
 _E3 = np.array([0.0, 0.0, 1.0], dtype=np.float32)
 
@@ -42,6 +43,8 @@ class CascadeGains:
     """Integral of the velocity error -> acceleration [1/s^2]; removes thrust and drag biases."""
     integral_limit: float = 4.0
     """Clamp on each component of the integral term [m/s^2] (anti-windup)."""
+    integral_error_limit: float = 0.3
+    """Clamp on the velocity error entering the integral [m/s] (anti-windup during large steps)."""
     attitude_kp: float = 10.0
     """Tilt error -> roll/pitch rate [rad/s per rad]; well below the 50 Hz loop's limit of 2/dt."""
     yaw_kp: float = 2.0
@@ -59,7 +62,7 @@ class CascadeGains:
             values = getattr(self, name)
             if len(values) != 3 or not all(math.isfinite(v) and v >= 0 for v in values):
                 raise ConfigError(f"{name} must be three finite non-negative numbers, got {values!r}")
-        for name in ("integral_limit", "attitude_kp", "yaw_kp", "min_vertical_accel", "max_speed"):
+        for name in ("integral_limit", "integral_error_limit", "attitude_kp", "yaw_kp", "min_vertical_accel", "max_speed"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ConfigError(f"{name} must be a finite non-negative number, got {value!r}")
@@ -78,16 +81,6 @@ def rotation_from_quaternion(quat: np.ndarray) -> np.ndarray:
         ],
         axis=1,
     )
-
-
-def command_to_action(omega_cmd: np.ndarray, thrust_cmd: np.ndarray, params: QuadrotorParams) -> np.ndarray:
-    """Invert the paper's action mapping: body rates (M, 3), thrust (M,) [N] -> actions (M, 4) in [-1, 1]."""
-    action = np.empty((omega_cmd.shape[0], 4), dtype=np.float32)
-    action[:, 0] = omega_cmd[:, 0] / params.omega_max_xy
-    action[:, 1] = omega_cmd[:, 1] / params.omega_max_xy
-    action[:, 2] = omega_cmd[:, 2] / params.omega_max_z
-    action[:, 3] = 2.0 * thrust_cmd / params.thrust_max - 1.0
-    return np.clip(action, -1.0, 1.0, out=action)
 
 
 class CascadeController:
@@ -158,7 +151,10 @@ class CascadeController:
         error = np.asarray(velocity_ref, dtype=np.float32) - np.asarray(velocity, dtype=np.float32)
         rows = self._slots(rotation.shape[0], index)
         limit = self.gains.integral_limit
-        integral = np.clip(self._integral[rows] + self._velocity_ki * error * self.dt, -limit, limit)
+        # Conditional integration: large transient errors (a step in the reference) are clipped before
+        # they enter the integral, so it learns the steady biases (thrust, drag) and does not wind up.
+        clipped = np.clip(error, -self.gains.integral_error_limit, self.gains.integral_error_limit)
+        integral = np.clip(self._integral[rows] + self._velocity_ki * clipped * self.dt, -limit, limit)
         self._integral[rows] = integral
         accel = self._velocity_kp * error + integral
         if accel_ff is not None:
@@ -202,7 +198,7 @@ class CascadeController:
             yaw = np.arctan2(rotation[:, 1, 0], rotation[:, 0, 0])
             yaw_error = np.angle(np.exp(1j * (np.asarray(yaw_ref) - yaw)))
             omega[:, 2] = gains.yaw_kp * yaw_error
-        return command_to_action(omega, thrust.astype(np.float32), params)
+        return command_to_action(omega.astype(np.float32), thrust.astype(np.float32), params)
 
 
 def _clip_norm(vectors: np.ndarray, limit: float) -> np.ndarray:

@@ -62,7 +62,8 @@ class CascadeGains:
             values = getattr(self, name)
             if len(values) != 3 or not all(math.isfinite(v) and v >= 0 for v in values):
                 raise ConfigError(f"{name} must be three finite non-negative numbers, got {values!r}")
-        for name in ("integral_limit", "integral_error_limit", "attitude_kp", "yaw_kp", "min_vertical_accel", "max_speed"):
+        for name in ("integral_limit", "integral_error_limit", "attitude_kp", "yaw_kp", "min_vertical_accel",
+                     "max_speed"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ConfigError(f"{name} must be a finite non-negative number, got {value!r}")

@@ -5,9 +5,11 @@ from __future__ import annotations
 from collections.abc import Callable
 from pathlib import Path
 
+from skyduel.io import atomic_write_with
 from skyduel.runner.backend import Backend, make_backend
 from skyduel.runner.config import RunConfig
 from skyduel.runner.loop import GenerationLoop
+from skyduel.runner.rollouts import representative_rollouts
 from skyduel.runner.rundir import RunDirectory
 
 __all__ = ["default_run_name", "resume_run", "start_run"]
@@ -27,7 +29,10 @@ def _execute(directory: RunDirectory, backend: Backend | None, report: bool, bar
     def build_report() -> None:
         from skyduel.egta.reports import build_report as write_report
 
-        write_report(directory.root, backend=backend)
+        rollouts = representative_rollouts(loop, backend)
+        atomic_write_with(directory.report_folder / "tables" / "rollouts.parquet",
+                          lambda path: rollouts.to_parquet(path, index=False))
+        write_report(directory.root)
 
     loop.run(report=build_report if report else None, bar=bar)
     return directory

@@ -101,18 +101,17 @@ class MethodConfig:
     """Population (AMSPBH, AMSPB) or latest opponent incl. the same generation (AMSDRL)."""
 
     def __post_init__(self) -> None:
-        """Refuse an unknown meta-solver and Hedge parameters outside the paper's ranges."""
+        """Refuse an unknown meta-solver and parameters its registry entry does not accept."""
         known = known_meta_solvers()
         if self.meta_solver not in known:
             raise UnknownNameError(f"method.meta_solver: unknown meta-solver {self.meta_solver!r}; "
                                    f"known: {', '.join(known)}")
-        if self.meta_solver == "hedge":
-            gamma = self.params.get("gamma", 0.7)
-            eta = self.params.get("eta", 2.0)
-            if not 0.0 <= float(gamma) <= 1.0:
-                raise ConfigError(f"method.params.gamma: {gamma} is outside [0, 1]")
-            if float(eta) < 0.0:
-                raise ConfigError(f"method.params.eta: {eta} must be >= 0")
+        from skyduel import meta_solvers
+
+        try:
+            meta_solvers.get(self.meta_solver, **self.params)
+        except (ConfigError, TypeError, ValueError) as error:
+            raise ConfigError(f"method.params: {error}") from error
 
 
 METHOD_PRESETS: dict[str, MethodConfig] = {}

@@ -84,9 +84,9 @@ class GenerationLoop:
 
     def _learned(self, role: Role, generation: int) -> Member:
         """The learned member of ``role`` at ``generation`` (it must exist)."""
-        member = read_member(self.directory.member_folder(role, learned_name(generation)))
+        member = read_member(self.directory.member_folder(role, learned_name(role, generation)))
         if member is None:
-            raise RuntimeError(f"member {role.value}/{learned_name(generation)} is missing")
+            raise RuntimeError(f"member {role.value}/{learned_name(role, generation)} is missing")
         return member
 
     def _evaluate(self, pairs: Sequence[tuple[Member, Member]], episodes: int, condition: str,
@@ -117,14 +117,15 @@ class GenerationLoop:
         else:
             payoff = 1.0 - rates.loc[names, [t.name for t in trainees]].to_numpy(dtype=np.float64).T
         win_rates = payoff[trainees.index(current)]
-        probabilities = solve_mixture(method.meta_solver, method.params, win_rates, payoff)
+        ordered = np.vstack([np.delete(payoff, trainees.index(current), axis=0), win_rates])
+        probabilities = solve_mixture(method.meta_solver, method.params, role, ordered)
         episodes = np.full(len(opponents), self.config.evaluation.training_episodes)
         self.directory.mixtures.set(generation, role.value, names, probabilities, win_rates, episodes)
 
     def _train(self, generation: int, role: Role, opponents: list[Member]) -> None:
         """Train the generation's best response of ``role`` and move it into the population."""
         step = f"gen{generation:02d}/{role.value}/train"
-        name = learned_name(generation)
+        name = learned_name(role, generation)
         folder = self.directory.member_folder(role, name)
         if read_member(folder) is not None:
             return  # written before a kill, not yet recorded

@@ -22,7 +22,7 @@ class Member:
     """One frozen policy of a population: handcrafted (by policy name) or learned (a checkpoint folder)."""
 
     role: Role
-    name: str  # unique within the role: "gen03" for learned members, the policy name for handcrafted ones
+    name: str  # unique across roles: "P-gen03" / "E-gen03" for learned members, the policy name otherwise
     kind: str  # "handcrafted" or "learned"
     generation: int  # HANDCRAFTED_GENERATION for handcrafted members
 
@@ -53,9 +53,9 @@ class Member:
         return cls(Role(role), name, "handcrafted", HANDCRAFTED_GENERATION)
 
 
-def learned_name(generation: int) -> str:
-    """Return the member name of generation ``generation`` (``gen00``, ``gen01``, ...)."""
-    return f"gen{generation:02d}"
+def learned_name(role: Role, generation: int) -> str:
+    """Return the member name of ``role`` at ``generation`` (``P-gen00``, ``E-gen03``: unique)."""
+    return f"{'P' if Role(role) is Role.PURSUER else 'E'}-gen{generation:02d}"
 
 
 def write_member_json(folder: Path, member: Member, extra: dict[str, Any] | None = None) -> None:
@@ -76,12 +76,8 @@ _HANDCRAFTED_PURSUERS = ("frpn", "mpc_pursuer")
 
 def handcrafted_role(name: str) -> Role:
     """Return the role a handcrafted policy plays (FRPN and the MPC pursuer pursue; the rest evade)."""
-    try:
-        from skyduel import oracles
+    from skyduel import oracles
 
-        role_of = getattr(oracles, "policy_role", None)
-        if callable(role_of):
-            return Role(role_of(name))
-    except ImportError:  # pragma: no cover
-        pass
+    if name in oracles.policy_names():
+        return Role(oracles.policy_entry(name).role)
     return Role.PURSUER if name in _HANDCRAFTED_PURSUERS or name.startswith("mpc_p") else Role.EVADER

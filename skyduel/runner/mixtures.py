@@ -1,8 +1,9 @@
-"""Turning the measured win rates of the current policy into an opponent mixture (paper, eq. 2).
+"""Turning measured win rates into an opponent mixture with a registered meta-solver (paper, eq. 2).
 
-Row-based meta-solvers (``uniform``, ``latest``, ``hedge``) need only the current policy's win rates
-against each opponent. Matrix meta-solvers (``nash``, ``prd``, ``rm``, ``alpharank``) need the payoff
-matrix of the restricted game and come from the registry in ``skyduel.meta_solvers``.
+The runner hands ``skyduel.meta_solvers`` a small two-population table (``TableGame``, the ``MetaGame``
+protocol): the trainee role's population (current policy last) against the opponents. Row-based solvers
+(``uniform``, ``latest``, ``hedge``) need only the current policy's row; matrix solvers (``nash``, ``prd``,
+``rm``, ``alpharank``) read the whole table.
 """
 
 from __future__ import annotations
@@ -11,62 +12,48 @@ from typing import Any
 
 import numpy as np
 
-from skyduel.errors import UnknownNameError
+from skyduel import meta_solvers
+from skyduel.policy import Role, opposite
 
-__all__ = ["ROW_SOLVERS", "hedge_probabilities", "solve_mixture"]
+__all__ = ["ROW_SOLVERS", "TableGame", "solve_mixture"]
 
 ROW_SOLVERS = ("uniform", "latest", "hedge")
 """Meta-solvers that need only the current policy's row of win rates."""
 
 
-def hedge_probabilities(win_rates: np.ndarray, gamma: float, eta: float) -> np.ndarray:
-    """Eq. 2: p_j = gamma/N + (1-gamma) c_j^eta / sum c^eta with c_j = 1 - w_j (uniform if all c are 0)."""
-    win_rates = np.asarray(win_rates, dtype=np.float64)
-    count = win_rates.size
-    challenge = np.clip(1.0 - win_rates, 0.0, 1.0)
-    powered = np.where(challenge > 0.0, challenge ** eta, 0.0) if eta > 0 else np.ones(count)
-    total = powered.sum()
-    focused = powered / total if total > 0 else np.full(count, 1.0 / count)
-    return gamma / count + (1.0 - gamma) * focused
+class TableGame:
+    """``MetaGame`` over one win-rate table: ``trainee`` role members (rows) x opponents (columns)."""
+
+    def __init__(self, trainee: Role, win_rates: np.ndarray) -> None:
+        """``win_rates[i, j]``: win rate of trainee member i against opponent j."""
+        self.trainee = Role(trainee)
+        self.table = np.asarray(win_rates, dtype=np.float64)
+
+    @property
+    def roles(self) -> tuple[str, str]:
+        """The trainee role first."""
+        return self.trainee.value, opposite(self.trainee).value
+
+    def population_size(self, role: str) -> int:
+        """Rows for the trainee role, columns for the other."""
+        return self.table.shape[0] if role == self.trainee.value else self.table.shape[1]
+
+    def win_rate_array(self, role: str) -> np.ndarray:
+        """``role``'s win rates, shaped (role members, other members)."""
+        return self.table if role == self.trainee.value else 1.0 - self.table.T
+
+    def payoff_array(self, role: str) -> np.ndarray:
+        """Zero-sum payoff per episode: wins minus losses = 2 w - 1."""
+        return 2.0 * self.win_rate_array(role) - 1.0
 
 
-def _registry_solver(name: str, params: dict[str, Any]) -> Any:
-    """Return the registry's solver ``name`` (needs ``skyduel.meta_solvers.get``)."""
-    from skyduel import meta_solvers
+def solve_mixture(name: str, params: dict[str, Any], trainee: Role, win_rates: np.ndarray) -> np.ndarray:
+    """Return the mixture over the opponents (columns) that the trainee role trains against.
 
-    getter = getattr(meta_solvers, "get", None)
-    if getter is None:
-        raise UnknownNameError(f"meta-solver {name!r} needs skyduel.meta_solvers.get, which is not available")
-    return getter(name, **params)
-
-
-def solve_mixture(name: str, params: dict[str, Any], win_rates: np.ndarray,
-                  payoff: np.ndarray | None = None) -> np.ndarray:
-    """Return the opponent mixture for meta-solver ``name``.
-
-    ``win_rates`` (N,) are the current policy's win rates against the N opponents (in population order,
-    newest last). ``payoff`` (M, N) is the trainee population's win-rate matrix against the opponents,
-    needed by the matrix meta-solvers; its last row is the current policy.
+    ``win_rates`` (M, N): the trainee population's win rates against the N opponents, current policy in
+    the last row.
     """
-    count = len(win_rates)
-    if count == 0:
-        raise ValueError("cannot form a mixture over an empty population")
-    if name == "uniform":
-        return np.full(count, 1.0 / count)
-    if name == "latest":
-        probabilities = np.zeros(count)
-        probabilities[-1] = 1.0
-        return probabilities
-    if name == "hedge":
-        return hedge_probabilities(win_rates, float(params.get("gamma", 0.7)), float(params.get("eta", 2.0)))
-    if payoff is None:
-        raise ValueError(f"meta-solver {name!r} needs the payoff matrix")
-    solver = _registry_solver(name, params)
-    # The registry's plain functions take the row player's payoff matrix and return the column mixture
-    # the row player faces: the trainee's opponents mix against the trainee population.
-    probabilities = np.asarray(solver(payoff), dtype=np.float64).reshape(-1)
-    if probabilities.size != count:
-        raise ValueError(f"meta-solver {name!r} returned {probabilities.size} probabilities for {count} "
-                         "opponents")
+    solver = meta_solvers.get(name, **params)
+    probabilities = np.asarray(solver(TableGame(trainee, win_rates), Role(trainee).value), dtype=np.float64)
     probabilities = np.clip(probabilities, 0.0, None)
     return probabilities / probabilities.sum()

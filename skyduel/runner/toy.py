@@ -71,8 +71,8 @@ class ToyBackend:
                               + sign * _STYLE_WEIGHT * np.cos(_STYLES[:, None] - opponent_style[None, :]))
             expected = payoff @ np.asarray(probabilities)
             best = int(np.argmax(expected))
-            rows.append({"frames": int(frames * step / steps), "win_rate": float(expected[best]),
-                         "mean_reward": float(expected[best] + 0.01 * rng.standard_normal())})
+            rows.append({"frames": int(frames * step / steps), "episode/win_rate": float(expected[best]),
+                         "episode/return": float(expected[best] + 0.01 * rng.standard_normal())})
         style = float(_STYLES[best] + 0.05 * rng.standard_normal())
         folder.mkdir(parents=True, exist_ok=True)
         (folder / "policy.json").write_text(json.dumps({"skill": current, "style": style}))

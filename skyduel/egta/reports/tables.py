@@ -17,18 +17,19 @@ __all__ = [
     "cross_method_summary",
     "generation_label",
     "generation_matrix",
+    "learned_generation",
     "mixture_matrix",
     "pursuer_win_rates",
     "triangularity",
     "win_rate_matrix",
 ]
 
-_GENERATION = re.compile(r"^gen(\d+)$")
+_GENERATION = re.compile(r"^(?:[PE]-)?gen(\d+)$")
 TRAJECTORY_EVADERS = ("hover", "circle", "lemniscate", "trajectories")
 
 
 def generation_label(name: str) -> str:
-    """``gen00`` -> ``Pre``, ``gen03`` -> ``#3``; handcrafted names stay as they are."""
+    """``P-gen00`` -> ``Pre``, ``E-gen03`` -> ``#3``; handcrafted names stay as they are."""
     match = _GENERATION.match(name)
     if not match:
         return name
@@ -36,7 +37,7 @@ def generation_label(name: str) -> str:
     return "Pre" if generation == 0 else f"#{generation}"
 
 
-def _generation(name: str) -> int | None:
+def learned_generation(name: str) -> int | None:
     """Generation number of a learned member name, None for handcrafted ones."""
     match = _GENERATION.match(name)
     return int(match.group(1)) if match else None
@@ -57,8 +58,8 @@ def win_rate_matrix(outcomes: pd.DataFrame, condition: str = "evaluation") -> pd
 def generation_matrix(outcomes: pd.DataFrame, condition: str = "evaluation") -> pd.DataFrame:
     """Learned pursuer generation i (rows) x learned evader generation j (columns) win rates, labelled."""
     matrix = win_rate_matrix(outcomes, condition)
-    rows = sorted((name for name in matrix.index if _generation(name) is not None), key=_generation)
-    columns = sorted((name for name in matrix.columns if _generation(name) is not None), key=_generation)
+    rows = sorted((n for n in matrix.index if learned_generation(n) is not None), key=learned_generation)
+    columns = sorted((n for n in matrix.columns if learned_generation(n) is not None), key=learned_generation)
     result = matrix.loc[rows, columns]
     result.index = [generation_label(name) for name in rows]
     result.columns = [generation_label(name) for name in columns]
@@ -67,20 +68,14 @@ def generation_matrix(outcomes: pd.DataFrame, condition: str = "evaluation") -> 
 
 
 def triangularity(matrix: pd.DataFrame) -> float:
-    """Fraction of generation pairs i > j where the newer side beats the older one in both directions.
+    """Triangularity index of a generation matrix (``meta_solvers.triangularity_index``; NaN if < 2)."""
+    from skyduel.meta_solvers import triangularity_index
 
-    For a square pursuer x evader generation matrix M, a pair i > j counts when M[i, j] > 0.5 (the newer
-    pursuer beats the older evader) and M[j, i] < 0.5 (the newer evader beats the older pursuer): 1 is a
-    perfect triangle (later generations always win), cycling and forgetting lower it.
-    """
     values = matrix.to_numpy(dtype=np.float64)
     size = min(values.shape)
-    if size < 2:
+    if size < 2 or not np.isfinite(values[:size, :size]).any():
         return float("nan")
-    newer, older = np.tril_indices(size, k=-1)
-    wins = (values[newer, older] > 0.5) & (values[older, newer] < 0.5)
-    valid = ~np.isnan(values[newer, older]) & ~np.isnan(values[older, newer])
-    return float(wins[valid].mean()) if valid.any() else float("nan")
+    return float(triangularity_index(values[:size, :size]))
 
 
 def mixture_matrix(mixtures: pd.DataFrame, role: str) -> pd.DataFrame:
@@ -104,7 +99,7 @@ def baseline_scores(outcomes: pd.DataFrame, pursuer: str, evader: str,
     rows = []
     versus_evaders = frame[frame["pursuer"] == pursuer]
     for _, row in versus_evaders.iterrows():
-        if _generation(row["evader"]) is None:
+        if learned_generation(row["evader"]) is None:
             rows.append({"role": "pursuer", "opponent": row["evader"],
                          "win_rate": (row["capture"] + row["evader_oob"]) / max(row["episodes"], 1),
                          "episodes": int(row["episodes"])})
@@ -115,7 +110,7 @@ def baseline_scores(outcomes: pd.DataFrame, pursuer: str, evader: str,
         rows.append({"role": "pursuer", "opponent": "traj.", "win_rate": wins / episodes,
                      "episodes": episodes})
     for _, row in frame[frame["evader"] == evader].iterrows():
-        if _generation(row["pursuer"]) is None:
+        if learned_generation(row["pursuer"]) is None:
             rows.append({"role": "evader", "opponent": row["pursuer"],
                          "win_rate": (row["escape"] + row["pursuer_oob"]) / max(row["episodes"], 1),
                          "episodes": int(row["episodes"])})

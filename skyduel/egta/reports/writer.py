@@ -119,8 +119,8 @@ def load_training_logs(root: Path) -> pd.DataFrame:
 
 def _final_names(outcomes: pd.DataFrame, role: str) -> str | None:
     """Name of the newest learned member of ``role`` found in the outcomes."""
-    names = [name for name in outcomes[role].unique() if str(name).startswith("gen")]
-    return max(names) if names else None
+    names = [name for name in outcomes[role].unique() if tables.learned_generation(str(name)) is not None]
+    return max(names, key=lambda name: tables.learned_generation(str(name))) if names else None
 
 
 def build_report(root: str | Path) -> Path:
@@ -143,7 +143,7 @@ def build_report(root: str | Path) -> Path:
         report.section("Pursuer win rate over generations",
                        "Cell (i, j): final-evaluation win rate of pursuer generation i against evader "
                        f"generation j. Triangularity index {tables.triangularity(matrix):.2f} (fraction of "
-                       "generation pairs where the newer side beats the older one in both directions).",
+                       "off-diagonal cells where the later generation wins; 1 = perfect triangle).",
                        ("heatmap", figures.heatmap_figure(matrix, f"{method}: pursuer win rate")), matrix)
     mixtures_path = root / "mixtures.parquet"
     if mixtures_path.is_file():

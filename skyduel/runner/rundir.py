@@ -29,8 +29,8 @@ def _flatten(data: dict[str, Any], prefix: str = "") -> dict[str, Any]:
     flat: dict[str, Any] = {}
     for key, value in data.items():
         path = f"{prefix}.{key}" if prefix else str(key)
-        if isinstance(value, dict) and value:
-            flat.update(_flatten(value, path))
+        if isinstance(value, dict):
+            flat.update(_flatten(value, path))  # an empty table adds no keys
         else:
             flat[path] = value
     return flat

@@ -1,0 +1,36 @@
+"""``skyduel compare DIR...``: evaluate the final members of several runs against each other and baselines."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+__all__ = ["add_parser", "run"]
+
+
+def add_parser(subparsers: Any) -> None:
+    """Register the ``compare`` verb."""
+    parser = subparsers.add_parser("compare", help="cross-method evaluation of finished runs")
+    parser.add_argument("directories", nargs="+", metavar="DIR", help="finished run directories")
+    parser.add_argument("--out", default="runs/compare", help="output folder (default runs/compare)")
+    parser.add_argument("--episodes", type=int, help="episodes per matchup (default: final_episodes)")
+    parser.add_argument("--quiet", action="store_true", help="no progress bars")
+    parser.set_defaults(handler=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the comparison and print the cross-method table."""
+    import torch
+
+    from skyduel.egta.reports import cross_method_summary
+    from skyduel.errors import ConfigError
+    from skyduel.runner.compare import compare_runs
+
+    torch.set_num_threads(1)
+    if args.episodes is not None and args.episodes < 1:
+        raise ConfigError(f"--episodes: {args.episodes} must be >= 1")
+    result = compare_runs(args.directories, args.out, episodes=args.episodes, bar=not args.quiet)
+    summary = cross_method_summary(result.scores)
+    print(summary.pivot_table(index="method", columns="metric", values="mean", sort=False).round(3))
+    print(f"report: {result.folder / 'report.md'}")
+    return 0

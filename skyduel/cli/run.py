@@ -1,0 +1,95 @@
+"""``skyduel run``: population training (AMSPBH by default) into a run directory, with resume."""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+from typing import Any
+
+from skyduel.errors import ConfigError
+
+__all__ = ["add_parser", "run"]
+
+
+def add_parser(subparsers: Any) -> None:
+    """Register the ``run`` verb."""
+    parser = subparsers.add_parser(
+        "run", help="train populations (AMSPBH, AMSPB, AMSDRL, ...) and write a report",
+        description="Train pursuer and evader populations with PSRO. Without CONFIG runs the embedded quick "
+                    "default (small nets, a few generations, ~10-15 minutes on 2 CPU cores).")
+    parser.add_argument("config", nargs="?", help="run config TOML (see papers/amspbh/configs)")
+    parser.add_argument("--method", help="amspbh, amspb, amsdrl or a meta-solver name (overrides CONFIG)")
+    parser.add_argument("--seed", type=int, help="run seed (overrides CONFIG)")
+    parser.add_argument("--out", help="run directory to create (default runs/<method>-seed<seed>)")
+    parser.add_argument("--resume", metavar="DIR", help="continue the run in DIR from its last step")
+    parser.add_argument("--backend", choices=("quadrotor", "toy"), help="override the config's backend")
+    parser.add_argument("--device", help="torch device (overrides CONFIG), e.g. cuda")
+    parser.add_argument("--no-report", action="store_true", help="skip building the report at the end")
+    parser.add_argument("--quiet", action="store_true", help="no progress bars")
+    parser.set_defaults(handler=run)
+
+
+def _config_from_args(args: argparse.Namespace) -> Any:
+    """Build the run config that the arguments describe (None when resuming without overrides)."""
+    from skyduel.runner import load_run_config, method_preset, quick_default
+
+    overrides = any(value is not None for value in (args.config, args.method, args.seed, args.backend,
+                                                    args.device))
+    if args.resume and not overrides:
+        return None
+    if args.config:
+        config = load_run_config(args.config)
+    elif args.resume:
+        config = load_run_config(Path(args.resume) / "config.toml")  # overrides must match it, too
+    else:
+        config = quick_default()
+    changes: dict[str, Any] = {}
+    if args.method:
+        changes["method"] = method_preset(args.method)
+    if args.seed is not None:
+        changes["seed"] = args.seed
+    if args.backend:
+        changes["backend"] = args.backend
+    if args.device:
+        changes["device"] = args.device
+    return config.with_changes(**changes) if changes else config
+
+
+def run(args: argparse.Namespace) -> int:
+    """Start or resume a run; print where it is and the final win rates."""
+    import torch
+
+    from skyduel.runner import default_run_name, resume_run, start_run
+
+    torch.set_num_threads(1)
+    if args.resume and args.out:
+        raise ConfigError("give either --out (new run) or --resume DIR, not both")
+    config = _config_from_args(args)
+    start = time.perf_counter()
+    log = None if args.quiet else (lambda line: print(line, flush=True))
+    if args.resume:
+        directory = resume_run(args.resume, config, report=not args.no_report, bar=not args.quiet, log=log)
+    else:
+        out = Path(args.out) if args.out else default_run_name(config)
+        print(f"skyduel run: {config.method.name} seed {config.seed} -> {out}", flush=True)
+        directory = start_run(config, out, report=not args.no_report, bar=not args.quiet, log=log)
+    _print_summary(directory, time.perf_counter() - start)
+    return 0
+
+
+def _print_summary(directory: Any, seconds: float) -> None:
+    """Print the final learned members' win rates against the handcrafted opponents."""
+    from skyduel.egta.reports import baseline_scores
+    from skyduel.policy import Role
+    from skyduel.runner.members import learned_name
+
+    final = directory.config.generations
+    scores = baseline_scores(directory.outcomes.frame, learned_name(Role.PURSUER, final),
+                             learned_name(Role.EVADER, final))
+    print(f"finished in {seconds / 60:.1f} min (this session): {directory.root}")
+    for row in scores.itertuples(index=False):
+        print(f"  {row.role:8s} vs {row.opponent:14s} win rate {row.win_rate:.2f} ({row.episodes} episodes)")
+    report = directory.report_folder / "report.md"
+    if report.is_file():
+        print(f"report: {report} (and report.html)")

@@ -1,6 +1,7 @@
 """The 1v1 pursuit-evasion Markov game: config, vectorized environment, observations, rewards."""
 
 from skyduel.game.config import EvaluationSpawn, GameConfig, TrainingSpawn
+from skyduel.game.env import ACTION_DIM, PursuitEvasionEnv
 from skyduel.game.observation import OBS_DIM, OBS_SLICES, observe, observe_arrays, rotation_matrix_flat
 from skyduel.game.outcome import Outcome, evader_wins, pursuer_wins, wins
 from skyduel.game.rewards import capture_factor, closing_speed, evader_reward, pursuer_reward, regularizer
@@ -8,6 +9,7 @@ from skyduel.game.spawn import Condition, quaternion_from_euler, sample_spawn
 from skyduel.game.statistics import EPISODE_KEYS
 
 __all__ = [
+    "ACTION_DIM",
     "EPISODE_KEYS",
     "OBS_DIM",
     "OBS_SLICES",
@@ -15,6 +17,7 @@ __all__ = [
     "EvaluationSpawn",
     "GameConfig",
     "Outcome",
+    "PursuitEvasionEnv",
     "TrainingSpawn",
     "capture_factor",
     "closing_speed",

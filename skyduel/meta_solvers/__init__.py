@@ -6,7 +6,7 @@ Plain functions (``hedge(win_rates, gamma, eta)``, ``nash_zero_sum(A)``, ...) si
 ``get(name, **params)`` builds one by name. Imports numpy and scipy only.
 """
 
-from skyduel.meta_solvers._validation import MetaSolverError, check_probabilities
+from skyduel.meta_solvers._validation import MetaSolverError, as_payoff_matrix, check_probabilities
 from skyduel.meta_solvers.alpharank import (
     alpharank_single_population,
     alpharank_two_population,
@@ -50,6 +50,7 @@ __all__ = [
     "Uniform",
     "alpharank_single_population",
     "alpharank_two_population",
+    "as_payoff_matrix",
     "balanced_score",
     "check_probabilities",
     "exploitability",

@@ -1,0 +1,75 @@
+"""The ``Executor`` seam: run independent jobs (matchup chunks, the two roles' oracles) locally or elsewhere.
+
+Anything with ``map(fn, jobs) -> list`` (results in job order) is an executor, so a Ray executor can be
+added beside these without touching the callers.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import multiprocessing
+from collections.abc import Callable, Sequence
+from typing import Any, Protocol, TypeVar, runtime_checkable
+
+from skyduel.errors import ConfigError
+
+__all__ = ["Executor", "LocalExecutor", "ProcessExecutor"]
+
+JobT = TypeVar("JobT")
+ResultT = TypeVar("ResultT")
+
+
+@runtime_checkable
+class Executor(Protocol):
+    """Runs ``fn`` on every job, possibly in parallel, and returns the results in job order."""
+
+    def map(self, fn: Callable[[JobT], ResultT], jobs: Sequence[JobT]) -> list[ResultT]:
+        """Return ``[fn(job) for job in jobs]``."""
+        ...
+
+
+class LocalExecutor:
+    """Runs jobs one after another in this process."""
+
+    def map(self, fn: Callable[[JobT], ResultT], jobs: Sequence[JobT]) -> list[ResultT]:
+        """Return ``[fn(job) for job in jobs]``."""
+        return [fn(job) for job in jobs]
+
+    def __repr__(self) -> str:
+        """Name the executor."""
+        return "LocalExecutor()"
+
+
+class ProcessExecutor:
+    """Runs jobs in a pool of worker processes; ``fn`` and the jobs must be picklable."""
+
+    def __init__(self, max_workers: int = 2, mp_context: str = "spawn") -> None:
+        """Create a pool of ``max_workers`` processes started with ``mp_context`` ("spawn" is torch-safe)."""
+        if isinstance(max_workers, bool) or not isinstance(max_workers, int) or max_workers < 1:
+            raise ConfigError(f"max_workers: must be an integer >= 1, got {max_workers!r}")
+        if mp_context not in multiprocessing.get_all_start_methods():
+            raise ConfigError(f"mp_context: {mp_context!r} is not one of "
+                              f"{', '.join(multiprocessing.get_all_start_methods())}")
+        self.max_workers = max_workers
+        self._pool = concurrent.futures.ProcessPoolExecutor(
+            max_workers=max_workers, mp_context=multiprocessing.get_context(mp_context))
+
+    def map(self, fn: Callable[[JobT], ResultT], jobs: Sequence[JobT]) -> list[ResultT]:
+        """Return ``[fn(job) for job in jobs]``, computed by the worker processes."""
+        return list(self._pool.map(fn, jobs))
+
+    def close(self) -> None:
+        """Shut the worker processes down."""
+        self._pool.shutdown(wait=True)
+
+    def __enter__(self) -> ProcessExecutor:
+        """Use as a context manager that closes the pool."""
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        """Close the pool."""
+        self.close()
+
+    def __repr__(self) -> str:
+        """Name the executor and its size."""
+        return f"ProcessExecutor(max_workers={self.max_workers})"

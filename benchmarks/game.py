@@ -83,7 +83,8 @@ def main() -> None:
     print(f"bare QuadrotorSim: {sim_time * 1e3:.2f} ms per policy step, "
           f"{2 * num * substeps / sim_time / 1e6:.2f}M drone-steps/s (physics substeps), "
           f"{num / sim_time / 1e6:.3f}M game-equivalents/s")
-    print(f"PursuitEvasionEnv: {game_time * 1e3:.2f} ms per policy step, {num / game_time / 1e6:.3f}M game-steps/s")
+    print(f"PursuitEvasionEnv: {game_time * 1e3:.2f} ms per policy step, "
+          f"{num / game_time / 1e6:.3f}M game-steps/s")
     print(f"game keeps {sim_time / game_time:.0%} of the bare simulator's drone throughput "
           f"(game overhead {(game_time - sim_time) * 1e3:.2f} ms per step, target: keep >= 50%)")
     if args.profile:

@@ -1,7 +1,14 @@
-"""The 1v1 pursuit-evasion Markov game: config, vectorized environment, observations, rewards."""
+"""The 1v1 pursuit-evasion Markov game: config, vectorized environment, observations, rewards.
+
+``PursuitEvasionParallelEnv`` (the PettingZoo adapter) is loaded on first access, so the core does not
+need pettingzoo or gymnasium.
+"""
+
+from typing import Any
 
 from skyduel.game.config import EvaluationSpawn, GameConfig, TrainingSpawn
 from skyduel.game.env import ACTION_DIM, PursuitEvasionEnv
+from skyduel.game.mixture import OpponentMixtureEnv
 from skyduel.game.observation import OBS_DIM, OBS_SLICES, observe, observe_arrays, rotation_matrix_flat
 from skyduel.game.outcome import Outcome, evader_wins, pursuer_wins, wins
 from skyduel.game.rewards import capture_factor, closing_speed, evader_reward, pursuer_reward, regularizer
@@ -16,8 +23,10 @@ __all__ = [
     "Condition",
     "EvaluationSpawn",
     "GameConfig",
+    "OpponentMixtureEnv",
     "Outcome",
     "PursuitEvasionEnv",
+    "PursuitEvasionParallelEnv",
     "TrainingSpawn",
     "capture_factor",
     "closing_speed",
@@ -33,3 +42,12 @@ __all__ = [
     "sample_spawn",
     "wins",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    """Load the PettingZoo adapter lazily."""
+    if name == "PursuitEvasionParallelEnv":
+        from skyduel.game.pettingzoo_env import PursuitEvasionParallelEnv
+
+        return PursuitEvasionParallelEnv
+    raise AttributeError(f"module 'skyduel.game' has no attribute {name!r}")

@@ -148,6 +148,7 @@ class GenerationLoop:
         if folder.exists():
             shutil.rmtree(folder)
         os.replace(staging, folder)
+        self.directory.clear_staging()
         self._write_members_table()
 
     def _write_members_table(self) -> None:

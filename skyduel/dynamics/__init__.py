@@ -7,10 +7,12 @@ Public API:
 - ``Randomization`` (Table I ranges) and ``ParameterMultipliers`` (per-drone multipliers).
 - ``QuadrotorSim``: N drones under actions, rate PID and physics at 500 Hz, policy at 50 Hz.
 - ``backend``: ``get_ops``/``namespace`` array helpers shared by numpy and torch.
+- ``CascadeController``/``CascadeGains`` (``cascade.py``): velocity/position -> rates and thrust.
 """
 
 from skyduel.dynamics.actions import action_to_command, command_to_action
 from skyduel.dynamics.backend import get_ops, namespace
+from skyduel.dynamics.cascade import CascadeController, CascadeGains, rotation_from_quaternion
 from skyduel.dynamics.params import GRAVITY, QuadrotorParams
 from skyduel.dynamics.physics import step
 from skyduel.dynamics.randomization import ParameterMultipliers, Randomization
@@ -19,6 +21,8 @@ from skyduel.dynamics.state import QuadrotorState
 
 __all__ = [
     "GRAVITY",
+    "CascadeController",
+    "CascadeGains",
     "ParameterMultipliers",
     "QuadrotorParams",
     "QuadrotorSim",
@@ -28,5 +32,6 @@ __all__ = [
     "command_to_action",
     "get_ops",
     "namespace",
+    "rotation_from_quaternion",
     "step",
 ]

@@ -34,6 +34,7 @@ class Engine:
         self.state_rows = ops.zeros((kernel.STATE_ROWS, num_drones))
         self.param_rows = ops.zeros((kernel.PARAM_ROWS, num_drones))
         self.multipliers = ParameterMultipliers.ones(num_drones)
+        self.nominal = True  # bookkeeping for callers that switch between nominal and randomized parameters
         self.param_rows[:] = ops.asarray(kernel.parameter_rows(params, None, dt, num_drones))
         limit = np.asarray(params.rate_integral_limit, dtype=np.float64).reshape(3, 1) / dt
         self._integral_limit = ops.asarray(limit)

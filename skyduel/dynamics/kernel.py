@@ -9,13 +9,15 @@ call and writes into a preallocated ``out=`` buffer (``ArrayOps``; numpy or torc
 - parameter rows (``P_*``): per-drone coefficients with dt folded in, from ``parameter_rows``;
 - scratch rows, one set per chunk.
 
-Integration of one step of length dt under rotor speed commands Omega_cmd (held over the step):
-the motor update is exact (Omega <- a Omega + (1 - a) Omega_cmd, a = exp(-dt / tau_mot), clamped);
-forces and torques use the midpoint rotor speeds; body rates take an explicit step of the gyroscopic
-term; the attitude rotates by the mean of the old and new body rates (then renormalized); velocity uses
-the mean of the old and new thrust directions (trapezoid) and position the mean of the old and new
-velocities. This is second order in dt for everything except the gyroscopic term, and matches a tight
-``solve_ivp`` solution to well under 1 cm over 1 s at dt = 2 ms (tests/dynamics/test_accuracy.py).
+Integration of one step of length dt under rotor speed commands Omega_cmd (held over the step): the
+motor update is exact (Omega <- a Omega + (1 - a) Omega_cmd, a = exp(-dt / tau_mot), clamped); forces
+and torques use the midpoint rotor speeds; body rates integrate the gyroscopic term with Heun's method;
+the attitude rotates by the mean of the old and new body rates (then renormalized); velocity uses the
+mean of the old and new thrust directions (trapezoid) and position the mean of the old and new
+velocities. Every part is second order in dt except the small linear drag, taken at the old velocity
+(relative error about dt (sum Omega) k / (2 m), 2e-4 in a climb). Against a tight ``solve_ivp``
+solution of an aggressive manoeuvre the position error over 1 s at dt = 2 ms is about 2 mm
+(tests/dynamics/test_accuracy.py).
 """
 
 from __future__ import annotations
@@ -57,7 +59,8 @@ P_TORQUE_GYRO = slice(20, 23)  # (J_z - J_y), (J_x - J_z), (J_y - J_x) scaled as
 P_INV_4KETA = 23  # 1 / (4 k_eta)
 P_DRAG_XY = 24  # dt k_xy / (4 m)
 P_DRAG_Z = 25  # dt (k_z - k_xy) / (4 m)
-PARAM_ROWS = 26
+P_GYRO_HALF = slice(26, 29)  # P_GYRO / 2
+PARAM_ROWS = 29
 
 # ---- scratch rows: (name, first row, number of rows) ----
 _SCRATCH = (("err", 3), ("alpha", 3), ("tmp3", 3), ("prod", 3), ("tau", 4), ("ab", 4), ("cmd", 4),
@@ -88,6 +91,7 @@ def parameter_rows(params: QuadrotorParams, multipliers: ParameterMultipliers | 
     rows[P_FORCE] = dt * np.stack([k_eta / (8.0 * mass), d * k_eta / (4.0 * jx), k_m / (4.0 * jz),
                                    d * k_eta / (4.0 * jy)])
     rows[P_GYRO] = dt * np.stack([(jz - jy) / jx, (jx - jz) / jy, (jy - jx) / jz])
+    rows[P_GYRO_HALF] = 0.5 * rows[P_GYRO]
     rows[P_KP] = (np.asarray(params.rate_kp)[None, :] * multipliers.rate_kp).T
     rows[P_KI] = dt * (np.asarray(params.rate_ki)[None, :] * multipliers.rate_ki).T
     rows[P_KD] = (np.asarray(params.rate_kd)[None, :] * multipliers.rate_kd).T / dt
@@ -122,6 +126,7 @@ class Views:
         self.rotor_sq_cmd = state[S_ROTOR_SQ_CMD]
         self.p = param
         self.alpha_mot, self.force_coef, self.gyro = param[P_ALPHA], param[P_FORCE], param[P_GYRO]
+        self.gyro_half = param[P_GYRO_HALF]
         self.kp, self.ki, self.kd = param[P_KP], param[P_KI], param[P_KD]
         self.torque_j, self.torque_gyro = param[P_TORQUE_J], param[P_TORQUE_GYRO]
         self.drag_xy, self.drag_z = param[P_DRAG_XY], param[P_DRAG_Z]
@@ -203,13 +208,19 @@ def physics(v: Views) -> None:
     mul(force, v.force_coef, out=force)  # [dv_thrust / 2, d omega_x, d omega_z, d omega_y]
     add(mid[0:2], mid[2:4], out=v.sig2)
     add(v.sig2[0], v.sig2[1], out=v.sig)  # 2 sum(Omega_mid)
-    # Body rates: propulsive torque, explicit gyroscopic term.
-    tmp3, omega = v.tmp3, v.omega
+    # Body rates: midpoint propulsive torque; gyroscopic term by Heun's method (explicit predictor, then
+    # the mean of the term at the old and the predicted rates).
+    tmp3, omega, omega_ext = v.tmp3, v.omega, v.omega_ext
     mul(v.gyro, v.prod, out=tmp3)
     sub(omega, tmp3, out=omega)
     add(omega[0:2], force[1::2], out=omega[0:2])
     add(omega[2], force[2], out=omega[2])
-    ops.copy(v.omega_ext[3:5], omega[0:2])
+    ops.copy(omega_ext[3:5], omega[0:2])
+    mul(omega_ext[1:4], omega_ext[2:5], out=tmp3)
+    sub(v.prod, tmp3, out=tmp3)
+    mul(v.gyro_half, tmp3, out=tmp3)
+    add(omega, tmp3, out=omega)
+    ops.copy(omega_ext[3:5], omega[0:2])
     # Attitude: q <- normalize(q + dt/2 q (x) [0, (omega_old + omega_new) / 2]).
     ws, cross, dq, qv_ext, qw = v.omega_sum, v.cross, v.dq, v.qv_ext, v.qw
     add(v.prev_ext, v.omega_ext, out=ws)

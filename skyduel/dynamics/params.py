@@ -136,12 +136,15 @@ class QuadrotorParams:
             # Forster 2015: f_aero = K (sum Omega) v_B with K = diag(-9.1785e-7, -9.1785e-7, -10.311e-7).
             k_aero_xy=9.1785e-7,
             k_aero_z=10.311e-7,
-            # Rate PID in SI units (desired angular acceleration per rad/s of rate error). The firmware's
-            # 200/400/2.5 (roll/pitch) are in PWM units per deg/s, so they are not reused; these are tuned
-            # in tests/dynamics for < 20% overshoot and < 0.25 s 5%-settling with the nominal motor lag.
-            rate_kp=(20.0, 20.0, 12.0),
-            rate_ki=(10.0, 10.0, 5.0),
-            rate_kd=(0.0, 0.0, 0.0),
+            # Rate PID in SI units: desired angular acceleration [rad/s^2] per rad/s of rate error (K_p),
+            # per rad of integrated error (K_i), and per rad/s^2 of measured angular acceleration (K_d,
+            # derivative on the measurement). The firmware's 200/400/2.5 (roll/pitch) are in PWM units per
+            # deg/s, so only their shape is reused (K_d / K_p = 0.0125 s, as 2.5 / 200). Tuned here for the
+            # nominal motor lag: a rate step overshoots ~2% and settles within 5% in ~0.11 s (roll/pitch)
+            # and ~0.16 s (yaw), and stays < 10% / < 0.22 s at the Table I extremes (tests/dynamics).
+            rate_kp=(25.0, 25.0, 15.0),
+            rate_ki=(5.0, 5.0, 3.0),
+            rate_kd=(0.3, 0.3, 0.15),
             rate_integral_limit=(1.0, 1.0, 1.0),
             # Command limits of the action mapping: the paper's hardware flights reach 6.08 rad/s; the
             # firmware's rate mode caps roll/pitch rates at 720 deg/s. 10 rad/s roll/pitch and 3 rad/s yaw

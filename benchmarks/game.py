@@ -24,14 +24,18 @@ def _hover_actions(num: int, env_params: object) -> np.ndarray:
     return actions
 
 
-def _time(function, steps: int, repeats: int) -> float:
-    """Best wall time per call of ``function`` over ``repeats`` runs of ``steps`` calls [s]."""
-    best = float("inf")
+def _time_interleaved(functions: list, steps: int, repeats: int) -> list[float]:
+    """Best wall time per call [s] of each function, timing blocks of ``steps`` calls in turn.
+
+    Interleaving the blocks exposes both functions to the same background load on a shared machine.
+    """
+    best = [float("inf")] * len(functions)
     for _ in range(repeats):
-        start = time.perf_counter()
-        for _ in range(steps):
-            function()
-        best = min(best, (time.perf_counter() - start) / steps)
+        for k, function in enumerate(functions):
+            start = time.perf_counter()
+            for _ in range(steps):
+                function()
+            best[k] = min(best[k], (time.perf_counter() - start) / steps)
     return best
 
 
@@ -39,8 +43,8 @@ def main() -> None:
     """Time the game and the bare simulator; print both."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--num-envs", type=int, default=4096)
-    parser.add_argument("--steps", type=int, default=50)
-    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--steps", type=int, default=20)
+    parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--backend", default="numpy", choices=("numpy", "torch"))
     parser.add_argument("--device", default="cpu")
     parser.add_argument("--profile", action="store_true", help="print a cProfile of the game loop")
@@ -65,8 +69,12 @@ def main() -> None:
         if args.backend == "torch" and str(args.device).startswith("cuda"):
             torch.cuda.synchronize()
 
+    ended = [0, 0]  # games that ended, game steps taken
+
     def game_step() -> None:
-        env.step(pair)
+        info = env.step(pair)[4]
+        ended[0] += int(info["episode"]["index"].shape[0])
+        ended[1] += 1
         sync()
 
     def sim_step() -> None:
@@ -76,15 +84,15 @@ def main() -> None:
     for _ in range(5):
         game_step()
         sim_step()
-    game_time = _time(game_step, args.steps, args.repeats)
-    sim_time = _time(sim_step, args.steps, args.repeats)
+    game_time, sim_time = _time_interleaved([game_step, sim_step], args.steps, args.repeats)
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, "
           f"backend {args.backend} on {args.device}, N = {num} games ({2 * num} drones)")
     print(f"bare QuadrotorSim: {sim_time * 1e3:.2f} ms per policy step, "
           f"{2 * num * substeps / sim_time / 1e6:.2f}M drone-steps/s (physics substeps), "
           f"{num / sim_time / 1e6:.3f}M game-equivalents/s")
     print(f"PursuitEvasionEnv: {game_time * 1e3:.2f} ms per policy step, "
-          f"{num / game_time / 1e6:.3f}M game-steps/s")
+          f"{num / game_time / 1e6:.3f}M game-steps/s ({ended[0] / ended[1]:.1f} games restarted per step: "
+          f"hovering drones under domain randomization drift out of the arena)")
     print(f"game keeps {sim_time / game_time:.0%} of the bare simulator's drone throughput "
           f"(game overhead {(game_time - sim_time) * 1e3:.2f} ms per step, target: keep >= 50%)")
     if args.profile:

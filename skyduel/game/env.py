@@ -43,6 +43,11 @@ StepResult = tuple[dict[str, Any], dict[str, Any], Any, Any, dict[str, Any]]
 _ROLE_NAMES = tuple(str(role) for role in ROLES)  # ("pursuer", "evader"): the row order in the sim
 
 
+def _finite_sum(array: Any) -> bool:
+    """Cheap screen for NaN and inf: True when the sum of ``array`` is finite (then every entry is)."""
+    return bool(_arrays.namespace(array).isfinite(array.sum()))
+
+
 class PursuitEvasionEnv:
     """N parallel pursuit-evasion games; numpy arrays or torch tensors; games restart in the step they end."""
 
@@ -148,9 +153,11 @@ class PursuitEvasionEnv:
         speed = xp.sqrt((state.vel * state.vel).sum(1))
         body_rate = xp.sqrt((state.omega * state.omega).sum(1))
         self._steps += 1
-        broken = ~xp.isfinite(obs).all(1)
+        broken = ~xp.isfinite(obs.sum(1))  # cheap screen: a NaN or inf anywhere in a row reaches its sum
         nan_reset = broken[:n] | broken[n:]
         if bool(nan_reset.any()):
+            broken = ~xp.isfinite(obs).all(1)  # exact (a sum of huge finite values can overflow)
+            nan_reset = broken[:n] | broken[n:]
             rewards, speed, body_rate = self._contain_non_finite(obs, broken, nan_reset, rewards, speed,
                                                                  body_rate)
         outcome = xp.where(captured, int(Outcome.CAPTURE),
@@ -264,7 +271,7 @@ class PursuitEvasionEnv:
             if shape != (n, ACTION_DIM):
                 raise ValueError(f"actions['{role}'] must have shape ({n}, {ACTION_DIM}), got {shape}")
             array = self._ops.asarray(value)
-            if not self._ops.all_finite(array):
+            if not _finite_sum(array) and not self._ops.all_finite(array):
                 raise ValueError(f"actions['{role}'] (shape {shape}) contains NaN or inf")
             self._actions[offset:offset + n] = array
         self._ops.clip(self._actions, -1.0, 1.0, self._actions)

@@ -6,6 +6,12 @@ computes observations, rewards and outcomes for the whole batch with array opera
 games that ended in the same call (the observation returned for them is the first of the new episode; the
 last one of the old episode is in ``info["final_obs"]``).
 
+Arrays returned by ``step`` are fresh every call (never reused buffers); when no game ended,
+``info["final_obs"]`` holds the very arrays returned as ``obs``. ``info["episode"]`` has the keys
+``skyduel.game.EPISODE_KEYS``, one row per game that ended (zero rows when none did), on the env's backend.
+Domain randomization draws each restarting drone's Table I multipliers from the env's generator (seeded by
+``seed`` / ``reset(seed=...)``), so spawns and parameters are reproducible.
+
 Outcomes follow the precedence in ``skyduel.game.outcome`` (capture first). A drone whose state stops
 being finite (a NaN or inf arising in the physics) counts as out of bounds: its game ends as that drone's
 violation, ``info["nan_reset"]`` marks the game, its rewards for that step are replaced by finite values

@@ -7,7 +7,8 @@
 
 ``u`` is the unit line of sight from the pursuer to the evader, so ``v_close > 0`` when they approach.
 ``a^w`` are the three body-rate components of the (clamped) action; ``a^w_{t-1}`` is zero at the first step
-of an episode (the previous-action buffer is cleared at reset, as Isaac Lab's action manager does).
+of an episode: the previous-action buffer is cleared at reset, as Isaac Lab (the paper's framework) does
+in ``isaaclab/managers/action_manager.py`` (``ActionManager.reset`` sets ``_prev_action[env_ids] = 0``).
 All functions take numpy arrays or torch tensors and return the same kind.
 """
 

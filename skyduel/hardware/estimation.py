@@ -15,14 +15,17 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 
 import numpy as np
+import scipy.linalg
 from filterpy.kalman import KalmanFilter
 
+from skyduel.dynamics.params import GRAVITY
 from skyduel.dynamics.state import QuadrotorState
 from skyduel.hardware.mocap import PoseSample
-from skyduel.hardware.rotations import quat_conjugate, quat_exp, quat_log, quat_multiply
+from skyduel.hardware.rotations import quat_conjugate, quat_exp, quat_log, quat_multiply, quat_to_matrix
 
 __all__ = ["AttitudeFilter", "DroneEstimator", "EstimatorConfig", "PositionFilter", "estimates_to_state"]
 
@@ -40,17 +43,25 @@ class EstimatorConfig:
     jerk_density: float = 20.0
     """Power spectral density of the jerk driving the position model [m^2/s^5]; larger follows sharper
     manoeuvres with less lag but more noise (tests/hardware/test_estimation.py measures the trade-off)."""
-    angular_jerk_density: float = 300.0
-    """Power spectral density of the angular jerk driving the attitude model [rad^2/s^5]."""
+    angular_jerk_density: float = 3.0
+    """Power spectral density of the unmodelled angular acceleration on the body rate [rad^2/s^3]."""
+    rate_time_constant: float = 0.03
+    """Closed body-rate loop time constant used to predict the rate from its command [s]; with
+    ``motor_time_constant`` it matches the simulator's step response (rate PID Kp = 20 1/s, 63% at ~55 ms)."""
+    motor_time_constant: float = 0.025
+    """Motor lag in front of the rate loop [s] (``QuadrotorParams.tau_mot``)."""
     max_prediction: float = 0.5
     """Longest gap [s] the filters bridge; after that they restart from the next frame."""
     gate: bool = True
     """Reject measurements outside the chi-square gate."""
+    max_rejections: int = 3
+    """After this many consecutive rejections the filter restarts from the measurement (it was the filter,
+    not the measurements, that was wrong)."""
 
     def __post_init__(self) -> None:
         """Check ranges."""
         for name in ("position_noise", "attitude_noise", "jerk_density", "angular_jerk_density",
-                     "max_prediction"):
+                     "max_prediction", "rate_time_constant", "motor_time_constant"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"EstimatorConfig.{name} must be positive")
 
@@ -80,7 +91,12 @@ def _new_filter(measurement_std: float) -> KalmanFilter:
 
 
 class PositionFilter:
-    """Position, velocity and acceleration of one rigid body from position fixes."""
+    """Position, velocity and unmodelled acceleration of one rigid body from position fixes.
+
+    With a known command (``set_input``: the world acceleration the commanded thrust and the estimated
+    attitude produce) the prediction adds it, and the acceleration state only carries what the model
+    misses (drag, thrust-mapping error); without one it is the whole acceleration.
+    """
 
     def __init__(self, config: EstimatorConfig) -> None:
         """Create an uninitialized filter."""
@@ -88,6 +104,8 @@ class PositionFilter:
         self.kalman = _new_filter(config.position_noise)
         self.time: float | None = None
         self.rejected = 0
+        self.consecutive_rejections = 0
+        self.input_acceleration = np.zeros(3)
 
     def reset(self, position: np.ndarray, time: float) -> None:
         """Start at ``position`` at rest."""
@@ -95,11 +113,18 @@ class PositionFilter:
         self.kalman.P = np.diag([self.config.position_noise**2] * 3 + [1.0] * 3 + [25.0] * 3)
         self.time = time
 
+    def _input(self, dt: float) -> np.ndarray:
+        """State increment of the known acceleration over ``dt``."""
+        a = self.input_acceleration
+        return np.concatenate([0.5 * dt * dt * a, dt * a, np.zeros(3)]).reshape(9, 1)
+
     def predict_to(self, time: float) -> None:
         """Propagate the estimate to ``time``."""
         dt = time - self.time
         if dt > 0:
-            self.kalman.predict(F=_transition(dt), Q=_jerk_noise(dt, self.config.jerk_density))
+            density = self.config.jerk_density
+            self.kalman.predict(F=_transition(dt), Q=_jerk_noise(dt, density))
+            self.kalman.x += self._input(dt)
             self.time = time
 
     def update(self, position: np.ndarray, time: float) -> bool:
@@ -113,47 +138,101 @@ class PositionFilter:
         distance = float((residual.T @ np.linalg.solve(innovation, residual))[0, 0])
         if self.config.gate and distance > CHI2_GATE_3DOF:
             self.rejected += 1
+            self.consecutive_rejections += 1
+            if self.consecutive_rejections > self.config.max_rejections:
+                self.reset(position, time)
+                self.consecutive_rejections = 0
+                return True
             return False
+        self.consecutive_rejections = 0
         self.kalman.update(position.reshape(3, 1))
         return True
 
     def estimate_at(self, time: float) -> tuple[np.ndarray, np.ndarray]:
         """Position and velocity extrapolated to ``time`` (the filter itself is not changed)."""
         dt = max(time - self.time, 0.0)
-        x = _transition(dt) @ self.kalman.x
+        x = _transition(dt) @ self.kalman.x + self._input(dt)
         return x[0:3, 0].copy(), x[3:6, 0].copy()
 
 
+@functools.lru_cache(maxsize=256)
+def _rate_model(dt: float, motor_time_constant: float, loop_time_constant: float,
+                aided: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Discrete transition (9, 9) of [dtheta, omega, omega_f] and input matrix (9, 3) of the rate command.
+
+    Aided: the onboard rate loop as two first-order lags in series, the motors (``omega_f`` follows the
+    command) and the closed rate loop (``omega`` follows ``omega_f``). Unaided: ``omega`` is a random walk.
+    """
+    identity, zero = np.eye(3), np.zeros((3, 3))
+    if aided:
+        a = np.block([[zero, identity, zero],
+                      [zero, -identity / loop_time_constant, identity / loop_time_constant],
+                      [zero, zero, -identity / motor_time_constant]])
+        b = np.vstack([zero, zero, identity / motor_time_constant])
+    else:
+        a = np.block([[zero, identity, zero], [zero, zero, zero], [zero, zero, zero]])
+        b = np.zeros((9, 3))
+    augmented = np.zeros((12, 12))
+    augmented[:9, :9], augmented[:9, 9:] = a * dt, b * dt
+    discrete = scipy.linalg.expm(augmented)
+    return discrete[:9, :9], discrete[:9, 9:]
+
+
 class AttitudeFilter:
-    """Attitude and body rates of one rigid body from attitude fixes (multiplicative Kalman filter)."""
+    """Attitude and body rates of one rigid body from attitude fixes (multiplicative Kalman filter).
+
+    The state is ``[dtheta, omega, omega_f]`` (body frame). With a known body-rate command (``set_input``)
+    the rate is predicted through the onboard rate loop's response (``_rate_model``), which removes most of
+    the lag a pure differentiator has; without one the rate is a random walk.
+    """
 
     def __init__(self, config: EstimatorConfig) -> None:
         """Create an uninitialized filter."""
         self.config = config
-        self.kalman = _new_filter(config.attitude_noise)
+        self.kalman = KalmanFilter(dim_x=9, dim_z=3)
+        self.kalman.H = np.hstack([np.eye(3), np.zeros((3, 6))])
+        self.kalman.R = np.eye(3) * config.attitude_noise**2
         self.quaternion = np.array([1.0, 0.0, 0.0, 0.0])
         self.time: float | None = None
         self.rejected = 0
+        self.consecutive_rejections = 0
+        self.rate_command: np.ndarray | None = None
 
     def reset(self, quaternion: np.ndarray, time: float) -> None:
         """Start at ``quaternion`` with zero body rate."""
         self.quaternion = quaternion / np.linalg.norm(quaternion)
         self.kalman.x = np.zeros((9, 1))
-        self.kalman.P = np.diag([self.config.attitude_noise**2] * 3 + [4.0] * 3 + [400.0] * 3)
+        self.kalman.P = np.diag([self.config.attitude_noise**2] * 3 + [4.0] * 6)
         self.time = time
+
+    def _propagate(self, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Transition, predicted state and rotation increment over ``dt``."""
+        aided = self.rate_command is not None
+        transition, inputs = _rate_model(round(dt, 6), self.config.motor_time_constant,
+                                         self.config.rate_time_constant, aided)
+        state = transition @ self.kalman.x
+        if aided:
+            state = state + inputs @ self.rate_command.reshape(3, 1)
+        else:
+            state[6:9] = state[3:6]  # keep the motor state on the rate while unaided
+        return transition, state, state[0:3, 0].copy()
 
     def predict_to(self, time: float) -> None:
         """Propagate the nominal attitude with the estimated body rate and the error covariance."""
         dt = time - self.time
         if dt <= 0:
             return
-        x = self.kalman.x[:, 0]
-        omega, omega_dot = x[3:6], x[6:9]
-        self.quaternion = quat_multiply(self.quaternion, quat_exp(omega * dt + 0.5 * omega_dot * dt * dt))
+        transition, state, rotation = self._propagate(dt)
+        noise = self.config.angular_jerk_density * dt  # white angular acceleration on omega
+        q = np.zeros((9, 9))
+        q[0:3, 0:3] = np.eye(3) * noise * dt * dt / 3
+        q[0:3, 3:6] = q[3:6, 0:3] = np.eye(3) * noise * dt / 2
+        q[3:6, 3:6] = np.eye(3) * noise
+        self.kalman.P = transition @ self.kalman.P @ transition.T + q
+        self.kalman.x = state
+        self.quaternion = quat_multiply(self.quaternion, quat_exp(rotation))
         self.quaternion /= np.linalg.norm(self.quaternion)
-        self.kalman.predict(F=_transition(dt), Q=_jerk_noise(dt, self.config.angular_jerk_density))
-        # The transition moved the rotation into the nominal quaternion: the error part restarts at 0.
-        self.kalman.x[0:3, 0] = 0.0
+        self.kalman.x[0:3, 0] = 0.0  # the rotation now lives in the nominal quaternion
         self.time = time
 
     def update(self, quaternion: np.ndarray, time: float) -> bool:
@@ -166,7 +245,13 @@ class AttitudeFilter:
         innovation = self.kalman.P[0:3, 0:3] + self.kalman.R
         if self.config.gate and float((error.T @ np.linalg.solve(innovation, error))[0, 0]) > CHI2_GATE_3DOF:
             self.rejected += 1
+            self.consecutive_rejections += 1
+            if self.consecutive_rejections > self.config.max_rejections:
+                self.reset(quaternion, time)
+                self.consecutive_rejections = 0
+                return True
             return False
+        self.consecutive_rejections = 0
         self.kalman.update(error)
         correction = self.kalman.x[0:3, 0].copy()
         self.quaternion = quat_multiply(self.quaternion, quat_exp(correction))
@@ -177,10 +262,9 @@ class AttitudeFilter:
     def estimate_at(self, time: float) -> tuple[np.ndarray, np.ndarray]:
         """Attitude (w, x, y, z) and body rate extrapolated to ``time``."""
         dt = max(time - self.time, 0.0)
-        x = self.kalman.x[:, 0]
-        omega = x[3:6] + x[6:9] * dt
-        quaternion = quat_multiply(self.quaternion, quat_exp(x[3:6] * dt + 0.5 * x[6:9] * dt * dt))
-        return quaternion / np.linalg.norm(quaternion), omega.copy()
+        _, state, rotation = self._propagate(dt)
+        quaternion = quat_multiply(self.quaternion, quat_exp(rotation))
+        return quaternion / np.linalg.norm(quaternion), state[3:6, 0].copy()
 
 
 class DroneEstimator:
@@ -197,16 +281,34 @@ class DroneEstimator:
         self.last_sample_time: float | None = None
         self.late_frames = 0
         self.frames = 0
+        self._specific_thrust: float | None = None
 
     def update(self, sample: PoseSample) -> None:
         """Fuse one sample; samples not newer than the last fused one are counted as late and skipped."""
         if self.last_sample_time is not None and sample.time <= self.last_sample_time:
             self.late_frames += 1
             return
-        self.position.update(np.asarray(sample.position, dtype=np.float64), sample.time)
         self.attitude.update(np.asarray(sample.quaternion, dtype=np.float64), sample.time)
+        self.position.update(np.asarray(sample.position, dtype=np.float64), sample.time)
         self.last_sample_time = sample.time
+        self._refresh_input()
         self.frames += 1
+
+    def set_command(self, rate_command: np.ndarray | None, thrust: float | None = None,
+                    mass: float | None = None) -> None:
+        """Tell the filters the command (body rates [rad/s], thrust [N]); None: unknown (high level)."""
+        self.attitude.rate_command = None if rate_command is None else np.asarray(rate_command, float)
+        known = rate_command is not None and thrust is not None and mass is not None
+        self._specific_thrust = float(thrust) / float(mass) if known else None
+        self._refresh_input()
+
+    def _refresh_input(self) -> None:
+        """World acceleration of the commanded thrust along the current attitude estimate."""
+        if self._specific_thrust is None or not self.initialized:
+            self.position.input_acceleration = np.zeros(3)
+            return
+        axis = quat_to_matrix(self.attitude.quaternion)[:, 2]
+        self.position.input_acceleration = axis * self._specific_thrust - np.array([0.0, 0.0, GRAVITY])
 
     @property
     def initialized(self) -> bool:

@@ -127,7 +127,12 @@ class SimulatedFleet:
         if yaws is not None:
             state.quat[:] = np.stack([quat_exp(np.array([0.0, 0.0, yaw])) for yaw in yaws]).astype(np.float32)
         self.sim.reset(np.ones(count, dtype=bool), state)
-        self.cascade = CascadeController(self.params, dt=self.dt, num_slots=count)
+        # The firmware runs its position controller at 100 Hz (stabilizer POSITION_RATE), rates at 500 Hz.
+        self._position_divider = max(1, round(physics_hz / 100))
+        self.cascade = CascadeController(self.params, dt=self.dt * self._position_divider, num_slots=count)
+        self._onboard = np.zeros(count, dtype=bool)
+        self._onboard_actions = np.zeros((count, 4), dtype=np.float32)
+        self._step_count = 0
         self.firmware = [_Firmware() for _ in self.names]
         self._rng = np.random.default_rng(seed)
         self._queue: list[tuple[float, int, int, str, tuple]] = []
@@ -268,34 +273,57 @@ class SimulatedFleet:
 
     def _actions(self) -> np.ndarray:
         """Normalized actions (N, 4) of every drone for the next physics step."""
-        state = self.sim.state
         count = len(self.names)
+        for drone in range(count):
+            self._watchdog(drone)
+        phases = [firmware.phase for firmware in self.firmware]
+        onboard = np.array([(phase is FlightPhase.HIGH_LEVEL and firmware.plan is not None) or (
+            phase is FlightPhase.LOW_LEVEL and firmware.setpoint_kind == "velocity")
+            for phase, firmware in zip(phases, self.firmware, strict=True)])
+        self._step_count += 1
+        entered = onboard & ~self._onboard
+        if onboard.any() and (self._step_count % self._position_divider == 0 or entered.any()):
+            self._onboard_actions[onboard] = self._position_controller(np.flatnonzero(onboard))
+        self._onboard = onboard
         actions = np.zeros((count, 4), dtype=np.float32)
         actions[:, 3] = -1.0  # motors off unless something commands them
-        rotation = rotation_from_quaternion(np.asarray(state.quat, dtype=np.float32))
-        position = np.asarray(state.pos, dtype=np.float32)
-        velocity = np.asarray(state.vel, dtype=np.float32)
+        actions[onboard] = self._onboard_actions[onboard]
+        rotation = None
         for drone, firmware in enumerate(self.firmware):
-            self._watchdog(drone)
-            phase = firmware.phase
-            if phase is FlightPhase.HIGH_LEVEL and firmware.plan is not None:
-                reference, feed_forward = firmware.plan.reference(self.time)
-                actions[drone] = self.cascade.position_action(
-                    rotation[drone:drone + 1], position[drone:drone + 1], velocity[drone:drone + 1],
-                    reference[None].astype(np.float32), feed_forward[None].astype(np.float32),
-                    yaw_ref=np.array([firmware.plan.yaw], dtype=np.float32), index=np.array([drone]))[0]
-            elif phase is FlightPhase.LOW_LEVEL and firmware.setpoint_kind == "rate":
+            if firmware.phase is FlightPhase.LOW_LEVEL and firmware.setpoint_kind == "rate":
                 omega, thrust = firmware.setpoint[:3], firmware.setpoint[3]
                 actions[drone] = command_to_action(omega[None], np.array([thrust]), self.params)[0]
-            elif phase is FlightPhase.LOW_LEVEL:
-                velocity_ref = firmware.setpoint[None, :3].astype(np.float32)
-                action = self.cascade.velocity_action(rotation[drone:drone + 1], velocity[drone:drone + 1],
-                                                      velocity_ref, index=np.array([drone]))[0]
-                action[2] = firmware.setpoint[3] / self.params.omega_max_z
-                actions[drone] = action
-            elif phase is FlightPhase.LEVEL_OUT:
+            elif firmware.phase is FlightPhase.LEVEL_OUT:
+                if rotation is None:
+                    rotation = rotation_from_quaternion(np.asarray(self.sim.state.quat, dtype=np.float32))
                 actions[drone] = self._level_out(rotation[drone], firmware)
             self._drain_battery(firmware, actions[drone])
+        return actions
+
+    def _position_controller(self, drones: np.ndarray) -> np.ndarray:
+        """The onboard position/velocity controller (cascade at 100 Hz) for ``drones``, vectorized."""
+        state = self.sim.state
+        rotation = rotation_from_quaternion(np.asarray(state.quat, dtype=np.float32)[drones])
+        position = np.asarray(state.pos, dtype=np.float32)[drones]
+        velocity = np.asarray(state.vel, dtype=np.float32)[drones]
+        reference = position.copy()
+        feed_forward = np.zeros_like(position)
+        yaw = np.zeros(len(drones), dtype=np.float32)
+        velocity_mode = np.zeros(len(drones), dtype=bool)
+        for row, drone in enumerate(drones):
+            firmware = self.firmware[drone]
+            if firmware.phase is FlightPhase.HIGH_LEVEL:
+                target, speed = firmware.plan.reference(self.time)
+                reference[row], feed_forward[row], yaw[row] = target, speed, firmware.plan.yaw
+            else:
+                velocity_mode[row], feed_forward[row] = True, firmware.setpoint[:3]
+                yaw[row] = math.atan2(rotation[row, 1, 0], rotation[row, 0, 0])
+        # velocity mode: zero position gain through a reference on the current position
+        actions = self.cascade.position_action(rotation, position, velocity, reference, feed_forward,
+                                               yaw_ref=yaw, index=drones)
+        for row, drone in enumerate(drones):
+            if velocity_mode[row]:
+                actions[row, 2] = self.firmware[drone].setpoint[3] / self.params.omega_max_z
         return actions
 
     def _watchdog(self, drone: int) -> None:

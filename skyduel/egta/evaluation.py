@@ -171,6 +171,8 @@ def evaluate_matchups(env_factory: Callable[[int], Any], policies: Mapping[str, 
                                                                                   strict=True)))
     obs, _ = env.reset(seed=seed, options=options)
     slots = {role: _slots(policies, matchups, role, total) for role in _ROLES}
+    for name in {name for role in _ROLES for name in slots[role]}:
+        policies[name].reset(None)  # forget slots of any earlier pass; sized anew by the masks below
     for k, matchup in enumerate(matchups):
         mask = np.zeros(total, dtype=bool)
         mask[starts[k]:starts[k] + sizes[k]] = True

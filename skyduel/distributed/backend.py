@@ -1,0 +1,187 @@
+"""``ExecutorBackend``: the runner's ``Backend`` with training and evaluation run as executor jobs.
+
+Evaluation is split into chunks of matchups; each chunk is one job that builds the configured backend
+on the worker and evaluates its pairs. Matchup seeds depend only on the step seed and the pair names, so
+the concatenated rows equal a local evaluation exactly, whatever the chunking or the worker. Training
+jobs return the files they wrote; the driver writes them into the run directory, so a retried job
+leaves exactly one result. ``train_all`` trains several independent oracles (both roles of one
+asynchronous multi-stage generation) as parallel jobs.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from skyduel.distributed.artifacts import (
+    FolderFiles,
+    MemberFiles,
+    pack_members,
+    unpack_folder,
+    unpack_members,
+)
+from skyduel.egta.executor import Executor, LocalExecutor
+from skyduel.errors import ConfigError
+from skyduel.policy import Role
+from skyduel.runner.backend import Backend, Rollout, make_backend
+from skyduel.runner.config import RunConfig
+from skyduel.runner.members import Member
+
+__all__ = ["EvaluateJob", "ExecutorBackend", "TrainJob", "TrainRequest", "evaluate_job", "train_all",
+           "train_job"]
+
+
+@dataclasses.dataclass(frozen=True)
+class TrainRequest:
+    """The arguments of one ``Backend.train`` call."""
+
+    role: Role
+    opponents: tuple[Member, ...]
+    probabilities: np.ndarray
+    frames: int
+    warm_start: Member | None
+    seed: int
+    folder: Path
+
+
+@dataclasses.dataclass(frozen=True)
+class EvaluateJob:
+    """One chunk of matchups to evaluate on a worker."""
+
+    config: RunConfig
+    pairs: tuple[tuple[Member, Member], ...]
+    episodes: int
+    condition: str
+    seed: int
+    members: MemberFiles
+    members_root: str | None = None  # shared-filesystem mode: read members here instead of ``members``
+
+
+@dataclasses.dataclass(frozen=True)
+class TrainJob:
+    """One oracle to train on a worker; its files come back in the result."""
+
+    config: RunConfig
+    request: TrainRequest
+    members: MemberFiles
+    members_root: str | None = None
+
+
+def _worker_backend(config: RunConfig, members: MemberFiles, members_root: str | None,
+                    scratch: Path) -> Backend:
+    """Build the configured backend on a worker over shipped (or shared) member folders."""
+    if members_root is not None:
+        return make_backend(config, Path(members_root))
+    unpack_members(members, scratch / "members")
+    return make_backend(config, scratch / "members")
+
+
+def evaluate_job(job: EvaluateJob) -> pd.DataFrame:
+    """Evaluate one chunk on this worker and return its outcome rows (no side effects)."""
+    with tempfile.TemporaryDirectory(prefix="skyduel-eval-") as scratch:
+        backend = _worker_backend(job.config, job.members, job.members_root, Path(scratch))
+        return backend.evaluate(list(job.pairs), job.episodes, job.condition, job.seed)
+
+
+def train_job(job: TrainJob) -> tuple[pd.DataFrame, FolderFiles]:
+    """Train one oracle on this worker; return its log and the files it wrote (no side effects)."""
+    from skyduel.distributed.artifacts import pack_folder
+
+    request = job.request
+    with tempfile.TemporaryDirectory(prefix="skyduel-train-") as scratch:
+        backend = _worker_backend(job.config, job.members, job.members_root, Path(scratch))
+        out = Path(scratch) / "out"
+        out.mkdir()
+        log = backend.train(request.role, list(request.opponents), request.probabilities, request.frames,
+                            request.warm_start, request.seed, out)
+        return log, pack_folder(out)
+
+
+def train_all(backend: Backend, requests: Sequence[TrainRequest]) -> list[pd.DataFrame]:
+    """Train independent oracles: in parallel when ``backend`` has ``train_many``, else one by one."""
+    many = getattr(backend, "train_many", None)
+    if callable(many):
+        return list(many(requests))
+    return [backend.train(r.role, list(r.opponents), r.probabilities, r.frames, r.warm_start, r.seed,
+                          r.folder) for r in requests]
+
+
+class ExecutorBackend:
+    """A ``Backend`` whose ``evaluate`` and ``train`` run as jobs of an ``Executor`` (local, Ray, ...)."""
+
+    def __init__(self, config: RunConfig, members_root: Path, executor: Executor | None = None, *,
+                 train_executor: Executor | None = None, chunk_size: int = 4,
+                 shared_filesystem: bool = False) -> None:
+        """Run evaluation chunks of ``chunk_size`` matchups on ``executor`` and oracles on
+        ``train_executor`` (default: the same); with ``shared_filesystem`` workers read member folders
+        from ``members_root`` instead of receiving them in the job."""
+        if isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1:
+            raise ConfigError(f"chunk_size: must be an integer >= 1, got {chunk_size!r}")
+        self.config = config
+        self.members_root = Path(members_root)
+        self.executor = executor or LocalExecutor()
+        self.train_executor = train_executor or self.executor
+        self.chunk_size = chunk_size
+        self.shared_filesystem = shared_filesystem
+        self._packed: dict[tuple[str, str], FolderFiles] = {}
+        self._local: Backend | None = None
+
+    def _ship(self, members: Sequence[Member | None]) -> tuple[MemberFiles, str | None]:
+        """What a job carries to find ``members``: their files, or the shared members root."""
+        if self.shared_filesystem:
+            return {}, str(self.members_root.resolve())
+        present = [member for member in members if member is not None]
+        return pack_members(present, self.members_root, self._packed), None
+
+    def evaluation_jobs(self, pairs: Sequence[tuple[Member, Member]], episodes: int, condition: str,
+                        seed: int) -> list[EvaluateJob]:
+        """Split ``pairs`` into chunk jobs (in order)."""
+        jobs = []
+        for start in range(0, len(pairs), self.chunk_size):
+            chunk = tuple(pairs[start:start + self.chunk_size])
+            members, root = self._ship([member for pair in chunk for member in pair])
+            jobs.append(EvaluateJob(self.config, chunk, episodes, condition, seed, members, root))
+        return jobs
+
+    def evaluate(self, pairs: Sequence[tuple[Member, Member]], episodes: int, condition: str,
+                 seed: int) -> pd.DataFrame:
+        """Evaluate the pairs as chunk jobs and concatenate the rows in pair order."""
+        jobs = self.evaluation_jobs(list(pairs), episodes, condition, seed)
+        if not jobs:
+            return self._local_backend().evaluate([], episodes, condition, seed)
+        return pd.concat(self.executor.map(evaluate_job, jobs), ignore_index=True)
+
+    def train_many(self, requests: Sequence[TrainRequest]) -> list[pd.DataFrame]:
+        """Train several independent oracles as parallel jobs; write each one's files into its folder."""
+        jobs = []
+        for request in requests:
+            members, root = self._ship([*request.opponents, request.warm_start])
+            jobs.append(TrainJob(self.config, request, members, root))
+        results = self.train_executor.map(train_job, jobs)
+        logs = []
+        for request, (log, files) in zip(requests, results, strict=True):
+            unpack_folder(files, request.folder)
+            logs.append(log)
+        return logs
+
+    def train(self, role: Role, opponents: Sequence[Member], probabilities: np.ndarray, frames: int,
+              warm_start: Member | None, seed: int, folder: Path) -> pd.DataFrame:
+        """Train one oracle as a job (see ``train_many``)."""
+        request = TrainRequest(Role(role), tuple(opponents), np.asarray(probabilities), frames, warm_start,
+                               seed, Path(folder))
+        return self.train_many([request])[0]
+
+    def _local_backend(self) -> Backend:
+        """The configured backend in this process (for rollouts and empty evaluations)."""
+        if self._local is None:
+            self._local = make_backend(self.config, self.members_root)
+        return self._local
+
+    def rollouts(self, pursuer: Member, evader: Member, count: int, seed: int) -> list[Rollout]:
+        """Representative engagements, drawn in this process (a handful, for plots)."""
+        return self._local_backend().rollouts(pursuer, evader, count, seed)

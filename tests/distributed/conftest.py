@@ -1,0 +1,60 @@
+"""Fixtures of the distributed tests: tiny toy runs, a small local Ray instance, an example sweep file."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from skyduel.egta import EmpiricalGame
+from skyduel.egta import Member as GameMember
+from skyduel.runner import EvaluationConfig, Member, PretrainConfig, RunConfig, method_preset
+from skyduel.runner.store import COUNT_COLUMNS
+
+EXAMPLE_SWEEP = Path(__file__).with_name("example_sweep.toml")
+
+
+def tiny_toy_config(method: str = "amspbh", generations: int = 2, seed: int = 0) -> RunConfig:
+    """A toy-backend run config that finishes in about a second."""
+    return RunConfig(method=method_preset(method), generations=generations, frames_per_oracle=200_000,
+                     num_envs=8, seed=seed, backend="toy", pretrain=PretrainConfig(frames=300_000),
+                     evaluation=EvaluationConfig(training_episodes=64, final_episodes=128, num_envs=64,
+                                                 trajectory_plots=1),
+                     ppo_preset="cpu")
+
+
+def handcrafted_pairs() -> list[tuple[Member, Member]]:
+    """Every handcrafted pursuer x evader matchup of the toy game (2 x 6)."""
+    from skyduel.policy import Role
+
+    pursuers = [Member.handcrafted(Role.PURSUER, name) for name in ("frpn", "mpc_pursuer")]
+    evaders = [Member.handcrafted(Role.EVADER, name)
+               for name in ("hover", "circle", "lemniscate", "trajectories", "apf", "mpc_evader")]
+    return [(p, e) for p in pursuers for e in evaders]
+
+
+def as_empirical_game(rows: pd.DataFrame) -> EmpiricalGame:
+    """Merge outcome rows into an ``EmpiricalGame`` (counts of a matchup seen twice would add up)."""
+    game = EmpiricalGame()
+    for role in ("pursuer", "evader"):
+        for name in dict.fromkeys(rows[role]):
+            game.add_member(GameMember(name=name, role=role, kind="handcrafted"))
+    for record in rows.to_dict("records"):
+        game.record(record["pursuer"], record["evader"], episodes=int(record["episodes"]),
+                    outcomes={column: int(record[column]) for column in COUNT_COLUMNS})
+    return game
+
+
+@pytest.fixture(scope="module")
+def ray_instance() -> Iterator[object]:
+    """A local Ray instance of 2 CPUs for the module's tests, always shut down afterwards."""
+    ray = pytest.importorskip("ray")
+    if ray.is_initialized():
+        ray.shutdown()
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    try:
+        yield ray
+    finally:
+        ray.shutdown()

@@ -136,6 +136,7 @@ class TrialRunner:
         self._lost: set[str] = set()
         self._latest: dict[str, PoseSample] = {}
         self._tick = 0
+        self._steps = 0
 
     # ----------------------------------------------------------------------------- public
     def run_trial(self, pursuer: Policy, evader: Policy, index: int = 0,
@@ -156,7 +157,7 @@ class TrialRunner:
             self._land("land")
         except _AbortError as abort:
             events = abort.events
-            outcome = ABORTED if outcome == REFUSED else outcome
+            outcome, steps = (ABORTED, self._steps) if outcome == REFUSED else (outcome, steps)
             self._safe_end(abort.events)
         except KeyboardInterrupt:
             event = SafetyEvent("interrupted", "both", SafetyAction.ABORT, "Ctrl-C: both drones land")
@@ -173,7 +174,7 @@ class TrialRunner:
         """Reset per-trial state."""
         self.estimators = {role: DroneEstimator(self.bodies[role], self._estimator_config,
                                                 self.params.hover_rotor_speed) for role in _ROLES}
-        self._stopped, self._lost, self._latest = set(), set(), {}
+        self._stopped, self._lost, self._latest, self._steps = set(), set(), {}, 0
         self.log = TrialLog(trial=index, pursuer=getattr(pursuer, "name", "pursuer"),
                             evader=getattr(evader, "name", "evader"), start=self.clock.now())
         self.poses.read()  # discard frames from before the trial
@@ -216,7 +217,7 @@ class TrialRunner:
         self._hold("hover", self.config.goto_duration + self.config.settle_duration)
 
     def _engage(self, pursuer: Policy, evader: Policy, rng: np.random.Generator) -> tuple[str, int]:
-        """Run the policies at the policy rate until the game ends (both reset from ``rng``, pursuer first)."""
+        """Run the policies at the policy rate until the game ends (reset from ``rng``, pursuer first)."""
         policies = {"pursuer": pursuer, "evader": evader}
         for policy in policies.values():
             policy.reset(None, rng)
@@ -238,6 +239,7 @@ class TrialRunner:
                 self.estimators[role].set_command(omega[0], float(thrust[0]), self.params.mass)
             self._record("engage", steps=steps, outcome=outcome, commands=commands)
             steps += 1
+            self._steps = steps
             self._control_period(airborne=True)
 
     def _land(self, phase: str, roles: tuple[str, ...] | None = None) -> None:

@@ -1,0 +1,110 @@
+"""``skyduel fly``: pursuit-evasion trials on two Crazyflies (or their simulation with ``--sim``)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from skyduel.errors import ConfigError
+
+CHECKLIST = """\
+Pre-flight checklist (docs/hardware.md):
+  [ ] props-off bench check of the rate axes done after any firmware or frame change
+  [ ] both batteries full (the trial is refused below {min_start:.2f} V), guards on
+  [ ] motion capture: rigid bodies {bodies} tracked, x forward on each drone, world z up
+  [ ] arena {low} .. {high} m clear; nets/people outside the hard fence (arena + {hard:.1f} m)
+  [ ] Ctrl-C lands both drones; a second operator holds the emergency stop
+"""
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    """Register ``fly``."""
+    parser = subparsers.add_parser("fly", help="fly pursuit-evasion trials on Crazyflies or in simulation",
+                                   description=__doc__)
+    parser.add_argument("--pursuer", required=True, help="policy name (frpn, ...) or path to policy.pt")
+    parser.add_argument("--evader", required=True, help="policy name (hover, circle, ...) or path")
+    target = parser.add_mutually_exclusive_group(required=True)
+    target.add_argument("--sim", action="store_true", help="fly simulated Crazyflies (no hardware)")
+    target.add_argument("--uri-pursuer", help="cflib URI of the pursuer, e.g. radio://0/80/2M/E7E7E7E701")
+    parser.add_argument("--uri-evader", help="cflib URI of the evader")
+    parser.add_argument("--mocap", help="motioncapture type: vicon, optitrack, qualisys, vrpn, mock, ...")
+    parser.add_argument("--mocap-host", help="motion-capture host name or address")
+    parser.add_argument("--body-pursuer", default="cf1", help="rigid-body name of the pursuer (cf1)")
+    parser.add_argument("--body-evader", default="cf2", help="rigid-body name of the evader (cf2)")
+    parser.add_argument("--platform", default="cf21bl", help="cf21bl (2.1 Brushless, default) or cf2")
+    parser.add_argument("--trials", type=int, default=1, help="number of trials (default 1)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of spawns and policies (default 0)")
+    parser.add_argument("--out", required=True, type=Path, help="folder for trial logs and summary")
+    parser.add_argument("--yes", action="store_true", help="do not ask for confirmation before arming")
+    parser.set_defaults(handler=run)
+
+
+def _check_arguments(args: argparse.Namespace) -> None:
+    """Reject incomplete hardware arguments with a message naming what is missing."""
+    if args.trials < 1:
+        raise ConfigError(f"--trials must be >= 1, got {args.trials}")
+    if not args.sim:
+        missing = [flag for flag, value in (("--uri-evader", args.uri_evader), ("--mocap", args.mocap),
+                                            ("--mocap-host", args.mocap_host)) if not value]
+        if missing:
+            raise ConfigError(f"flying real Crazyflies needs {', '.join(missing)} (or use --sim)")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Fly ``--trials`` trials, write one parquet log per trial and DIR/summary.csv/.parquet."""
+    from skyduel.game import GameConfig
+    from skyduel.hardware.session import hardware_session, resolve_policy, simulated_session
+    from skyduel.hardware.summary import trials_summary
+    from skyduel.hardware.trial_log import write_trial_log
+    from skyduel.io import atomic_write_text, atomic_write_with
+
+    _check_arguments(args)
+    game = GameConfig()
+    pursuer = resolve_policy(args.pursuer, "pursuer", game, args.seed)
+    evader = resolve_policy(args.evader, "evader", game, args.seed + 1)
+    bodies = {"pursuer": args.body_pursuer, "evader": args.body_evader}
+    if args.sim:
+        session = simulated_session(game, seed=args.seed)
+    else:
+        session = hardware_session(args.uri_pursuer, args.uri_evader, args.mocap, args.mocap_host,
+                                   bodies=bodies, platform=args.platform, game=game)
+    safety = session.runner.safety.config
+    print(CHECKLIST.format(min_start=safety.min_start_voltage, bodies=", ".join(bodies.values()),
+                           low=game.arena_low, high=game.arena_high, hard=safety.hard_margin))
+    for role, link in session.links.items():
+        status = link.telemetry()
+        print(f"  {role:8s} {link.name}: battery {status.battery_voltage:.2f} V, link "
+              f"{'ok' if status.link_ok else 'LOST'}, {getattr(link, 'rate_mode', None) or 'simulated'}")
+    if not args.sim and not args.yes and input("Type 'fly' to arm and start: ").strip() != "fly":
+        print("not confirmed: nothing flew")
+        session.close()
+        return 1
+    args.out.mkdir(parents=True, exist_ok=True)
+    rng = np.random.default_rng(args.seed)
+    logs = []
+    try:
+        for index in range(args.trials):
+            try:
+                trial_rng = np.random.default_rng(rng.integers(2**32))
+                result = session.runner.run_trial(pursuer, evader, index, trial_rng)
+            except KeyboardInterrupt:
+                frame = session.runner.log.finish("ABORTED")
+                write_trial_log(frame, args.out / f"trial_{index:03d}.parquet")
+                logs.append(frame)
+                raise
+            write_trial_log(result.log, args.out / f"trial_{index:03d}.parquet")
+            logs.append(result.log)
+            events = "; ".join(f"{e.drone} {e.kind}" for e in result.events) or "none"
+            print(f"trial {index}: {result.outcome} after {result.steps * game.dt:.2f} s "
+                  f"(safety events: {events})")
+    finally:
+        if logs:
+            table = trials_summary(logs)
+            atomic_write_text(args.out / "summary.csv", table.to_csv(index=False))
+            atomic_write_with(args.out / "summary.parquet", lambda path: table.to_parquet(path, index=False))
+            print(table.to_string(index=False), file=sys.stdout)
+        session.close()
+    return 0

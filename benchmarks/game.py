@@ -24,19 +24,21 @@ def _hover_actions(num: int, env_params: object) -> np.ndarray:
     return actions
 
 
-def _time_interleaved(functions: list, steps: int, repeats: int) -> list[float]:
-    """Best wall time per call [s] of each function, timing blocks of ``steps`` calls in turn.
+def _time_interleaved(functions: list, steps: int, repeats: int) -> tuple[list[float], list[float]]:
+    """Best (wall, process CPU) time per call [s] of each function, timing blocks of ``steps`` calls in turn.
 
     Interleaving the blocks exposes both functions to the same background load on a shared machine.
     """
-    best = [float("inf")] * len(functions)
+    wall = [float("inf")] * len(functions)
+    cpu = [float("inf")] * len(functions)
     for _ in range(repeats):
         for k, function in enumerate(functions):
-            start = time.perf_counter()
+            start_wall, start_cpu = time.perf_counter(), time.process_time()
             for _ in range(steps):
                 function()
-            best[k] = min(best[k], (time.perf_counter() - start) / steps)
-    return best
+            wall[k] = min(wall[k], (time.perf_counter() - start_wall) / steps)
+            cpu[k] = min(cpu[k], (time.process_time() - start_cpu) / steps)
+    return wall, cpu
 
 
 def main() -> None:
@@ -84,17 +86,18 @@ def main() -> None:
     for _ in range(5):
         game_step()
         sim_step()
-    game_time, sim_time = _time_interleaved([game_step, sim_step], args.steps, args.repeats)
+    walls, cpus = _time_interleaved([game_step, sim_step], args.steps, args.repeats)
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, "
-          f"backend {args.backend} on {args.device}, N = {num} games ({2 * num} drones)")
-    print(f"bare QuadrotorSim: {sim_time * 1e3:.2f} ms per policy step, "
-          f"{2 * num * substeps / sim_time / 1e6:.2f}M drone-steps/s (physics substeps), "
-          f"{num / sim_time / 1e6:.3f}M game-equivalents/s")
-    print(f"PursuitEvasionEnv: {game_time * 1e3:.2f} ms per policy step, "
-          f"{num / game_time / 1e6:.3f}M game-steps/s ({ended[0] / ended[1]:.1f} games restarted per step: "
-          f"hovering drones under domain randomization drift out of the arena)")
-    print(f"game keeps {sim_time / game_time:.0%} of the bare simulator's drone throughput "
-          f"(game overhead {(game_time - sim_time) * 1e3:.2f} ms per step, target: keep >= 50%)")
+          f"backend {args.backend} on {args.device}, N = {num} games ({2 * num} drones); best of "
+          f"{args.repeats} interleaved blocks of {args.steps} steps")
+    print(f"games restarted per step: {ended[0] / ended[1]:.1f} (hovering drones under domain randomization "
+          f"drift out of the arena)")
+    for label, (game_time, sim_time) in (("wall clock", walls), ("process CPU time", cpus)):
+        print(f"[{label}] bare QuadrotorSim: {sim_time * 1e3:.2f} ms per policy step, "
+              f"{2 * num * substeps / sim_time / 1e6:.2f}M drone-steps/s (physics substeps) | "
+              f"PursuitEvasionEnv: {game_time * 1e3:.2f} ms per policy step, "
+              f"{num / game_time / 1e6:.3f}M game-steps/s | game keeps {sim_time / game_time:.0%} of the "
+              f"bare drone throughput (overhead {(game_time - sim_time) * 1e3:.2f} ms/step; target >= 50%)")
     if args.profile:
         import cProfile
         import pstats

@@ -83,6 +83,7 @@ class PursuitEvasionEnv:
         self._previous_rates = zeros((2 * self.num_envs, 3))
         self._previous_distance = zeros((self.num_envs,))
         self._obs = zeros((2 * self.num_envs, OBS_DIM))
+        self._ones_obs = self._ops.asarray(np.ones(OBS_DIM))
         self._steps = _arrays.zeros_int(self._obs, self.num_envs)
         self._stats = EpisodeStatistics(self.num_envs, self._obs, self.config.dt)
         self._all_games = self._ops.index(np.arange(self.num_envs), self.num_envs)
@@ -159,7 +160,9 @@ class PursuitEvasionEnv:
         speed = xp.sqrt((state.vel * state.vel).sum(1))
         body_rate = xp.sqrt((state.omega * state.omega).sum(1))
         self._steps += 1
-        broken = ~xp.isfinite(obs.sum(1))  # cheap screen: a NaN or inf anywhere in a row reaches its sum
+        # Cheap screen (a matrix-vector product; numpy's row reduction is ~25x slower): a NaN or inf anywhere
+        # in a row reaches that row's sum.
+        broken = ~xp.isfinite(obs @ self._ones_obs)
         nan_reset = broken[:n] | broken[n:]
         if bool(nan_reset.any()):
             broken = ~xp.isfinite(obs).all(1)  # exact (a sum of huge finite values can overflow)

@@ -58,14 +58,16 @@ def _config_from_args(args: argparse.Namespace) -> Any:
 
 def run(args: argparse.Namespace) -> int:
     """Start or resume a run; print where it is and the final win rates."""
-    import torch
+    from skyduel.runner import default_run_name, load_run_config, resume_run, start_run
 
-    from skyduel.runner import default_run_name, resume_run, start_run
-
-    torch.set_num_threads(1)
     if args.resume and args.out:
         raise ConfigError("give either --out (new run) or --resume DIR, not both")
     config = _config_from_args(args)
+    backend = (config or load_run_config(Path(args.resume) / "config.toml")).backend
+    if backend == "quadrotor":
+        import torch
+
+        torch.set_num_threads(1)  # one thread per process: two spinning threads on 2 cores collapse 4x
     start = time.perf_counter()
     log = None if args.quiet else (lambda line: print(line, flush=True))
     if args.resume:

@@ -79,7 +79,7 @@ def test_sigkill_mid_generation_then_resume(tmp_path, method: str, kill_at: str)
 
 
 def test_resuming_a_finished_run_does_nothing(tmp_path, toy_config) -> None:
-    directory = start_run(toy_config, tmp_path / "run")
+    directory = start_run(toy_config, tmp_path / "run", report=False)
     before = (directory.root / "progress.json").read_text()
-    resume_run(directory.root)
+    resume_run(directory.root, report=False)
     assert (directory.root / "progress.json").read_text() == before

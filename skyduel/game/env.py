@@ -15,8 +15,9 @@ Domain randomization draws each restarting drone's Table I multipliers from the 
 Outcomes follow the precedence in ``skyduel.game.outcome`` (capture first). A drone whose state stops
 being finite (a NaN or inf arising in the physics) counts as out of bounds: its game ends as that drone's
 violation, ``info["nan_reset"]`` marks the game, its rewards for that step are replaced by finite values
-(``-kappa_b`` for the drone whose state broke, 0 for its opponent's non-finite terms) and its
-``final_obs`` rows hold the last finite observation, so nothing non-finite leaves the environment.
+(``-kappa_b`` for the drone whose state broke, 0 for an opponent whose reward it made non-finite) and its
+``final_obs`` rows hold the last finite observation, so no NaN leaves the environment (apart from
+``info["episode"]["capture_closing_speed"]``, NaN by definition for episodes that did not end in capture).
 """
 
 from __future__ import annotations

@@ -12,7 +12,10 @@ Arrays returned by ``step`` are fresh every call (never reused buffers); when no
 Domain randomization draws each restarting drone's Table I multipliers from the env's generator (seeded by
 ``seed`` / ``reset(seed=...)``), so spawns and parameters are reproducible.
 
-Outcomes follow the precedence in ``skyduel.game.outcome`` (capture first). A drone whose state stops
+A drone is out of bounds (b_t = 1) when its centre is outside the closed arena box
+``GameConfig.arena_low .. arena_high`` after the step; capture is ``d_t <= r_c`` after the step; the
+timeout is the ``horizon_steps``-th step (10 s). Outcomes follow the precedence in
+``skyduel.game.outcome`` (capture first). A drone whose state stops
 being finite (a NaN or inf arising in the physics) counts as out of bounds: its game ends as that drone's
 violation, ``info["nan_reset"]`` marks the game, its rewards for that step are replaced by finite values
 (``-kappa_b`` for the drone whose state broke, 0 for an opponent whose reward it made non-finite) and its

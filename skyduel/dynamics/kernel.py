@@ -45,15 +45,17 @@ S_INTEGRAL = slice(24, 27)  # sum of rate errors (integral / dt)
 S_PREV_EXT = slice(27, 32)  # body rates of the previous step, extended like S_OMEGA_EXT
 S_OMEGA_CMD = slice(32, 35)
 S_ROTOR_SQ_CMD = 35  # collective thrust command as rotor speed squared per rotor: T / (4 k_eta)
-STATE_ROWS = 36
+S_WRENCH = slice(35, 39)  # [T / (4 k_eta), roll, yaw, pitch] in rotor-speed^2 units (PID output)
+S_B3_SPARE = slice(39, 42)  # the next b3 / 2; swapped with S_B3_HALF after every step
+STATE_ROWS = 42
 
 # ---- parameter rows (per drone, dt folded in) ----
 P_ALPHA = 0  # exp(-dt / tau_mot)
 P_FORCE = slice(1, 5)  # [dt k_eta / (8 m), dt d k_eta / (4 J_x), dt k_m / (4 J_z), dt d k_eta / (4 J_y)]
 P_GYRO = slice(5, 8)  # dt (J_z - J_y) / J_x, dt (J_x - J_z) / J_y, dt (J_y - J_x) / J_z
-P_KP = slice(8, 11)
-P_KI = slice(11, 14)  # K_i dt
-P_KD = slice(14, 17)  # K_d / dt
+P_KP = slice(8, 11)  # K_p, K_i dt and K_d / dt, each times P_TORQUE_J (angular acceleration -> torque)
+P_KI = slice(11, 14)
+P_KD = slice(14, 17)
 P_TORQUE_J = slice(17, 20)  # J / (4 d k_eta), J / (4 d k_eta), J / (4 k_m): alpha -> rotor-speed^2 split
 P_TORQUE_GYRO = slice(20, 23)  # (J_z - J_y), (J_x - J_z), (J_y - J_x) scaled as P_TORQUE_J
 P_INV_4KETA = 23  # 1 / (4 k_eta)
@@ -63,9 +65,9 @@ P_GYRO_HALF = slice(26, 29)  # P_GYRO / 2
 PARAM_ROWS = 29
 
 # ---- scratch rows: (name, first row, number of rows) ----
-_SCRATCH = (("err", 3), ("alpha", 3), ("tmp3", 3), ("prod", 3), ("tau", 4), ("ab", 4), ("cmd", 4),
+_SCRATCH = (("err", 3), ("alpha", 3), ("tmp3", 3), ("prod", 3), ("ab", 4), ("cmd", 4),
             ("rotor_new", 4), ("mid", 4), ("mid_sq", 4), ("pairs", 4), ("force", 4), ("sig2", 2), ("sig", 1),
-            ("omega_sum", 5), ("cross", 3), ("dq", 4), ("quat_sq", 4), ("norm", 1), ("b3_new", 3),
+            ("omega_sum", 5), ("cross", 3), ("dq", 4), ("quat_sq", 4), ("norm", 1),
             ("tmp2", 2), ("b3_mean", 3), ("dot", 1), ("scale_z", 1), ("scale_xy", 1), ("dv", 3))
 SCRATCH_ROWS = sum(rows for _, rows in _SCRATCH)
 
@@ -92,11 +94,11 @@ def parameter_rows(params: QuadrotorParams, multipliers: ParameterMultipliers | 
                                    d * k_eta / (4.0 * jy)])
     rows[P_GYRO] = dt * np.stack([(jz - jy) / jx, (jx - jz) / jy, (jy - jx) / jz])
     rows[P_GYRO_HALF] = 0.5 * rows[P_GYRO]
-    rows[P_KP] = (np.asarray(params.rate_kp)[None, :] * multipliers.rate_kp).T
-    rows[P_KI] = dt * (np.asarray(params.rate_ki)[None, :] * multipliers.rate_ki).T
-    rows[P_KD] = (np.asarray(params.rate_kd)[None, :] * multipliers.rate_kd).T / dt
     split = np.stack([1.0 / (4.0 * d * k_eta), 1.0 / (4.0 * d * k_eta), 1.0 / (4.0 * k_m)])
     rows[P_TORQUE_J] = split * inertia.T
+    rows[P_KP] = rows[P_TORQUE_J] * (np.asarray(params.rate_kp)[None, :] * multipliers.rate_kp).T
+    rows[P_KI] = rows[P_TORQUE_J] * dt * (np.asarray(params.rate_ki)[None, :] * multipliers.rate_ki).T
+    rows[P_KD] = rows[P_TORQUE_J] * (np.asarray(params.rate_kd)[None, :] * multipliers.rate_kd).T / dt
     rows[P_TORQUE_GYRO] = split * np.stack([jz - jy, jx - jz, jy - jx])
     rows[P_INV_4KETA] = 1.0 / (4.0 * k_eta)
     rows[P_DRAG_XY] = dt * k_xy / (4.0 * mass)
@@ -123,7 +125,8 @@ class Views:
         self.vel, self.omega, self.omega_ext = state[S_VEL], state[S_OMEGA], state[S_OMEGA_EXT]
         self.rotor, self.b3_half, self.integral = state[S_ROTOR], state[S_B3_HALF], state[S_INTEGRAL]
         self.prev_ext, self.omega_cmd = state[S_PREV_EXT], state[S_OMEGA_CMD]
-        self.rotor_sq_cmd = state[S_ROTOR_SQ_CMD]
+        self.rotor_sq_cmd, self.tau = state[S_ROTOR_SQ_CMD], state[S_WRENCH]
+        self.b3_spare = state[S_B3_SPARE]
         self.p = param
         self.alpha_mot, self.force_coef, self.gyro = param[P_ALPHA], param[P_FORCE], param[P_GYRO]
         self.gyro_half = param[P_GYRO_HALF]
@@ -167,16 +170,15 @@ def rate_pid(v: Views) -> None:
     sub(v.omega_cmd, v.omega, out=err)
     add(v.integral, err, out=v.integral)
     ops.clip(v.integral, v.neg_integral_limit, v.integral_limit, out=v.integral)
+    # J alpha (the gains carry J), then the torque in rotor-speed^2 units: tau rows are
+    # [T / (4 k_eta), roll, yaw, pitch] and tau[0] is the held thrust command.
     mul(v.kp, err, out=alpha)
     mul(v.ki, v.integral, out=tmp3)
     add(alpha, tmp3, out=alpha)
     sub(v.omega, v.prev_ext[0:3], out=tmp3)
     mul(v.kd, tmp3, out=tmp3)
     sub(alpha, tmp3, out=alpha)
-    # Torque split into rotor-speed^2 units; tau rows are [T/(4 k_eta), roll, yaw, pitch].
-    mul(v.torque_j, alpha, out=alpha)
     mul(v.torque_gyro, v.prod, out=tmp3)
-    ops.copy(tau[0], v.rotor_sq_cmd)
     add(alpha[0:2], tmp3[0:2], out=tau[1::2])
     add(alpha[2], tmp3[2], out=tau[2])
     # f_1..4 / k_eta = u -+ roll -+ pitch +- yaw (X configuration, firmware motor order).
@@ -243,10 +245,10 @@ def physics(v: Views) -> None:
     ops.div(quat, norm, out=quat)
     ops.copy(qv_ext[3:5], quat[1:3])
     # Translation: thrust along the mean of the old and new b3, drag -(sum Omega) K_aero v_B, gravity.
-    b3_new, b3_mean, dot, dv = v.b3_new, v.b3_mean, v.dot, v.dv
+    b3_new, b3_mean, dot, dv = v.b3_spare, v.b3_mean, v.dot, v.dv
     thrust_direction_half(ops, qw, qv_ext, b3_new, v.tmp2)
     add(v.b3_half, b3_new, out=b3_mean)
-    ops.copy(v.b3_half, b3_new)
+    v.b3_half, v.b3_spare = b3_new, v.b3_half
     vel = v.vel
     mul(b3_mean, vel, out=tmp3)
     add(tmp3[0], tmp3[1], out=dot)

@@ -38,9 +38,17 @@ def require_ray() -> ModuleType:
                                    f"`{RAY_EXTRA_HINT}` (or choose --executor local)") from error
 
 
-def _call(fn: Callable[[Any], Any], job: Any) -> Any:
-    """Body of every Ray task: apply ``fn`` to one job on the worker."""
-    return fn(job)
+def _call(fn: bytes, job: bytes) -> bytes:
+    """Body of every Ray task: unpickle ``fn`` and the job, apply, pickle the result.
+
+    Pickling by hand (instead of Ray's zero-copy arguments) gives the job writable numpy arrays and the
+    driver writable results, exactly as a process pool would; Ray's own arrays are read-only views.
+    """
+    import pickle
+
+    from ray import cloudpickle
+
+    return cloudpickle.dumps(pickle.loads(fn)(pickle.loads(job)))
 
 
 def _check_resource(name: str, value: float) -> float:
@@ -93,11 +101,21 @@ class RayExecutor:
         return view
 
     def submit(self, fn: Callable[[JobT], ResultT], jobs: Sequence[JobT]) -> list[Any]:
-        """Start one task per job and return their Ray object references (in job order)."""
-        function = self._ray.put(fn)
+        """Start one task per job and return their Ray object references (in job order); decode each
+        ``ray.get`` value with ``result``."""
+        from ray import cloudpickle
+
+        function = self._ray.put(cloudpickle.dumps(fn))
         task = self._task.options(num_cpus=self.num_cpus, num_gpus=self.num_gpus,
                                   max_retries=self.max_retries, retry_exceptions=False)
-        return [task.remote(function, job) for job in jobs]
+        return [task.remote(function, cloudpickle.dumps(job)) for job in jobs]
+
+    @staticmethod
+    def result(payload: bytes) -> Any:
+        """Decode what a task returned (``ray.get`` of a ``submit`` reference)."""
+        import pickle
+
+        return pickle.loads(payload)
 
     def map(self, fn: Callable[[JobT], ResultT], jobs: Sequence[JobT]) -> list[ResultT]:
         """Return ``[fn(job) for job in jobs]``, each computed by a Ray task (retried if its worker dies)."""
@@ -105,13 +123,12 @@ class RayExecutor:
         if not jobs:
             return []
         references = self.submit(fn, jobs)
-        if self.progress is None:
-            return list(self._ray.get(references))
-        pending = list(references)
-        while pending:
-            _, pending = self._ray.wait(pending, num_returns=1)
-            self.progress(len(references) - len(pending), len(references))
-        return list(self._ray.get(references))
+        if self.progress is not None:
+            pending = list(references)
+            while pending:
+                _, pending = self._ray.wait(pending, num_returns=1)
+                self.progress(len(references) - len(pending), len(references))
+        return [self.result(payload) for payload in self._ray.get(references)]
 
     def cluster_resources(self) -> dict[str, float]:
         """Total resources of the connected cluster (CPU, GPU, memory, ...)."""

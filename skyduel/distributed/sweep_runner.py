@@ -37,7 +37,7 @@ def _run_on_ray(sweep: Sweep, points: list[SweepPoint], executor: Any, echo: Cal
     results = []
     for point, reference in zip(points, references, strict=True):
         try:
-            results.append(ray.get(reference))
+            results.append(executor.result(ray.get(reference)))
         except Exception as error:  # retries exhausted (worker kept dying) or an infrastructure failure
             results.append({"name": point.name, "status": f"failed: {type(error).__name__}: {error}",
                             "steps": point_status(point)[0], "total": point_status(point)[1],

@@ -43,8 +43,14 @@ class EmpiricalGame:
         self._order: dict[str, list[str]] = {role: [] for role in self._roles}
         self._columns: list[str] = ["episodes", *self._scheme.outcomes, "payoff_sum", "payoff_sq_sum"]
         self._entries: dict[tuple[str, str], np.ndarray] = {}
+        self._revision = 0
 
     # ----- populations -------------------------------------------------------------------------------
+    @property
+    def revision(self) -> int:
+        """A counter that changes whenever a member or an entry is added (for caching derived results)."""
+        return self._revision
+
     @property
     def roles(self) -> tuple[str, str]:
         """The two roles, row role first."""
@@ -84,6 +90,7 @@ class EmpiricalGame:
                                      f"{self._members[member.name].role}); names must be unique")
         self._members[member.name] = member
         self._order[member.role].append(member.name)
+        self._revision += 1
         return member
 
     def members(self, role: str) -> tuple[Member, ...]:
@@ -177,6 +184,7 @@ class EmpiricalGame:
         increment[0] = values.get("episodes", 0.0)
         current = self._entries.get(key)
         self._entries[key] = increment if current is None else current + increment
+        self._revision += 1
 
     def record_frame(self, frame: pd.DataFrame) -> None:
         """Add every row of an entries-shaped frame (columns as in ``entries()``) to the table."""

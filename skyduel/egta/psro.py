@@ -87,6 +87,7 @@ class PSRO:
         self.empirical = empirical if empirical is not None else game.new_empirical_game()
         self.policies: dict[str, Any] = {}
         self.history: list[PSROIteration] = []
+        self._mixture_cache: tuple[int, dict[str, np.ndarray]] | None = None
         self.generation = 0
         for role in self.roles:
             if not initial_policies[role]:
@@ -114,12 +115,15 @@ class PSRO:
 
     def update_meta_strategies(self) -> dict[str, np.ndarray]:
         """Return, per role, the probabilities over the opposite population its oracle trains against."""
+        if self._mixture_cache is not None and self._mixture_cache[0] == self.empirical.revision:
+            return dict(self._mixture_cache[1])
         mixtures = {}
         for role in self.roles:
             other = self.empirical.other(role)
             mixtures[role] = check_probabilities(self.meta_solver(self.empirical, role),
                                                  self.empirical.population_size(other),
                                                  f"{self.meta_solver.name} mixture for {role}")
+        self._mixture_cache = (self.empirical.revision, dict(mixtures))
         return mixtures
 
     def meta_strategy_profile(self, mixtures: Mapping[str, np.ndarray] | None = None,

@@ -8,7 +8,7 @@ it; so can any two-population table), so this module knows nothing about quadrot
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any, ClassVar, Protocol, runtime_checkable
 
 import numpy as np
@@ -81,6 +81,28 @@ def _other(game: MetaGame, role: str) -> str:
 def _bimatrix(game: MetaGame, role: str) -> tuple[np.ndarray, np.ndarray]:
     """Return ``(role's utility, opponent's utility)``, both shaped ``(role members, opponent members)``."""
     return game.payoff_array(role), game.payoff_array(_other(game, role)).T
+
+
+def _profile_solver(solve: Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]],
+                    game: MetaGame, role: str, key: tuple[Any, ...]) -> np.ndarray:
+    """Solve the whole game once in the row role's orientation and return ``role``'s opponent's strategy.
+
+    The two roles' calls on an unchanged table share one solve (cached by the payoff bytes), so
+    computing a full meta-strategy profile costs one run of an iterative solver, not two.
+    """
+    row_role = str(game.roles[0])
+    own, theirs = _bimatrix(game, row_role)
+    cache_key = (key, own.shape, own.tobytes(), theirs.tobytes())
+    cached = _PROFILE_CACHE.get(cache_key)
+    if cached is None:
+        cached = solve(own, theirs)
+        _PROFILE_CACHE.clear()  # keep only the latest table
+        _PROFILE_CACHE[cache_key] = cached
+    row_strategy, col_strategy = cached
+    return col_strategy.copy() if str(role) == row_role else row_strategy.copy()
+
+
+_PROFILE_CACHE: dict[tuple[Any, ...], tuple[np.ndarray, np.ndarray]] = {}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -160,10 +182,14 @@ class ProjectedReplicatorDynamics:
 
     def __call__(self, game: MetaGame, role: str) -> np.ndarray:
         """Return the opponent population's PRD strategy."""
-        own, theirs = _bimatrix(game, role)
-        _, opponent = projected_replicator_dynamics(own, theirs, iterations=self.iterations, dt=self.dt,
-                                                    gamma=self.gamma, average_last=self.average_last)
-        return opponent
+        _other(game, role)
+
+        def solve(own: np.ndarray, theirs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            return projected_replicator_dynamics(own, theirs, iterations=self.iterations, dt=self.dt,
+                                                 gamma=self.gamma, average_last=self.average_last)
+
+        return _profile_solver(solve, game, role, (self.name, self.iterations, self.dt, self.gamma,
+                                                   self.average_last))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -182,9 +208,12 @@ class RegretMatching:
 
     def __call__(self, game: MetaGame, role: str) -> np.ndarray:
         """Return the opponent population's regret-matching strategy."""
-        own, theirs = _bimatrix(game, role)
-        _, opponent = regret_matching(own, theirs, iterations=self.iterations, plus=self.plus)
-        return opponent
+        _other(game, role)
+
+        def solve(own: np.ndarray, theirs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            return regret_matching(own, theirs, iterations=self.iterations, plus=self.plus)
+
+        return _profile_solver(solve, game, role, (self.name, self.iterations, self.plus))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -202,10 +231,14 @@ class AlphaRank:
 
     def __call__(self, game: MetaGame, role: str) -> np.ndarray:
         """Return the opponent population's alpha-Rank marginal."""
-        own, theirs = _bimatrix(game, role)
-        _, opponent, _ = alpharank_two_population(own, theirs, alpha=self.alpha,
-                                                  population_size=self.population_size)
-        return opponent
+        _other(game, role)
+
+        def solve(own: np.ndarray, theirs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            row, col, _ = alpharank_two_population(own, theirs, alpha=self.alpha,
+                                                   population_size=self.population_size)
+            return row, col
+
+        return _profile_solver(solve, game, role, (self.name, self.alpha, self.population_size))
 
 
 _REGISTRY: dict[str, type] = {cls.name: cls for cls in (

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -108,3 +109,12 @@ def test_bad_constructor_arguments_are_rejected() -> None:
         QuadrotorSim(2, physics_hz=500, policy_hz=30)
     with pytest.raises(ValueError, match="num_drones"):
         QuadrotorSim(0)
+
+
+def test_randomization_and_params_round_trip_through_the_config_layer(tmp_path: Path) -> None:
+    from skyduel.config import from_dict, load_toml, save_toml, to_dict
+
+    assert from_dict(Randomization, to_dict(Randomization.paper())) == Randomization.paper()
+    params = QuadrotorParams.crazyflie_brushless()
+    save_toml(params, tmp_path / "params.toml")
+    assert load_toml(QuadrotorParams, tmp_path / "params.toml") == params

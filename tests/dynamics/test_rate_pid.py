@@ -123,3 +123,22 @@ def test_action_mapping_follows_the_paper_and_clamps(params: QuadrotorParams) ->
     np.testing.assert_allclose(command_to_action(omega_cmd, thrust_cmd, params), actions.clip(-1, 1))
     with pytest.raises(ValueError, match=r"\(N, 4\).*\(3, 3\)"):
         action_to_command(actions[:, :3], params)
+
+
+@pytest.mark.parametrize(("axis", "sign", "moves"),
+                         [(0, 1.0, (1, -1.0)), (1, 1.0, (0, 1.0)), (0, -1.0, (1, 1.0))])
+def test_rate_actions_tilt_the_thrust_the_right_way(params: QuadrotorParams, axis: int, sign: float,
+                                                    moves: tuple[int, float]) -> None:
+    # A positive roll rate lifts the +y side (thrust tilts to -y); a positive pitch rate tilts it to +x.
+    sim = QuadrotorSim(1, params)
+    sim.reset(None, QuadrotorState.at_rest(np.zeros((1, 3)), params.hover_rotor_speed))
+    actions = np.zeros((1, 4), dtype=np.float32)
+    actions[0, 3] = _hover_action(params)
+    actions[0, axis] = 0.3 * sign
+    sim.step(actions)
+    actions[0, axis] = 0.0
+    for _ in range(10):
+        sim.step(actions)
+    coordinate, direction = moves
+    assert direction * sim.state.vel[0, coordinate] > 0.05
+    assert abs(sim.state.vel[0, 1 - coordinate]) < 0.05 * abs(sim.state.vel[0, coordinate])

@@ -3,6 +3,7 @@ the KL-adaptive learning rate applied per mini-batch."""
 
 from __future__ import annotations
 
+import contextlib
 import math
 from typing import Any
 
@@ -166,7 +167,10 @@ class PPO:
         if optimizer:
             self.optimizer.load_state_dict(state["optimizer"])
             self._set_learning_rate(float(state["learning_rate"]))
-            self.generator.set_state(state["generator"].cpu())
+            # A generator state saved on another device type (CPU vs CUDA) does not fit; keep this
+            # agent's seeded generator then. Exact resumption needs the same device.
+            with contextlib.suppress(RuntimeError):
+                self.generator.set_state(state["generator"].cpu())
 
 
 def explained_variance(values: torch.Tensor, returns: torch.Tensor) -> float:

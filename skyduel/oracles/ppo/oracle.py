@@ -68,7 +68,7 @@ class PPOOracle:
         from skyduel.game import OpponentMixtureEnv
 
         game = self.env_factory(self.config.num_envs, seed)
-        return OpponentMixtureEnv(game, Role(role), list(opponents), list(probabilities))
+        return OpponentMixtureEnv(game, Role(role), list(opponents), list(probabilities), seed=seed)
 
     def best_response(self, role: Role | str, opponents: Sequence[Policy], probabilities: Sequence[float],
                       frames: int | None = None, warm_start: WarmStart = None, seed: int = 0,

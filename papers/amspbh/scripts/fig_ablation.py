@@ -1,0 +1,65 @@
+"""Fig. ablation: Hedge (gamma_h, eta_h) grid relative to AMSPB, and win rate against handcrafted baselines.
+
+    python fig_ablation.py --amspb runs/full/amspb-seed{0,1,2} \
+        --grid runs/full/ablation/hedge-g*-e*-seed* --out figures/ablation
+
+Every run is evaluated with ``skyduel compare`` (final members vs each other and the baselines). Left
+panel: the mean over seeds of 1/2 (P_run vs E_AMSPB + E_run vs P_AMSPB) - 1/2, i.e. how much more than
+even a grid point wins head-to-head against the AMSPB runs' final policies. Right panel: the mean of
+P vs traj., P vs APF and E vs FRPN.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from _common import parser, save
+
+from skyduel.egta.reports import ablation_figure
+from skyduel.runner import RunDirectory
+from skyduel.runner.compare import compare_runs
+
+
+def ablation_table(result_outcomes: pd.DataFrame, scores: pd.DataFrame, runs: pd.DataFrame) -> pd.DataFrame:
+    """Per grid run: gamma, eta, delta_vs_amspb, vs_baselines; averaged over seeds per grid point."""
+    rates = result_outcomes.assign(
+        win_rate=(result_outcomes["capture"] + result_outcomes["evader_oob"]) / result_outcomes["episodes"]
+    ).pivot_table(index="pursuer", columns="evader", values="win_rate")
+    baseline = runs[runs["method"] == "amspb"]
+    rows = []
+    for run in runs[runs["method"] != "amspb"].itertuples(index=False):
+        pursuer = float(np.nanmean(rates.loc[run.pursuer, list(baseline["evader"])]))
+        evader = float(np.nanmean(1.0 - rates.loc[list(baseline["pursuer"]), run.evader]))
+        handcrafted = scores["metric"].isin(["P vs traj.", "P vs APF", "E vs FRPN"])
+        own = scores[(scores["run"] == run.run) & handcrafted]
+        rows.append({"gamma": run.gamma, "eta": run.eta, "delta_vs_amspb": 0.5 * (pursuer + evader) - 0.5,
+                     "vs_baselines": float(own["value"].mean())})
+    return pd.DataFrame(rows).groupby(["gamma", "eta"], as_index=False).mean()
+
+
+def main() -> None:
+    """Compare the AMSPB and grid runs and draw the two panels."""
+    args = parser(__doc__)
+    args.add_argument("--amspb", nargs="+", required=True, help="AMSPB run directories (the reference)")
+    args.add_argument("--grid", nargs="+", required=True, help="Hedge runs with varied gamma, eta")
+    args.add_argument("--out", default="figures/ablation")
+    args.add_argument("--episodes", type=int, default=None)
+    options = args.parse_args()
+    result = compare_runs([*options.amspb, *options.grid], options.out, episodes=options.episodes, bar=True)
+    runs = pd.DataFrame(json.loads((Path(options.out) / "compare.json").read_text())["runs"])
+    params = [RunDirectory.open(folder).config.method.params for folder in runs["folder"]]
+    runs["gamma"] = [p.get("gamma", np.nan) for p in params]
+    runs["eta"] = [p.get("eta", np.nan) for p in params]
+    methods = [RunDirectory.open(folder).config.method.meta_solver for folder in runs["folder"]]
+    runs["method"] = ["amspb" if m == "uniform" else "hedge" for m in methods]
+    table = ablation_table(result.outcomes, result.scores, runs)
+    print(table.round(3).to_string(index=False))
+    table.to_csv(Path(options.out) / "ablation.csv", index=False)
+    save(ablation_figure(table), Path(options.out) / "ablation.png")
+
+
+if __name__ == "__main__":
+    main()

@@ -15,6 +15,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 __all__ = [
+    "PAPER_METRICS",
     "ablation_figure",
     "cross_method_figure",
     "heatmap_figure",
@@ -24,6 +25,8 @@ __all__ = [
     "trajectories_figure",
 ]
 
+PAPER_METRICS = ("P vs learned", "E vs learned", "balanced", "P vs traj.", "P vs APF", "E vs FRPN")
+"""Bar order of the paper's cross-method figure: learned opponents, balanced, then handcrafted."""
 _OUTCOME_NAMES = {1: "capture", 2: "escape", 3: "pursuer OOB", 4: "evader OOB"}
 _OUTCOME_COLORS = {1: "tab:green", 2: "tab:gray", 3: "tab:orange", 4: "tab:purple"}
 
@@ -71,7 +74,9 @@ def heatmaps_figure(matrices: Mapping[str, pd.DataFrame]) -> Figure:
 
 def cross_method_figure(summary: pd.DataFrame, metrics: Sequence[str] | None = None) -> Figure:
     """Grouped bars of win rate per metric and method (``cross_method_summary`` rows), std as error bars."""
-    metrics = list(metrics or dict.fromkeys(summary["metric"]))
+    present = list(dict.fromkeys(summary["metric"]))
+    ordered = [m for m in PAPER_METRICS if m in present] + [m for m in present if m not in PAPER_METRICS]
+    metrics = list(metrics or ordered)
     methods = list(dict.fromkeys(summary["method"]))
     figure = Figure(figsize=(1.5 + 1.2 * len(metrics), 3.2), layout="constrained")
     ax = figure.add_subplot()

@@ -2,6 +2,17 @@
 
 Public API: ``PPOConfig`` (presets ``paper`` and ``cpu``), ``PPOOracle.best_response``, ``NeuralPolicy``,
 ``load_policy``, checkpoint save/load and ONNX / TorchScript export with ``OnnxPolicy`` for deployment.
+
+Conventions (rsl_rl 5.x maths, see FACTS.md), and where this implementation differs on purpose:
+- KL-adaptive lr per mini-batch (KL > 2 x target: lr / 1.5; 0 < KL < target / 2: lr x 1.5; clamped to
+  [1e-5, 1e-2]); clipped surrogate; value clipping with the policy clip; entropy bonus; grad-norm clip 1.0;
+  advantages normalized over the whole rollout; one shuffle reused across epochs; state-independent std.
+- Truncations (out of bounds, timeout) bootstrap with V(o_{t+1}) of ``info["final_obs"]``; capture is
+  terminal (rsl_rl bootstraps timeouts with V(o_t)).
+- The observation normalizer lives in the model but its statistics are frozen during a rollout and its
+  update, then absorb the rollout's observations (rsl_rl updates them every step): the stored old
+  log-probabilities and values then match the model exactly, so the first mini-batch's KL is 0.
+- Sampled actions are clamped to [-1, 1] before they reach the game; log-probabilities use the raw sample.
 """
 
 from __future__ import annotations

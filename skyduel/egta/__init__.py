@@ -25,6 +25,14 @@ from skyduel.egta.matrix_game import (
     rps,
 )
 from skyduel.egta.members import KINDS, PURSUIT_EVASION, EmpiricalGameError, Member, OutcomeScheme
+from skyduel.egta.metrics import (
+    game_nash_conv,
+    generation_win_rates,
+    population_balanced_score,
+    population_value,
+    relative_population_performance_between,
+    triangularity,
+)
 from skyduel.egta.openspiel_game import OpenSpielGame, openspiel_available
 from skyduel.egta.persistence import GameFileError
 from skyduel.egta.psro import PSRO, Oracle, PSROGame, PSROIteration
@@ -54,9 +62,15 @@ __all__ = [
     "biased_rps",
     "evaluate_matchups",
     "evaluate_missing",
+    "game_nash_conv",
+    "generation_win_rates",
     "openspiel_available",
     "plan_missing",
+    "population_balanced_score",
+    "population_value",
     "pursuit_evasion_setup",
     "random_zero_sum",
+    "relative_population_performance_between",
     "rps",
+    "triangularity",
 ]

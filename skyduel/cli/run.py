@@ -62,6 +62,8 @@ def run(args: argparse.Namespace) -> int:
 
     if args.resume and args.out:
         raise ConfigError("give either --out (new run) or --resume DIR, not both")
+    if args.resume and not (Path(args.resume) / "config.toml").is_file():
+        raise ConfigError(f"{args.resume} is not a run directory (no config.toml)")
     config = _config_from_args(args)
     backend = (config or load_run_config(Path(args.resume) / "config.toml")).backend
     if backend == "quadrotor":

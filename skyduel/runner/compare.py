@@ -101,7 +101,7 @@ def compare_runs(run_folders: Sequence[str | Path], out: str | Path, episodes: i
         if different:
             raise ConfigError(f"{directory.root} was trained on another game ({'; '.join(different)})")
     out = Path(out)
-    if out.exists() and any(out.iterdir()) and not (out / _MARKER).is_file():
+    if out.exists() and (not out.is_dir() or (any(out.iterdir()) and not (out / _MARKER).is_file())):
         raise ConfigError(f"{out} exists and is not a comparison folder; refusing to overwrite it")
     members_root = out / "members"
     runs = []

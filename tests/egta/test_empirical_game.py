@@ -161,3 +161,23 @@ def test_generic_game_without_outcomes_uses_payoff_bounds() -> None:
     assert game.win_rate_array("col")[0, 0] == pytest.approx(0.25)
     with pytest.raises(EmpiricalGameError, match="payoff_sum is required"):
         game.record("r", "c", episodes=1)
+
+
+def test_meta_solvers_read_the_empirical_game() -> None:
+    from skyduel.meta_solvers import MetaSolverError, get, hedge
+
+    game = _build_game(2, 3)
+    for row in ("P0", "P1"):
+        for k, col in enumerate(("E0", "E1", "E2")):
+            captures = 3 * k + (row == "P1")
+            game.record(row, col, episodes=10, outcomes=_outcomes(captures, 10 - captures))
+    probabilities = get("hedge", gamma=0.7, eta=2.0)(game, "pursuer")
+    # Hedge uses the newest pursuer's (P1) win rates against each evader.
+    np.testing.assert_allclose(probabilities, hedge(game.win_rates().loc["P1"].to_numpy(), 0.7, 2.0))
+    assert get("hedge")(game, "evader").shape == (2,)
+    assert get("nash")(game, "pursuer").sum() == pytest.approx(1.0)
+    game.add_member(name="P2", role="pursuer")
+    with pytest.raises(MetaSolverError, match="missing"):
+        get("hedge")(game, "pursuer")
+    with pytest.raises(MetaSolverError, match="missing"):
+        get("nash")(game, "evader")

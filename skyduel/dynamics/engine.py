@@ -38,13 +38,14 @@ class Engine:
         self.param_rows[:] = ops.asarray(kernel.parameter_rows(params, None, dt, num_drones))
         limit = np.asarray(params.rate_integral_limit, dtype=np.float64).reshape(3, 1) / dt
         self._integral_limit = ops.asarray(limit)
+        # One scratch buffer shared by the chunks (they run one after the other; nothing in it persists).
+        scratch = ops.zeros((kernel.SCRATCH_ROWS, self.chunk))
         self._views = []
         for start in range(0, num_drones, self.chunk):
             stop = min(start + self.chunk, num_drones)
-            scratch = ops.zeros((kernel.SCRATCH_ROWS, stop - start))
             self._views.append(kernel.Views(ops, self.state_rows[:, start:stop],
-                                            self.param_rows[:, start:stop], scratch, params, dt,
-                                            self._integral_limit))
+                                            self.param_rows[:, start:stop], scratch[:, :stop - start],
+                                            params, dt, self._integral_limit))
         rows = self.state_rows
         self.state = QuadrotorState(pos=rows[kernel.S_POS].T, quat=rows[kernel.S_QUAT].T,
                                     vel=rows[kernel.S_VEL].T, omega=rows[kernel.S_OMEGA].T,

@@ -118,3 +118,14 @@ def test_randomization_and_params_round_trip_through_the_config_layer(tmp_path: 
     params = QuadrotorParams.crazyflie_brushless()
     save_toml(params, tmp_path / "params.toml")
     assert load_toml(QuadrotorParams, tmp_path / "params.toml") == params
+
+
+def test_chunked_stepping_equals_one_chunk() -> None:
+    rng = np.random.default_rng(5)
+    sims = [QuadrotorSim(10, randomization=Randomization.paper(), seed=2, chunk=chunk) for chunk in (3, 10)]
+    for _ in range(20):
+        actions = rng.uniform(-1, 1, (10, 4))
+        for sim in sims:
+            sim.step(actions)
+    for name in QuadrotorState.FIELDS:
+        np.testing.assert_array_equal(getattr(sims[0].state, name), getattr(sims[1].state, name))

@@ -38,7 +38,9 @@ def step(state: QuadrotorState, params: QuadrotorParams, rotor_cmd: Any, dt: flo
     that range are clamped and the quaternion is renormalized. ``multipliers`` (N rows) gives each drone
     its own parameters (nominal times multiplier), so a randomized batch steps in one call. Returns a new
     state on the backend, dtype and device of ``state.pos``; ``state`` is not modified. The integrator is
-    described in ``skyduel.dynamics.kernel``.
+    described in ``skyduel.dynamics.kernel``. Buffers are cached per (N, params, dt, backend, dtype,
+    device), so calls from several threads at once must not share a batch shape; for stepping many
+    drones repeatedly, ``QuadrotorSim`` is much faster.
     """
     if not dt > 0:
         raise ValueError(f"dt must be positive, got {dt!r}")

@@ -1,0 +1,277 @@
+"""CasADi model-predictive pursuer and evader on a point-mass model (beyond the paper's baselines).
+
+Model: a point mass with state ``x = (p, v)`` and the world acceleration ``u`` as input, integrated exactly
+over each policy step (``p+ = p + v dt + u dt^2 / 2``, ``v+ = v + u dt``), ``horizon`` steps of the policy
+period ahead. The opponent is predicted at constant velocity. The arena, shrunk by ``wall_margin``, bounds
+every predicted position through one non-negative slack per step with an exact L1 penalty, so the problem
+stays feasible when a drone starts near a wall. Speeds and accelerations are boxed to what the cascade and
+the Crazyflie can do.
+
+- pursuer: minimize the summed squared predicted distance (plus a small effort term);
+- evader: maximize it (minimize its negative) while staying inside.
+
+The nonlinear program is built once (multiple shooting, ``expand=True``) as a CasADi ``Function`` and
+batched over games with ``Function.map``; each slot keeps its last primal/dual solution, which warm-starts
+the next solve shifted by one step. When a solve returns a non-finite or infeasible plan, the slot flies
+its previous plan (shifted) instead. The first planned acceleration and the planned velocity one step
+ahead are tracked by the cascaded velocity controller.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from skyduel.dynamics.params import GRAVITY
+from skyduel.errors import ConfigError
+from skyduel.oracles.base import Arena, HandcraftedPolicy, ObservationView
+from skyduel.policy import Role
+
+__all__ = ["MPCConfig", "MPCPolicy", "build_mpc_solver"]
+
+
+@dataclasses.dataclass(frozen=True)
+class MPCConfig:
+    """Settings of the point-mass MPC."""
+
+    horizon: int = 20
+    """Prediction steps of one policy period each (20 x 20 ms = 0.4 s)."""
+    max_speed: float = 3.0
+    """Box on each planned velocity component [m/s] (the cascade's reference clamp)."""
+    max_accel_xy: float = 8.0
+    """Box on the planned horizontal acceleration components [m/s^2] (about the 50 deg tilt limit)."""
+    max_accel_up: float = 8.0
+    """Largest planned upward acceleration [m/s^2] (thrust-to-weight about 2)."""
+    max_accel_down: float = 0.7 * GRAVITY
+    """Largest planned downward acceleration [m/s^2] (the cascade keeps 0.3 g of thrust)."""
+    wall_margin: float = 0.3
+    """Clearance from the arena faces that the plan keeps [m]."""
+    brake_accel: float = 4.0
+    """Deceleration assumed for the stopping point that must stay inside [m/s^2] (half the limit, for lag)."""
+    effort_weight: float = 1e-3
+    """Weight of the summed squared acceleration [m^2 of distance cost per (m/s^2)^2]."""
+    smoothness_weight: float = 0.0
+    """Weight of the squared change of acceleration between steps (keeps the evader's plan flyable)."""
+    slack_weight: float = 1e3
+    """Exact-penalty weight of the arena slack."""
+    solver: str = "ipopt"
+    """``ipopt`` or ``sqpmethod`` (with ``qrqp``), chosen by measurement on this machine (under load):
+    sqpmethod was fast when few bounds were active (~1 ms median) but stalled for 0.2-7 s per solve once the
+    speed box and arena rows became active, and with the evader's concave cost; IPOPT took a steady
+    20-70 ms. ``benchmarks/oracles.py`` prints both."""
+    max_iter: int = 30
+    """Iteration cap of one solve."""
+
+    @classmethod
+    def for_role(cls, role: Role | str) -> MPCConfig:
+        """Defaults per role; the evader needs effort and smoothness terms.
+
+        Without them the evader's concave cost makes its plan chatter bang-bang between the acceleration
+        bounds, which the drone cannot follow (in our runs it then hit the floor).
+        """
+        if Role(role) is Role.EVADER:
+            return cls(effort_weight=0.02, smoothness_weight=0.02)
+        return cls()
+
+    def __post_init__(self) -> None:
+        """Check ranges, naming the field."""
+        if self.horizon < 20:
+            raise ConfigError(f"horizon must be at least 20 steps, got {self.horizon!r}")
+        for name in ("max_speed", "max_accel_xy", "max_accel_up", "max_accel_down", "brake_accel",
+                     "slack_weight"):
+            if not (math.isfinite(getattr(self, name)) and getattr(self, name) > 0):
+                raise ConfigError(f"{name} must be a finite positive number, got {getattr(self, name)!r}")
+        if self.wall_margin < 0 or self.effort_weight < 0 or self.smoothness_weight < 0:
+            raise ConfigError("wall_margin and effort_weight must be non-negative")
+        if self.solver not in ("sqpmethod", "ipopt"):
+            raise ConfigError(f"solver must be 'sqpmethod' or 'ipopt', got {self.solver!r}")
+        if self.max_iter < 1:
+            raise ConfigError(f"max_iter must be at least 1, got {self.max_iter!r}")
+
+
+@dataclasses.dataclass
+class _Problem:
+    """The built NLP solver and the layout of its decision vector."""
+
+    solver: ca.Function
+    num_vars: int
+    num_constraints: int
+    lbx: np.ndarray
+    ubx: np.ndarray
+    lbg: np.ndarray
+    ubg: np.ndarray
+    horizon: int
+
+
+def build_mpc_solver(role: Role, config: MPCConfig, arena: Arena, dt: float) -> _Problem:
+    """Build the multiple-shooting NLP of ``role`` once; parameters are (own state, opponent p, v)."""
+    n = config.horizon
+    X = ca.SX.sym("x", 6, n + 1)
+    U = ca.SX.sym("u", 3, n)
+    S = ca.SX.sym("s", 1, n)
+    P = ca.SX.sym("p", 12)
+    start, opponent_p, opponent_v = P[0:6], P[6:9], P[9:12]
+    low = np.asarray(arena.low, dtype=float) + config.wall_margin
+    high = np.asarray(arena.high, dtype=float) - config.wall_margin
+    sign = 1.0 if Role(role) is Role.PURSUER else -1.0
+    lookahead = config.max_speed / (2.0 * config.brake_accel)
+    cost = 0
+    constraints = [X[:, 0] - start]
+    lbg, ubg = [np.zeros(6)], [np.zeros(6)]
+    for k in range(n):
+        p, v, u = X[0:3, k], X[3:6, k], U[:, k]
+        constraints.append(X[:, k + 1] - ca.vertcat(p + v * dt + 0.5 * dt**2 * u, v + dt * u))
+        lbg.append(np.zeros(6))
+        ubg.append(np.zeros(6))
+        predicted = opponent_p + (k + 1) * dt * opponent_v
+        gap = X[0:3, k + 1] - predicted
+        cost += sign * ca.sumsqr(gap) + config.effort_weight * ca.sumsqr(u) + config.slack_weight * S[0, k]
+        if k > 0:
+            cost += config.smoothness_weight * ca.sumsqr(u - U[:, k - 1])
+        position, velocity = X[0:3, k + 1], X[3:6, k + 1]
+        # Viability: the point ``lookahead`` seconds ahead at the planned velocity must be inside too, a
+        # linear stand-in for the braking distance v^2 / (2 a) at the top speed (keeps the QP linear).
+        stop = position + velocity * lookahead
+        for point in (position, stop):
+            constraints.append(point - S[0, k])  # <= high
+            constraints.append(point + S[0, k])  # >= low
+            lbg += [np.full(3, -np.inf), low]
+            ubg += [high, np.full(3, np.inf)]
+    w = ca.vertcat(ca.vec(X), ca.vec(U), ca.vec(S))
+    g = ca.vertcat(*constraints)
+    x_bounds_low = np.tile([-np.inf] * 3 + [-config.max_speed] * 3, n + 1)
+    x_bounds_high = np.tile([np.inf] * 3 + [config.max_speed] * 3, n + 1)
+    u_low = np.tile([-config.max_accel_xy, -config.max_accel_xy, -config.max_accel_down], n)
+    u_high = np.tile([config.max_accel_xy, config.max_accel_xy, config.max_accel_up], n)
+    lbx = np.concatenate([x_bounds_low, u_low, np.zeros(n)])
+    ubx = np.concatenate([x_bounds_high, u_high, np.full(n, np.inf)])
+    nlp = {"x": w, "p": P, "f": cost, "g": g}
+    method = config.solver
+    if method == "ipopt":
+        options = {"expand": True, "print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes",
+                   "ipopt.max_iter": config.max_iter, "ipopt.warm_start_init_point": "yes"}
+    else:
+        options = {"expand": True, "print_time": False, "print_header": False, "print_iteration": False,
+                   "print_status": False, "max_iter": config.max_iter, "error_on_fail": False,
+                   "qpsol": "qrqp", "qpsol_options": {"print_iter": False, "print_header": False,
+                                                       "print_info": False, "error_on_fail": False}}
+    solver = ca.nlpsol(f"mpc_{Role(role).value}", method, nlp, options)
+    return _Problem(solver, int(w.shape[0]), int(g.shape[0]), lbx, ubx, np.concatenate(lbg),
+                    np.concatenate(ubg), n)
+
+
+class MPCPolicy(HandcraftedPolicy):
+    """Batched CasADi MPC pursuer or evader with per-slot warm starts and a fallback plan."""
+
+    def __init__(self, num_envs: int | None = None, config: Any | None = None, seed: int | None = None, *,
+                 role: Role | str = Role.PURSUER, mpc: MPCConfig | None = None, **kwargs: Any) -> None:
+        """MPC for ``role``; ``mpc`` holds the horizon, limits and solver."""
+        super().__init__(num_envs, config, seed, **kwargs)
+        self.role = Role(role)
+        self.name = f"mpc_{self.role.value}"
+        self.mpc = mpc or MPCConfig.for_role(self.role)
+        self.problem = build_mpc_solver(self.role, self.mpc, self.arena, self.dt)
+        self._mapped: dict[int, ca.Function] = {}
+        self._size = 0
+        self.solve_times: list[float] = []  # wall time per solved game of each batched call [s]
+        self._allocate(num_envs or 0)
+
+    def _allocate(self, size: int) -> None:
+        """Grow the warm-start buffers to ``size`` slots (new slots start cold)."""
+        old = self._size
+        if size <= old and old:
+            return
+        shapes = {"_primal": self.problem.num_vars, "_dual_x": self.problem.num_vars,
+                  "_dual_g": self.problem.num_constraints}
+        for name, width in shapes.items():
+            grown = np.zeros((size, width))
+            if old:
+                grown[:old] = getattr(self, name)
+            setattr(self, name, grown)
+        warm = np.zeros(size, dtype=bool)
+        if old:
+            warm[:old] = self._warm
+        self._warm = warm
+        self._size = size
+
+    def _reset(self, mask: np.ndarray | None, rng: np.random.Generator) -> None:
+        """Reset slots start cold."""
+        if mask is None:
+            self._warm[:] = False
+            return
+        if mask.shape[0] > self._size:
+            self._allocate(mask.shape[0])
+        self._warm[mask] = False
+
+    def _solver_for(self, count: int) -> ca.Function:
+        """The solver mapped over ``count`` games (built once per batch size)."""
+        if count not in self._mapped:
+            self._mapped[count] = self.problem.solver.map(count, "serial")
+        return self._mapped[count]
+
+    def _initial_guess(self, rows: np.ndarray, start: np.ndarray) -> np.ndarray:
+        """Shifted previous solutions for warm slots, the start state held still for cold ones."""
+        n = self.problem.horizon
+        guess = self._primal[rows].copy()
+        states = guess[:, : 6 * (n + 1)].reshape(-1, n + 1, 6)
+        controls = guess[:, 6 * (n + 1): 6 * (n + 1) + 3 * n].reshape(-1, n, 3)
+        states[:, :-1] = states[:, 1:].copy()
+        controls[:, :-1] = controls[:, 1:].copy()
+        cold = ~self._warm[rows]
+        states[cold] = start[cold][:, None, :]
+        controls[cold] = 0.0
+        guess[:, : 6 * (n + 1)] = states.reshape(len(rows), -1)
+        guess[:, 6 * (n + 1): 6 * (n + 1) + 3 * n] = controls.reshape(len(rows), -1)
+        guess[:, 6 * (n + 1) + 3 * n:] = 0.0
+        return guess
+
+    def plan(self, view: ObservationView, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Solve the batched MPC; return the planned velocity one step ahead and the first acceleration."""
+        problem = self.problem
+        count = rows.size
+        start = np.concatenate([view.position, view.velocity], axis=1).astype(np.float64)
+        params = np.concatenate([start, view.opponent_position, view.opponent_velocity], axis=1)
+        guess = self._initial_guess(rows, start)
+        lam_x = np.where(self._warm[rows, None], self._dual_x[rows], 0.0)
+        lam_g = np.where(self._warm[rows, None], self._dual_g[rows], 0.0)
+        solver = self._solver_for(count)
+        began = time.perf_counter()
+        result = solver(x0=guess.T, p=params.T, lbx=np.tile(problem.lbx, (count, 1)).T,
+                        ubx=np.tile(problem.ubx, (count, 1)).T, lbg=np.tile(problem.lbg, (count, 1)).T,
+                        ubg=np.tile(problem.ubg, (count, 1)).T, lam_x0=lam_x.T, lam_g0=lam_g.T)
+        self.solve_times.append((time.perf_counter() - began) / max(count, 1))
+        primal = np.asarray(result["x"]).T.reshape(count, -1)
+        g = np.asarray(result["g"]).T.reshape(count, -1)
+        violation = np.maximum(problem.lbg - g, 0.0) + np.maximum(g - problem.ubg, 0.0)
+        ok = np.isfinite(primal).all(axis=1) & (np.nan_to_num(violation, nan=np.inf).max(axis=1) < 1e-3)
+        # Failed solves keep the shifted previous plan (the warm-start guess) when there is one.
+        fallback = ~ok & self._warm[rows]
+        primal[fallback] = guess[fallback]
+        accepted = ok | fallback
+        self._primal[rows[accepted]] = primal[accepted]
+        self._dual_x[rows[ok]] = np.asarray(result["lam_x"]).T.reshape(count, -1)[ok]
+        self._dual_g[rows[ok]] = np.asarray(result["lam_g"]).T.reshape(count, -1)[ok]
+        self._warm[rows] = accepted
+        n = problem.horizon
+        velocity_next = primal[:, 6 + 3: 6 + 6]
+        accel_first = primal[:, 6 * (n + 1): 6 * (n + 1) + 3]
+        # A cold slot whose first solve failed: hold position.
+        velocity_next = np.where(accepted[:, None], velocity_next, 0.0)
+        accel_first = np.where(accepted[:, None], accel_first, 0.0)
+        return velocity_next.astype(np.float32), accel_first.astype(np.float32)
+
+    def _act(self, view: ObservationView, index: np.ndarray | None) -> np.ndarray:
+        """Plan, then track the plan's next velocity with its first acceleration as feed-forward."""
+        count = view.position.shape[0]
+        rows = np.arange(count) if index is None else index
+        needed = int(rows.max()) + 1 if rows.size else 0
+        if needed > self._size:
+            self._allocate(needed)
+        velocity_ref, accel_ff = self.plan(view, rows)
+        return self.controller.velocity_action(view.rotation, view.velocity, velocity_ref, accel_ff,
+                                               index=index)

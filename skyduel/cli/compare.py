@@ -20,13 +20,18 @@ def add_parser(subparsers: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the comparison and print the cross-method table."""
-    import torch
+    from pathlib import Path
 
     from skyduel.egta.reports import cross_method_summary
     from skyduel.errors import ConfigError
+    from skyduel.runner import load_run_config
     from skyduel.runner.compare import compare_runs
 
-    torch.set_num_threads(1)
+    first = Path(args.directories[0]) / "config.toml"
+    if first.is_file() and load_run_config(first).backend == "quadrotor":
+        import torch
+
+        torch.set_num_threads(1)  # one thread per process on the shared cores
     if args.episodes is not None and args.episodes < 1:
         raise ConfigError(f"--episodes: {args.episodes} must be >= 1")
     result = compare_runs(args.directories, args.out, episodes=args.episodes, bar=not args.quiet)

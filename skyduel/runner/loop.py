@@ -26,7 +26,7 @@ from skyduel.runner.config import OpponentMode
 from skyduel.runner.members import Member, handcrafted_role, learned_name, read_member, write_member_json
 from skyduel.runner.mixtures import ROW_SOLVERS, solve_mixture
 from skyduel.runner.rundir import RunDirectory
-from skyduel.runner.store import pursuer_win_rate
+from skyduel.runner.store import export_empirical_games, pursuer_win_rate
 
 __all__ = ["KILL_ENV", "GenerationLoop"]
 
@@ -99,6 +99,17 @@ class GenerationLoop:
         for start in range(0, len(todo), size):
             rows = self.backend.evaluate(todo[start:start + size], episodes, condition, seed)
             self.directory.outcomes.add(rows)
+        self._export_games()
+
+    def _export_games(self) -> None:
+        """Mirror the outcomes into ``game/<condition>/`` as egta empirical games."""
+        frame = self.directory.outcomes.frame
+        names = set(frame["pursuer"]) | set(frame["evader"])
+        members = list(self.population(Role.PURSUER, 10**6) + self.population(Role.EVADER, 10**6))
+        known = {m.name for m in members}
+        members += [Member.handcrafted(handcrafted_role(name), name) for name in sorted(names - known)]
+        export_empirical_games(frame, members, self.directory.root / "game", self.config.method.name,
+                               self.config.seed)
 
     def _mixture(self, generation: int, role: Role, opponents: list[Member]) -> None:
         """Evaluate the gen k-1 policy against ``opponents`` and store the meta-solver's mixture."""

@@ -2,7 +2,8 @@
 
 ``game/outcomes.parquet`` holds one row per (pursuer, evader, condition) with the counts of each episode
 outcome; ``game/members.parquet`` lists the members of both populations. ``mixtures.parquet`` holds the
-mixture each role trained against at each generation. Every write is atomic.
+mixture each role trained against at each generation. Every write is atomic. ``game/training/`` and
+``game/evaluation/`` hold the same counts as ``skyduel.egta.EmpiricalGame`` folders for the egta tools.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ import pandas as pd
 from skyduel.io import atomic_write_with
 
 __all__ = ["COUNT_COLUMNS", "MIXTURE_COLUMNS", "OUTCOME_COLUMNS", "MixtureTable", "OutcomeStore",
-           "pursuer_win_rate"]
+           "export_empirical_games", "pursuer_win_rate"]
 
 COUNT_COLUMNS = ("capture", "escape", "pursuer_oob", "evader_oob")
 """Outcome counts per matchup (``skyduel.game.Outcome`` 1..4, in that order)."""
@@ -113,3 +114,27 @@ class MixtureTable:
         """Return the mixture rows of ``role`` at ``generation`` (empty if not yet stored)."""
         frame = self.frame
         return frame[(frame["generation"] == generation) & (frame["role"] == role)].reset_index(drop=True)
+
+
+def export_empirical_games(outcomes: pd.DataFrame, members: list, folder: Path, method: str,
+                           seed: int) -> None:
+    """Save the outcomes as ``skyduel.egta.EmpiricalGame`` folders, one per condition (``folder/<cond>``).
+
+    ``members`` are ``skyduel.runner.members.Member`` records (both roles, population order); every name
+    in ``outcomes`` must be among them. The run's ``outcomes.parquet`` stays the record that resumes use.
+    """
+    from skyduel.egta import EmpiricalGame
+    from skyduel.egta import Member as GameMember
+
+    for condition, frame in outcomes.groupby("condition"):
+        game = EmpiricalGame()
+        for member in members:
+            game.add_member(GameMember(name=member.name, role=member.role.value,
+                                       generation=max(member.generation, 0), method=method if member.learned
+                                       else "", seed=seed if member.learned else None, kind=member.kind,
+                                       checkpoint=f"members/{member.role.value}/{member.name}"
+                                       if member.learned else None))
+        for row in frame.itertuples(index=False):
+            game.record(row.pursuer, row.evader, episodes=int(row.episodes),
+                        outcomes={name: int(getattr(row, name)) for name in COUNT_COLUMNS})
+        game.save(folder / str(condition))

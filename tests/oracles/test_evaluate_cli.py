@@ -1,0 +1,45 @@
+"""``skyduel evaluate`` end to end: text and JSON reports, and clean errors for bad input."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from skyduel.cli import main
+
+
+def test_json_report_has_counts_rates_and_statistics(capsys: pytest.CaptureFixture[str]) -> None:
+    code = main(["evaluate", "--pursuer", "frpn", "--evader", "hover", "--episodes", "32", "--seed", "1",
+                 "--json"])
+    assert code == 0
+    report = json.loads(capsys.readouterr().out)
+    assert set(report["counts"]) == {"capture", "escape", "pursuer_oob", "evader_oob"}
+    assert sum(report["counts"].values()) == 32 == report["episodes"]
+    assert report["pursuer_win_rate"] + report["evader_win_rate"] == pytest.approx(1.0)
+    assert report["counts"]["capture"] >= 30
+    assert 0 < report["statistics"]["duration"] < 10.0
+    assert report["condition"] == "evaluation" and report["seed"] == 1
+
+
+def test_text_report_and_same_seed_same_result(capsys: pytest.CaptureFixture[str]) -> None:
+    argv = ["evaluate", "--pursuer", "pure_pursuit", "--evader", "apf", "--episodes", "8", "--seed", "2",
+            "--condition", "training"]
+    assert main(argv) == 0
+    first = capsys.readouterr().out
+    assert "win rate: pursuer" in first and "capture" in first and "mean episode statistics" in first
+    assert main(argv) == 0
+    assert capsys.readouterr().out == first
+
+
+@pytest.mark.parametrize(("argv", "message"), [
+    (["--pursuer", "nope", "--evader", "hover"], "known policies"),
+    (["--pursuer", "hover", "--evader", "apf"], "plays the evader"),
+    (["--pursuer", "frpn", "--evader", "missing/dir/policy.pt"], "does not exist"),
+    (["--pursuer", "frpn", "--evader", "hover", "--episodes", "0"], "episodes"),
+])
+def test_bad_input_prints_one_line_and_exits_2(argv: list[str], message: str,
+                                               capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["evaluate", *argv]) == 2
+    error = capsys.readouterr().err
+    assert message in error and "Traceback" not in error

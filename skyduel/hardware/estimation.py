@@ -15,11 +15,9 @@
 from __future__ import annotations
 
 import dataclasses
-import functools
 import math
 
 import numpy as np
-import scipy.linalg
 from filterpy.kalman import KalmanFilter
 
 from skyduel.dynamics.params import GRAVITY
@@ -155,27 +153,31 @@ class PositionFilter:
         return x[0:3, 0].copy(), x[3:6, 0].copy()
 
 
-@functools.lru_cache(maxsize=256)
 def _rate_model(dt: float, motor_time_constant: float, loop_time_constant: float,
                 aided: bool) -> tuple[np.ndarray, np.ndarray]:
     """Discrete transition (9, 9) of [dtheta, omega, omega_f] and input matrix (9, 3) of the rate command.
 
     Aided: the onboard rate loop as two first-order lags in series, the motors (``omega_f`` follows the
-    command) and the closed rate loop (``omega`` follows ``omega_f``). Unaided: ``omega`` is a random walk.
+    command with ``motor_time_constant``) and the closed rate loop (``omega`` follows ``omega_f`` with
+    ``loop_time_constant``), discretized exactly for a command held over ``dt``. Unaided: ``omega`` is a
+    random walk.
     """
-    identity, zero = np.eye(3), np.zeros((3, 3))
-    if aided:
-        a = np.block([[zero, identity, zero],
-                      [zero, -identity / loop_time_constant, identity / loop_time_constant],
-                      [zero, zero, -identity / motor_time_constant]])
-        b = np.vstack([zero, zero, identity / motor_time_constant])
-    else:
-        a = np.block([[zero, identity, zero], [zero, zero, zero], [zero, zero, zero]])
-        b = np.zeros((9, 3))
-    augmented = np.zeros((12, 12))
-    augmented[:9, :9], augmented[:9, 9:] = a * dt, b * dt
-    discrete = scipy.linalg.expm(augmented)
-    return discrete[:9, :9], discrete[:9, 9:]
+    identity = np.eye(3)
+    if not aided:
+        scalar = np.array([[1.0, dt, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
+        return np.kron(scalar, identity), np.zeros((9, 3))
+    tm, tc = motor_time_constant, loop_time_constant
+    if abs(tm - tc) < 1e-6:
+        tc = tm * (1.0 + 1e-3)  # the closed form below needs distinct time constants
+    a, c = math.exp(-dt / tm), math.exp(-dt / tc)
+    ratio = tm / (tm - tc)
+    g = ratio * (a - c)  # omega response to a unit motor-state deviation
+    h = ratio * (tm * (1.0 - a) - tc * (1.0 - c))  # its integral (dtheta)
+    scalar = np.array([[1.0, tc * (1.0 - c), h],
+                       [0.0, c, g],
+                       [0.0, 0.0, a]])
+    inputs = np.array([[dt - tc * (1.0 - c) - h], [1.0 - c - g], [1.0 - a]])
+    return np.kron(scalar, identity), np.kron(inputs, identity)
 
 
 class AttitudeFilter:
@@ -208,7 +210,7 @@ class AttitudeFilter:
     def _propagate(self, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Transition, predicted state and rotation increment over ``dt``."""
         aided = self.rate_command is not None
-        transition, inputs = _rate_model(round(dt, 6), self.config.motor_time_constant,
+        transition, inputs = _rate_model(dt, self.config.motor_time_constant,
                                          self.config.rate_time_constant, aided)
         state = transition @ self.kalman.x
         if aided:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import pytest
 
@@ -43,3 +44,21 @@ def test_bad_input_prints_one_line_and_exits_2(argv: list[str], message: str,
     assert main(["evaluate", *argv]) == 2
     error = capsys.readouterr().err
     assert message in error and "Traceback" not in error
+
+
+def test_a_learned_policy_path_is_loaded_through_the_ppo_loader(tmp_path: Path,
+                                                                capsys: pytest.CaptureFixture[str]) -> None:
+    torch = pytest.importorskip("torch")
+    from skyduel.oracles.ppo import PPO, preset, save_agent
+    from skyduel.policy import Role
+
+    torch.set_num_threads(1)
+    agent = PPO(24, 4, preset("cpu"), seed=0)
+    member = tmp_path / "members" / "evader" / "e0"
+    save_agent(member / "policy.pt", agent, Role.EVADER, name="e0")
+    assert main(["evaluate", "--pursuer", "frpn", "--evader", str(member), "--episodes", "4", "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["evader"] == "e0" and sum(report["counts"].values()) == 4
+    wrong_role = ["evaluate", "--pursuer", str(member / "policy.pt"), "--evader", "hover", "--episodes", "2"]
+    assert main(wrong_role) == 2
+    assert "evader" in capsys.readouterr().err

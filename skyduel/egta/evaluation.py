@@ -170,16 +170,34 @@ def evaluate_matchups(env_factory: Callable[[int], Any], policies: Mapping[str, 
     options = None if initial_conditions is None else initial_conditions(list(zip(sizes.tolist(), rngs,
                                                                                   strict=True)))
     obs, _ = env.reset(seed=seed, options=options)
-    slots = {role: _slots(policies, matchups, role, total) for role in _ROLES}
-    for name in {name for role in _ROLES for name in slots[role]}:
+    slots = {role: _slots(matchups, role) for role in _ROLES}
+    _reset_policies(policies, matchups, slots, starts, rngs, total)
+    tally = _Tally(matchup_of_game, len(matchups))
+    _play_first_episodes(env, obs, policies, slots, tally, total, max_steps)
+    close = getattr(env, "close", None)
+    if close is not None:
+        close()
+    return _entries_frame(matchups, tally)
+
+
+def _reset_policies(policies: Mapping[str, Any], matchups: Sequence[Matchup],
+                    slots: Mapping[str, Mapping[str, np.ndarray]], starts: np.ndarray,
+                    rngs: Sequence[np.random.Generator], total: int) -> None:
+    """Size every policy for this pass, then reset each matchup block with the block's generator."""
+    for name in dict.fromkeys(name for role in _ROLES for name in slots[role]):
         policies[name].reset(None)  # forget slots of any earlier pass; sized anew by the masks below
     for k, matchup in enumerate(matchups):
         mask = np.zeros(total, dtype=bool)
-        mask[starts[k]:starts[k] + sizes[k]] = True
+        mask[starts[k]:starts[k] + matchup.episodes] = True
         for name in (matchup.pursuer, matchup.evader):
             policies[name].reset(mask, rngs[k])
+
+
+def _play_first_episodes(env: Any, obs: Mapping[str, Any], policies: Mapping[str, Any],
+                         slots: Mapping[str, Mapping[str, np.ndarray]], tally: _Tally, total: int,
+                         max_steps: int) -> None:
+    """Step every game until each has finished its first episode; one act call per policy per step."""
     active = np.ones(total, dtype=bool)
-    tally = _Tally(matchup_of_game, len(matchups))
     for _ in range(max_steps):
         actions = {}
         for role in _ROLES:
@@ -197,17 +215,11 @@ def evaluate_matchups(env_factory: Callable[[int], Any], policies: Mapping[str, 
             tally.add(games, outcome[games], info.get("episode", {}))
             active &= ~ended
         if not active.any():
-            break
-    else:
-        raise EmpiricalGameError(f"{int(active.sum())} games still running after max_steps={max_steps}")
-    close = getattr(env, "close", None)
-    if close is not None:
-        close()
-    return _entries_frame(matchups, tally)
+            return
+    raise EmpiricalGameError(f"{int(active.sum())} games still running after max_steps={max_steps}")
 
 
-def _slots(policies: Mapping[str, Any], matchups: Sequence[Matchup], role: str,
-           total: int) -> dict[str, np.ndarray]:
+def _slots(matchups: Sequence[Matchup], role: str) -> dict[str, np.ndarray]:
     """Return, per policy playing ``role``, the game rows it controls."""
     names = np.array([getattr(m, role) for m in matchups], dtype=object)
     sizes = np.array([m.episodes for m in matchups])

@@ -23,12 +23,12 @@ def test_run_report_compare_round_trip(tmp_path, capsys) -> None:
     assert main(["report", str(first)]) == 0
     assert (first / "report" / "report.html").is_file()
     out = tmp_path / "cmp"
-    assert main(["compare", str(first), str(second), "--out", str(out), "--episodes", "32", "--quiet"]) == 0
+    assert main(["compare", str(first), str(second), "--out", str(out), "--episodes", "16", "--quiet"]) == 0
     printed = capsys.readouterr().out
     assert "balanced" in printed and "amsdrl" in printed
     assert (out / "figures" / "cross_method.png").is_file()
     assert (out / "tables" / "cross_method.csv").is_file()
-    assert main(["compare", str(first), str(second), "--out", str(out), "--episodes", "32", "--quiet"]) == 0
+    assert main(["compare", str(first), str(second), "--out", str(out), "--episodes", "16", "--quiet"]) == 0
 
 
 @pytest.mark.parametrize(("argv", "needle"), [

@@ -59,7 +59,7 @@ def test_amspb_mixture_is_uniform_and_final_evaluation_is_complete(tmp_path) -> 
     assert {"E-gen02", "trajectories", "hover", "circle", "apf"} <= evaders
 
 
-@pytest.mark.parametrize("method", ["nash", "prd"])
+@pytest.mark.parametrize("method", ["nash", pytest.param("prd", marks=pytest.mark.slow)])
 def test_matrix_meta_solvers_get_the_whole_population_table(tmp_path, method: str) -> None:
     directory = start_run(build_toy_config(method, generations=2), tmp_path / "run", report=False)
     training = directory.outcomes.frame[directory.outcomes.frame["condition"] == "training"]

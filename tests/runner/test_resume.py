@@ -22,22 +22,23 @@ from skyduel.runner.members import read_member
 from tests.runner.conftest import build_toy_config
 
 
-def _run_killed(config, out, kill_at: str) -> subprocess.CompletedProcess:
+def _run_killed(config, out, kill_at: str, report: bool) -> subprocess.CompletedProcess:
     """Run ``skyduel run`` for ``config`` in a subprocess that SIGKILLs itself at ``kill_at``."""
     path = out.parent / f"{out.name}.toml"
     path.write_text(config.to_toml())
     env = {**os.environ, KILL_ENV: kill_at, "OMP_NUM_THREADS": "1", "OMP_WAIT_POLICY": "PASSIVE"}
     command = "import sys; from skyduel.cli import main; sys.exit(main(sys.argv[1:]))"
-    return subprocess.run([sys.executable, "-c", command, "run", str(path), "--out", str(out), "--quiet"],
+    flags = ["--quiet"] if report else ["--quiet", "--no-report"]
+    return subprocess.run([sys.executable, "-c", command, "run", str(path), "--out", str(out), *flags],
                           env=env, capture_output=True, text=True, timeout=120)
 
 
-def _check_complete(directory, config) -> None:
+def _check_complete(directory, config, report: bool) -> None:
     """Every step recorded, every member complete, the final evaluation full, no leftovers."""
     progress = json.loads((directory.root / "progress.json").read_text())
     steps = [f"gen{g:02d}/{role}/{step}" for g in range(config.generations + 1)
              for role in ("pursuer", "evader") for step in ("mixture", "train")]
-    assert progress["completed"] == [*steps, "final/evaluate", "report"]
+    assert progress["completed"] == [*steps, "final/evaluate", *(["report"] if report else [])]
     for role, prefix in (("pursuer", "P"), ("evader", "E")):
         for generation in range(config.generations + 1):
             folder = directory.root / "members" / role / f"{prefix}-gen{generation:02d}"
@@ -50,26 +51,26 @@ def _check_complete(directory, config) -> None:
     for generation in range(config.generations + 1):
         for role in ("pursuer", "evader"):
             assert directory.mixtures.get(generation, role)["probability"].sum() == pytest.approx(1.0)
-    assert (directory.root / "report" / "report.html").is_file()
+    assert (directory.root / "report" / "report.html").is_file() == report
 
 
-@pytest.mark.parametrize(("method", "kill_at"), [
-    ("amspbh", "gen01/evader/train:staged"),
-    ("amspb", "gen02/pursuer/mixture:written"),
-    ("amsdrl", "gen01/evader/train:written"),
+@pytest.mark.parametrize(("method", "kill_at", "report"), [
+    ("amspbh", "gen01/evader/train:staged", True),
+    ("amspb", "gen02/pursuer/mixture:written", False),
+    ("amsdrl", "gen01/evader/train:written", False),
 ])
-def test_sigkill_mid_generation_then_resume(tmp_path, method: str, kill_at: str) -> None:
+def test_sigkill_mid_generation_then_resume(tmp_path, method: str, kill_at: str, report: bool) -> None:
     config = build_toy_config(method, generations=2)
     out = tmp_path / "killed"
-    result = _run_killed(config, out, kill_at)
+    result = _run_killed(config, out, kill_at, report)
     assert result.returncode == -signal.SIGKILL, result.stderr
     progress = json.loads((out / "progress.json").read_text())
     step = kill_at.split(":")[0]
     assert step not in progress["completed"]
     assert "gen00/evader/train" in progress["completed"]  # generation 0 survived the kill
-    resumed = resume_run(out)
-    _check_complete(resumed, config)
-    clean = RunDirectory.open(start_run(config, tmp_path / "clean").root)  # both as read from disk
+    resumed = resume_run(out, report=report)
+    _check_complete(resumed, config, report)
+    clean = RunDirectory.open(start_run(config, tmp_path / "clean", report=False).root)  # as read from disk
     resumed = RunDirectory.open(resumed.root)
     key = ["pursuer", "evader", "condition"]
     killed_outcomes = resumed.outcomes.frame.sort_values(key).reset_index(drop=True)

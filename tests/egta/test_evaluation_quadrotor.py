@@ -41,3 +41,14 @@ def test_quadrotor_table_fills_an_empirical_game() -> None:
     rates = game.win_rates()
     assert rates.shape == (2, 2) and not rates.isna().any().any()
     assert rates.loc["frpn", "hover"] == 1.0  # FRPN catches a hovering evader from the paper's spawn
+
+
+def test_torch_backend_gives_the_same_outcomes() -> None:
+    pytest.importorskip("torch")
+    matchups = [Matchup("frpn", "hover", 2), Matchup("pure_pursuit", "apf", 2)]
+    frames = []
+    for backend in ("numpy", "torch"):
+        factory, initial = pursuit_evasion_setup(condition="evaluation", backend=backend)
+        frames.append(evaluate_matchups(factory, _policies(), matchups, seed=2, initial_conditions=initial))
+    columns = ["episodes", "capture", "escape", "pursuer_oob", "evader_oob"]
+    pd.testing.assert_frame_equal(frames[0][columns], frames[1][columns])

@@ -43,6 +43,10 @@ def ppo_config_of(config: RunConfig) -> Any:
     """The ``PPOConfig`` of a run: the preset, the ``ppo`` table, then the run's ``num_envs`` and device."""
     from skyduel.oracles.ppo.config import PPOConfig, preset
 
+    owned = {"num_envs": "num_envs", "device": "device", "frames": "frames_per_oracle"}
+    for key, top_level in owned.items():
+        if key in config.ppo:
+            raise ConfigError(f"ppo.{key}: set it as the run's top-level {top_level!r} instead")
     base = config_io.to_dict(preset(config.ppo_preset))
     merged = {**base, **config.ppo, "num_envs": config.num_envs, "device": config.device}
     return config_io.from_dict(PPOConfig, merged, "ppo")

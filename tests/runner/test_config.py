@@ -79,3 +79,30 @@ def test_config_is_frozen_and_fully_written() -> None:
         config.generations = 5  # type: ignore[misc]
     written = to_dict(config)
     assert {"method", "generations", "pretrain", "evaluation", "ppo", "game"} <= set(written)
+
+
+def test_quadrotor_backend_checks_the_game_and_ppo_tables(tmp_path) -> None:
+    from skyduel.runner.quadrotor import QuadrotorBackend
+
+    good = quick_default().with_changes(ppo={"actor_hidden": [32]}, game={"capture_radius": 0.2})
+    backend = QuadrotorBackend(good, tmp_path)
+    assert backend.ppo_config.actor_hidden == (32,) and backend.ppo_config.num_envs == good.num_envs
+    assert backend.game_config.capture_radius == 0.2
+    for changes, needle in (({"game": {"capture_radus": 0.2}}, "capture_radus"),
+                            ({"ppo": {"learning_rat": 1e-3}}, "learning_rat"),
+                            ({"ppo": {"num_envs": 8}}, "ppo.num_envs")):
+        with pytest.raises(ConfigError, match=needle):
+            QuadrotorBackend(quick_default().with_changes(**changes), tmp_path)
+
+
+def test_every_paper_config_loads() -> None:
+    from pathlib import Path
+
+    folder = Path(__file__).parents[2] / "papers" / "amspbh" / "configs"
+    paths = sorted(folder.rglob("*.toml"))
+    assert len(paths) >= 2 * (3 + 12)
+    for path in paths:
+        config = load_run_config(path)
+        if "full" in path.parts:
+            assert (config.generations, config.frames_per_oracle, config.num_envs) == (13, 50_000_000, 6144)
+            assert config.evaluation.final_episodes == 1024

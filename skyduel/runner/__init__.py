@@ -2,6 +2,7 @@
 
 from skyduel.runner.api import default_run_name, resume_run, start_run
 from skyduel.runner.backend import Backend, make_backend
+from skyduel.runner.compare import CompareResult, compare_runs
 from skyduel.runner.config import (
     METHOD_PRESETS,
     EvaluationConfig,
@@ -20,6 +21,7 @@ from skyduel.runner.rundir import RunDirectory, config_differences
 __all__ = [
     "METHOD_PRESETS",
     "Backend",
+    "CompareResult",
     "EvaluationConfig",
     "GenerationLoop",
     "Member",
@@ -28,6 +30,7 @@ __all__ = [
     "PretrainConfig",
     "RunConfig",
     "RunDirectory",
+    "compare_runs",
     "config_differences",
     "default_run_name",
     "load_run_config",

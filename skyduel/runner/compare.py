@@ -135,7 +135,14 @@ def compare_runs(run_folders: Sequence[str | Path], out: str | Path, episodes: i
 
 def _write_outputs(out: Path, outcomes: pd.DataFrame, scores: pd.DataFrame, runs: pd.DataFrame) -> None:
     """Write tables, the cross-method figure and ``report.md``/``report.html``."""
-    from skyduel.egta.reports import Report, cross_method_figure, cross_method_summary, write_report
+    from skyduel.egta.reports import (
+        Report,
+        cross_method_figure,
+        cross_method_summary,
+        generation_matrix,
+        heatmaps_figure,
+        write_report,
+    )
 
     atomic_write_text(out / _MARKER, json.dumps({"runs": runs.to_dict("records")}, indent=2))
     atomic_write_with(out / "outcomes.parquet", lambda path: outcomes.to_parquet(path, index=False))
@@ -151,4 +158,14 @@ def _write_outputs(out: Path, outcomes: pd.DataFrame, scores: pd.DataFrame, runs
                    "conditions; learned = the final policies of the other methods; balanced = per-seed "
                    "minimum of P and E vs learned. Mean over seeds (std as error bars).",
                    ("cross_method", cross_method_figure(summary)), wide, per_run)
+    matrices = {}
+    for row in runs.itertuples():
+        path = Path(row.folder) / "game" / "outcomes.parquet"
+        matrix = generation_matrix(pd.read_parquet(path)) if path.is_file() else pd.DataFrame()
+        if not matrix.empty:
+            matrices[row.run] = matrix
+    if matrices:
+        report.section("Pursuer win rate over generations, per run",
+                       "Each run's own final evaluation: cell (i, j) is pursuer generation i vs evader "
+                       "generation j.", ("heatmaps", heatmaps_figure(matrices)))
     write_report(report, out)

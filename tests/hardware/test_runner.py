@@ -12,13 +12,17 @@ from skyduel.hardware.clock import SimulatedClock
 from skyduel.hardware.compare import simulate_engagement
 from skyduel.hardware.runner import ABORTED, REFUSED, classify_outcome
 from skyduel.hardware.safety import SafetyConfig
-from skyduel.hardware.session import resolve_policy
+from skyduel.hardware.session import MocapNoise, resolve_policy
+from skyduel.hardware.sim_link import FirmwareConfig
 from skyduel.hardware.summary import SUMMARY_COLUMNS, trials_summary
 from skyduel.hardware.trial_log import read_trial_log
 
-# One policy step is 20 ms; the hardware path adds ~5 ms motion-capture latency, ~4 ms radio latency,
-# 1 mm / 0.5 deg noise and estimation lag, so the capture time may differ by a few steps.
-STEP_TOLERANCE = 15  # policy steps (0.3 s)
+# One policy step is 20 ms. Even with ideal sensing the hardware path acts on a filtered estimate between
+# 100 Hz frames, and FRPN's strongly oscillating attitude loop (it oscillates in the pure simulator too)
+# amplifies small differences; with realistic sensing (5 ms motion-capture and 4 ms radio latency,
+# 1 mm / 0.5 deg noise, drops) the capture time spreads further.
+IDEAL_STEP_TOLERANCE = 15  # policy steps (0.3 s)
+STEP_TOLERANCE = 50  # policy steps (1.0 s)
 
 
 def _compare_with_pure_simulator(session, make_pursuer, make_evader, trials: int, game) -> list[tuple]:
@@ -34,6 +38,18 @@ def _compare_with_pure_simulator(session, make_pursuer, make_evader, trials: int
                                              result.policy_seed, game)
         pairs.append((result, outcome, steps))
     return pairs
+
+
+def test_with_ideal_sensing_the_trial_replays_the_pure_simulator(session_factory, game):
+    ideal = MocapNoise(position_noise=1e-6, attitude_noise_deg=1e-4, latency=0.0, jitter=0.0,
+                       drop_probability=0.0)
+    session = session_factory(seed=3, mocap=ideal, firmware=FirmwareConfig(latency=0.0))
+    pairs = _compare_with_pure_simulator(session, lambda: resolve_policy("frpn", "pursuer", game),
+                                         lambda: resolve_policy("hover", "evader", game), 1, game)
+    (result, outcome, steps), = pairs
+    assert outcome is not None, result.events
+    assert result.outcome == outcome.name
+    assert abs(result.steps - steps) <= IDEAL_STEP_TOLERANCE
 
 
 def test_frpn_vs_hover_matches_the_pure_simulator(session_factory, game):

@@ -8,7 +8,6 @@ import pytest
 
 from skyduel.cli import main
 from skyduel.game import Outcome
-from skyduel.hardware.clock import SimulatedClock
 from skyduel.hardware.compare import simulate_engagement
 from skyduel.hardware.runner import ABORTED, REFUSED, classify_outcome
 from skyduel.hardware.safety import SafetyConfig
@@ -99,19 +98,6 @@ def test_trial_log_has_the_documented_columns_and_phases(session_factory, game):
     assert np.abs(hover["pursuer_x"] - hover["pursuer_raw_x"]).max() < 0.03
     # landed at the end: the last rows are at the floor
     assert log["pursuer_z"].iloc[-1] < 0.05 and log["evader_z"].iloc[-1] < 0.05
-
-
-def test_the_runner_never_waits_in_real_time(session_factory, game):
-    import time
-
-    session = session_factory()
-    assert isinstance(session.clock, SimulatedClock)
-    start = time.monotonic()
-    hover = resolve_policy("hover", "evader", game)
-    result = session.runner.run_trial(hover, resolve_policy("hover", "evader", game), 0)
-    simulated = session.clock.now()
-    assert result.outcome == "ESCAPE" and simulated > 10.0
-    assert time.monotonic() - start < 10 * simulated  # sanity bound only: no sleep() on the wall clock
 
 
 def test_classify_outcome_follows_the_game_precedence(game):

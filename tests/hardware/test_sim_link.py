@@ -51,7 +51,7 @@ def test_latency_delays_and_a_cut_link_loses_packets():
 
 
 def test_emergency_stop_falls_and_is_logged_as_a_crash():
-    clock, fleet, link = _fleet(requires_arming=False)
+    clock, _, link = _fleet(requires_arming=False)
     link.takeoff(1.5, 1.0)
     clock.sleep(2.0)
     link.emergency_stop()
@@ -61,7 +61,7 @@ def test_emergency_stop_falls_and_is_logged_as_a_crash():
 
 
 def test_packet_loss_drops_about_the_configured_share():
-    clock, fleet, link = _fleet(packet_loss=0.3, requires_arming=False)
+    clock, _, link = _fleet(packet_loss=0.3, requires_arming=False)
     for _ in range(500):
         link.send_extpose((0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0))
     clock.sleep(0.1)

@@ -164,3 +164,16 @@ def test_jobs_and_results_are_writable_and_in_order_with_progress(ray_instance) 
     assert executor.map(_double_in_place, []) == []
     with pytest.raises(ValueError, match="num_gpus"):
         executor.options(num_gpus=-1)
+
+
+def test_quadrotor_backend_chunks_through_ray_equal_the_local_backend(ray_instance, tmp_path) -> None:
+    pytest.importorskip("skyduel.oracles")
+    from skyduel.runner import EvaluationConfig, quick_default
+
+    config = quick_default().with_changes(evaluation=EvaluationConfig(num_envs=64, trajectory_plots=0))
+    pairs = [(Member.handcrafted(Role.PURSUER, p), Member.handcrafted(Role.EVADER, e))
+             for p in ("frpn", "pure_pursuit") for e in ("hover", "apf")]
+    local = make_backend(config, tmp_path).evaluate(pairs, 3, "training", 17)
+    remote = ExecutorBackend(config, tmp_path, RayExecutor(), chunk_size=1).evaluate(pairs, 3, "training", 17)
+    pd.testing.assert_frame_equal(remote, local)
+    assert (local["episodes"] == 3).all()

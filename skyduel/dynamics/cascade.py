@@ -24,6 +24,7 @@ import numpy as np
 
 from skyduel.dynamics.actions import command_to_action
 from skyduel.dynamics.params import GRAVITY, QuadrotorParams
+from skyduel.dynamics.state import QuadrotorState
 from skyduel.errors import ConfigError
 
 __all__ = ["CascadeController", "CascadeGains", "rotation_from_quaternion"]
@@ -131,6 +132,16 @@ class CascadeController:
             grown[: self._integral.shape[0]] = self._integral
             self._integral = grown
         return index
+
+    def hold_action(self, state: QuadrotorState, position_ref: np.ndarray,
+                    velocity_ff: np.ndarray | None = None, yaw_ref: np.ndarray | None = None,
+                    index: Any | None = None) -> np.ndarray:
+        """Position-track from a numpy ``QuadrotorState`` (takeoff, hover, landing on hardware)."""
+        rotation = rotation_from_quaternion(np.asarray(state.quat, dtype=np.float64)).astype(np.float32)
+        position = np.asarray(state.pos, dtype=np.float32)
+        velocity = np.asarray(state.vel, dtype=np.float32)
+        return self.position_action(rotation, position, velocity, position_ref, velocity_ff, yaw_ref=yaw_ref,
+                                    index=index)
 
     def position_action(self, rotation: np.ndarray, position: np.ndarray, velocity: np.ndarray,
                         position_ref: np.ndarray, velocity_ff: np.ndarray | None = None,

@@ -114,3 +114,15 @@ def test_bad_gains_are_rejected() -> None:
         CascadeGains(max_tilt=2.0)
     with pytest.raises(ConfigError, match="velocity_kp"):
         CascadeGains(velocity_kp=(1.0, -1.0, 1.0))
+
+
+def test_hold_action_takes_off_from_the_floor_and_holds_yaw() -> None:
+    params = QuadrotorParams.crazyflie_brushless()
+    sim = QuadrotorSim(2, params=params)
+    sim.reset(np.ones(2, dtype=bool), QuadrotorState.at_rest(np.array([[0.0, 0.0, 0.0], [1.0, 1.0, 0.0]])))
+    controller = CascadeController(params)
+    target = np.array([[0.0, 0.0, 1.0], [1.0, 1.0, 0.5]], dtype=np.float32)
+    for _ in range(250):
+        sim.step(controller.hold_action(sim.state, target, yaw_ref=np.zeros(2)))
+    np.testing.assert_allclose(np.asarray(sim.state.pos), target, atol=0.02)
+    np.testing.assert_allclose(np.asarray(sim.state.vel), 0.0, atol=0.05)

@@ -10,10 +10,12 @@ import dataclasses
 import enum
 from typing import Protocol, runtime_checkable
 
+from skyduel.errors import SkyduelError
+
 __all__ = ["CrazyflieLink", "FlightPhase", "LinkError", "Telemetry"]
 
 
-class LinkError(RuntimeError):
+class LinkError(SkyduelError, RuntimeError):
     """The radio link to a Crazyflie failed or the Crazyflie cannot be driven (firmware, platform)."""
 
 

@@ -174,7 +174,7 @@ class TrialRunner:
         """Reset per-trial state."""
         self.estimators = {role: DroneEstimator(self.bodies[role], self._estimator_config,
                                                 self.params.hover_rotor_speed) for role in _ROLES}
-        self._stopped, self._lost, self._latest, self._steps = set(), set(), {}, 0
+        self._stopped, self._lost, self._latest, self._steps, self._tick = set(), set(), {}, 0, 0
         self.log = TrialLog(trial=index, pursuer=getattr(pursuer, "name", "pursuer"),
                             evader=getattr(evader, "name", "evader"), start=self.clock.now())
         self.poses.read()  # discard frames from before the trial

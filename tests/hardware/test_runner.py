@@ -166,3 +166,16 @@ def test_fly_cli_rejects_a_policy_in_the_wrong_role(tmp_path, capsys):
     code = main(["fly", "--pursuer", "hover", "--evader", "hover", "--sim", "--out", str(tmp_path)])
     assert code == 2
     assert "plays the evader" in capsys.readouterr().err
+
+
+def test_consecutive_trials_keep_the_clock_grid(session_factory, game):
+    session = session_factory()
+    hold = resolve_policy("hover", "evader", game)
+    session.fleet.set_battery("cf1", 3.6)  # refused trials are cheap: check the second starts on time
+    session.poses.blackout("cf1", 0.0, 1.0)  # the first trial waits its whole preflight for tracking
+    first = session.runner.run_trial(hold, hold, 0)
+    end_of_first = session.clock.now()
+    second = session.runner.run_trial(hold, hold, 1)
+    assert first.outcome == second.outcome == REFUSED
+    assert end_of_first >= 1.0
+    assert session.clock.now() - end_of_first < 0.1  # its preflight only, not the first trial's ticks again

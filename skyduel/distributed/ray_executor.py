@@ -130,6 +130,17 @@ class RayExecutor:
                 self.progress(len(references) - len(pending), len(references))
         return [self.result(payload) for payload in self._ray.get(references)]
 
+    def wait(self, references: Sequence[Any], timeout: float | None = None) -> tuple[list[Any], list[Any]]:
+        """Wait up to ``timeout`` seconds for all ``references``; return (ready, pending)."""
+        if not references:
+            return [], []
+        ready, pending = self._ray.wait(list(references), num_returns=len(references), timeout=timeout)
+        return list(ready), list(pending)
+
+    def get(self, reference: Any) -> Any:
+        """Return the decoded result of one ``submit`` reference (raises the task's error)."""
+        return self.result(self._ray.get(reference))
+
     def cluster_resources(self) -> dict[str, float]:
         """Total resources of the connected cluster (CPU, GPU, memory, ...)."""
         return dict(self._ray.cluster_resources())

@@ -6,6 +6,7 @@ import time
 from collections.abc import Callable
 from typing import Any
 
+from skyduel.distributed.ray_executor import RayExecutor
 from skyduel.distributed.sweep import Sweep, SweepPoint, point_status, run_point
 from skyduel.egta.executor import Executor, LocalExecutor
 
@@ -19,16 +20,15 @@ def format_status(point: SweepPoint) -> str:
     return f"{point.name:40s} {done:3d}/{total:<3d} {state}"
 
 
-def _run_on_ray(sweep: Sweep, points: list[SweepPoint], executor: Any, echo: Callable[[str], None],
+def _run_on_ray(sweep: Sweep, points: list[SweepPoint], executor: RayExecutor, echo: Callable[[str], None],
                 poll_seconds: float) -> list[dict[str, Any]]:
     """Submit one Ray task per run and print each run's progress whenever it changes."""
     view = executor.options(num_cpus=sweep.num_cpus, num_gpus=sweep.num_gpus, max_retries=sweep.max_retries)
     references = view.submit(run_point, points)
-    ray = executor._ray
     pending = list(references)
     shown: dict[str, str] = {}
     while pending:
-        _, pending = ray.wait(pending, num_returns=len(pending), timeout=poll_seconds)
+        _, pending = executor.wait(pending, timeout=poll_seconds)
         for point in points:
             line = format_status(point)
             if shown.get(point.name) != line:
@@ -37,7 +37,7 @@ def _run_on_ray(sweep: Sweep, points: list[SweepPoint], executor: Any, echo: Cal
     results = []
     for point, reference in zip(points, references, strict=True):
         try:
-            results.append(executor.result(ray.get(reference)))
+            results.append(executor.get(reference))
         except Exception as error:  # retries exhausted (worker kept dying) or an infrastructure failure
             results.append({"name": point.name, "status": f"failed: {type(error).__name__}: {error}",
                             "steps": point_status(point)[0], "total": point_status(point)[1],
@@ -65,7 +65,7 @@ def run_sweep(sweep: Sweep, executor: Executor | None = None, *, only: list[str]
                                    f"known: {', '.join(sorted(names))}")
         points = [point for point in points if point.name in set(only)]
     start = time.perf_counter()
-    if hasattr(executor, "submit") and hasattr(executor, "_ray"):
+    if isinstance(executor, RayExecutor):
         results = _run_on_ray(sweep, points, executor, echo, poll_seconds)
     elif isinstance(executor, LocalExecutor):
         results = []

@@ -13,6 +13,7 @@ from skyduel.hardware.mocap import MotionCaptureSource, PoseSource, SimulatedPos
 
 
 def test_motioncapture_mock_frames_are_stamped_on_receipt():
+    pytest.importorskip("motioncapture")  # the optional "mocap" extra
     options = {"rigid_bodies": "cf1(1.0,2.0,0.5,1,0,0,0);cf2(0,-1.5,1,0.7071068,0,0,0.7071068)",
                "frequency": "100"}
     source = MotionCaptureSource("mock", options, ["cf1", "cf2", "missing"])

@@ -24,7 +24,7 @@ def test_json_report_has_counts_rates_and_statistics(capsys: pytest.CaptureFixtu
 
 
 def test_text_report_and_same_seed_same_result(capsys: pytest.CaptureFixture[str]) -> None:
-    argv = ["evaluate", "--pursuer", "pure_pursuit", "--evader", "apf", "--episodes", "8", "--seed", "2",
+    argv = ["evaluate", "--pursuer", "frpn", "--evader", "circle", "--episodes", "8", "--seed", "2",
             "--condition", "training"]
     assert main(argv) == 0
     first = capsys.readouterr().out

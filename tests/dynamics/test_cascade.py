@@ -56,9 +56,11 @@ def test_hover_holds_within_two_centimetres_under_domain_randomization() -> None
         sim.step(controller.position_action(_rotation(sim), state.pos, state.vel, target))
         errors.append(np.linalg.norm(np.asarray(sim.state.pos) - target, axis=1))
     errors = np.array(errors)
-    # The first 2 s absorb the +-20% thrust-coefficient error through the integrator; then it must hold.
-    assert errors[100:].max() < 0.02, f"worst hover error {errors[100:].max():.3f} m"
-    assert errors[:100].max() < 0.15
+    # Starting at the nominal hover thrust, a drone whose k_eta is off by up to 20% sags or climbs until the
+    # integrator has absorbed the error (~0.3 s); from 0.5 s on it must hold within 2 cm.
+    assert errors[25:].max() < 0.02, f"worst hover error after 0.5 s {errors[25:].max():.3f} m"
+    assert errors.max() < 0.03
+    assert errors[100:].max() < 0.002
 
 
 def test_position_step_settles_without_oscillation() -> None:

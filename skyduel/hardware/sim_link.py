@@ -229,6 +229,10 @@ class SimulatedFleet:
             if firmware.phase is FlightPhase.IDLE and (kind != "takeoff" or (
                     self.config.requires_arming and not firmware.armed)):
                 return
+            if firmware.phase in (FlightPhase.LOW_LEVEL, FlightPhase.LEVEL_OUT):
+                # streamed setpoints outrank the high-level commander until notify_setpoint_stop
+                firmware.log.append((self.time, f"{kind} ignored: low-level setpoints have priority"))
+                return
             self._high_level(drone, kind, payload)
         elif kind == "stop":
             firmware.phase, firmware.plan = FlightPhase.IDLE, None
@@ -397,6 +401,7 @@ class SimulatedCrazyflie:
         self.index = index
         self.name = fleet.names[index]
         self.connected = False
+        self._streaming = False
 
     @property
     def firmware(self) -> Any:
@@ -419,16 +424,24 @@ class SimulatedCrazyflie:
         """Send an arming request."""
         self.fleet.send(self.index, "arm", (bool(armed),))
 
+    def _hand_to_high_level(self) -> None:
+        """Like ``CflibLink``: end low-level streaming before a high-level command."""
+        if self._streaming:
+            self.notify_setpoint_stop()
+
     def takeoff(self, height: float, duration: float) -> None:
         """High-level takeoff."""
+        self._hand_to_high_level()
         self.fleet.send(self.index, "takeoff", (float(height), float(duration)))
 
     def go_to(self, position: tuple[float, float, float], yaw: float, duration: float) -> None:
         """High-level go-to."""
+        self._hand_to_high_level()
         self.fleet.send(self.index, "go_to", (tuple(map(float, position)), float(yaw), float(duration)))
 
     def land(self, height: float, duration: float) -> None:
         """High-level land."""
+        self._hand_to_high_level()
         self.fleet.send(self.index, "land", (float(height), float(duration)))
 
     def stop_motors(self) -> None:
@@ -438,11 +451,13 @@ class SimulatedCrazyflie:
     def send_rate_thrust(self, roll_rate: float, pitch_rate: float, yaw_rate: float,
                          thrust_newton: float) -> None:
         """Stream a body-rate and thrust setpoint."""
+        self._streaming = True
         self.fleet.send(self.index, "rate", (float(roll_rate), float(pitch_rate), float(yaw_rate),
                                              float(thrust_newton)))
 
     def send_velocity_world(self, vx: float, vy: float, vz: float, yaw_rate: float) -> None:
         """Stream a world velocity setpoint."""
+        self._streaming = True
         self.fleet.send(self.index, "velocity", (float(vx), float(vy), float(vz), float(yaw_rate)))
 
     def send_extpose(self, position: tuple[float, float, float],
@@ -452,6 +467,7 @@ class SimulatedCrazyflie:
 
     def notify_setpoint_stop(self) -> None:
         """Hand back to the high-level commander."""
+        self._streaming = False
         self.fleet.send(self.index, "notify_stop")
 
     def emergency_stop(self) -> None:

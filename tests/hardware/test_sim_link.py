@@ -67,3 +67,18 @@ def test_packet_loss_drops_about_the_configured_share():
     clock.sleep(0.1)
     lost = link.firmware.packets_lost
     assert 100 < lost < 200 and link.firmware.extposes == 500 - lost
+
+
+def test_high_level_commands_wait_for_notify_setpoint_stop():
+    clock, fleet, link = _fleet(requires_arming=False)
+    link.takeoff(1.0, 1.0)
+    clock.sleep(1.5)
+    link.send_rate_thrust(0.0, 0.0, 0.0, 0.3855)
+    clock.sleep(0.02)
+    fleet.send(0, "land", (0.0, 1.0))  # a raw land packet while streaming: outranked, ignored
+    clock.sleep(0.02)
+    assert link.telemetry().phase is FlightPhase.LOW_LEVEL
+    assert any("land ignored" in text for _, text in link.firmware.log)
+    link.land(0.0, 1.0)  # the link sends notify_setpoint_stop first, like CflibLink
+    clock.sleep(2.0)
+    assert link.telemetry().phase is FlightPhase.IDLE

@@ -133,6 +133,13 @@ def test_velocity_world_setpoint_packet():
     assert (vx, vy, vz, yaw_rate) == pytest.approx((0.5, -0.25, 0.1, math.degrees(0.2)))
 
 
+def test_high_level_stop_packet_turns_the_motors_off():
+    link, driver = _build_link(12)
+    link.stop_motors()
+    ((port, _, data),) = driver.sent
+    assert port == CRTPPort.SETPOINT_HL and struct.unpack("<BB", data) == (3, 0)  # COMMAND_STOP, all groups
+
+
 def test_close_refused_while_flying():
     link, _ = _build_link(12)
     link.takeoff(1.0, 2.0)

@@ -18,8 +18,10 @@ __all__ = ["FRPNPursuer", "PurePursuit", "frpn_velocity"]
 
 GAIN = 5.0  # G of the paper, grid-searched against trajectory evaders
 WEIGHT = 0.20  # W of the paper: share of pure pursuit
-# Speed clip of the velocity command [m/s]. The paper does not state it; its hardware table reports FRPN
-# peak speeds of 3.3-3.5 m/s, so 3.5 m/s is used.
+# Speed clip of the velocity command [m/s]. The paper clips to "the maximum velocity" without a number.
+# In its real-world table FRPN peaked at 1.99 m/s while the learned pursuers reached 3.1-4.9 m/s; 3.5 m/s
+# keeps FRPN clearly faster than the 2 m/s trajectory evaders and within the learned agents' range. Measured
+# here (256 evaluation games): 2.0 m/s captures 96% of circle evaders, 3.5 m/s 100%.
 MAX_SPEED = 3.5
 EPSILON = 1e-3  # eps of t_go [m/s]
 MIN_TIME_TO_GO = 0.05  # floor on t_go [s], one policy step plus margin, so 1/t_go^2 stays finite

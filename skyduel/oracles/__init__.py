@@ -10,7 +10,19 @@ from skyduel.oracles.base import Arena, HandcraftedPolicy, ObservationView, deco
 from skyduel.oracles.fixed import FixedOracle, fixed_oracle
 from skyduel.oracles.frpn import FRPNPursuer, PurePursuit, frpn_velocity
 from skyduel.oracles.registry import make_policy, policy_entry, policy_names, register_policy
+from skyduel.oracles.rollout import MatchupResult, play_matchup
 from skyduel.oracles.trajectories import PathKind, TrajectoryEvader
+
+_LAZY = {"MPCConfig": "skyduel.oracles.mpc", "MPCPolicy": "skyduel.oracles.mpc"}  # CasADi loads on use
+
+
+def __getattr__(name: str) -> object:
+    """Import the CasADi-based MPC names on first use."""
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(f"module 'skyduel.oracles' has no attribute {name!r}")
 
 __all__ = [
     "APFEvader",
@@ -18,6 +30,9 @@ __all__ = [
     "FRPNPursuer",
     "FixedOracle",
     "HandcraftedPolicy",
+    "MPCConfig",
+    "MPCPolicy",
+    "MatchupResult",
     "ObservationView",
     "PathKind",
     "PurePursuit",
@@ -26,6 +41,7 @@ __all__ = [
     "fixed_oracle",
     "frpn_velocity",
     "make_policy",
+    "play_matchup",
     "policy_entry",
     "policy_names",
     "register_policy",

@@ -110,13 +110,16 @@ class CascadeController:
 
     def reset(self, mask: Any | None = None) -> None:
         """Clear the integral of the slots where ``mask`` (N,) is true (None: all, resized on next use)."""
-        if mask is None or self._integral is None:
-            if mask is None:
-                self._integral = None
-            else:
-                self._integral = np.zeros((len(mask), 3), dtype=np.float32)
+        if mask is None:
+            self._integral = None
             return
-        self._integral[np.asarray(mask, dtype=bool)] = 0.0
+        mask = np.asarray(mask, dtype=bool)
+        if self._integral is None or self._integral.shape[0] < mask.shape[0]:
+            grown = np.zeros((mask.shape[0], 3), dtype=np.float32)
+            if self._integral is not None:
+                grown[: self._integral.shape[0]] = self._integral
+            self._integral = grown
+        self._integral[: mask.shape[0]][mask] = 0.0
 
     def _slots(self, count: int, index: Any | None) -> np.ndarray | slice:
         """Size the integral state on first use and return the rows ``index`` addresses."""

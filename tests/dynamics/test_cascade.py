@@ -128,3 +128,11 @@ def test_hold_action_takes_off_from_the_floor_and_holds_yaw() -> None:
         sim.step(controller.hold_action(sim.state, target, yaw_ref=np.zeros(2)))
     np.testing.assert_allclose(np.asarray(sim.state.pos), target, atol=0.02)
     np.testing.assert_allclose(np.asarray(sim.state.vel), 0.0, atol=0.05)
+
+
+def test_reset_with_a_longer_mask_grows_the_state() -> None:
+    controller = CascadeController(num_slots=2)
+    controller.reset(np.array([True, False, True, False]))
+    assert controller.num_slots == 4
+    controller.reset()
+    assert controller.num_slots is None

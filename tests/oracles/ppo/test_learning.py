@@ -3,6 +3,12 @@
 A pursuer trained from scratch against the trajectory evaders must capture hover evaders in >= 90% of 256
 evaluation games; an evader trained against FRPN must survive (escape or pursuer out of bounds) >= 80%.
 ``benchmarks/ppo.py --learning`` runs the same procedure and prints the frames and wall time it took.
+
+Budgets (override with SKYDUEL_PPO_PURSUER_FRAMES / SKYDUEL_PPO_EVADER_FRAMES) come from runs on the shared
+2-core machine: a cpu-preset pursuer trained against hover evaders alone captured 100% of 256 evaluation
+games after 3.7M frames; against the trajectory mix it approached to ~0.2 m (median closest distance) after
+5M frames, so it gets 12M here. The evader against FRPN was still at a 25-40% evaluation survival rate
+after 6.4M frames, so it gets 20M. Neither budget has yet been verified to pass end to end.
 """
 
 from __future__ import annotations
@@ -16,13 +22,15 @@ pytest.importorskip("skyduel.game")
 
 from skyduel.oracles.ppo import PPOOracle, preset
 
-FRAMES = int(os.environ.get("SKYDUEL_PPO_LEARNING_FRAMES", 6_000_000))
+PURSUER_FRAMES = int(os.environ.get("SKYDUEL_PPO_PURSUER_FRAMES", 12_000_000))
+EVADER_FRAMES = int(os.environ.get("SKYDUEL_PPO_EVADER_FRAMES", 20_000_000))
 
 
 def _train(role: str, opponent: str):
     from skyduel.oracles import make_policy
 
-    config = dataclasses.replace(preset("cpu"), frames=FRAMES)
+    frames = PURSUER_FRAMES if role == "pursuer" else EVADER_FRAMES
+    config = dataclasses.replace(preset("cpu"), frames=frames)
     oracle = PPOOracle(config, progress=False, tensorboard=False)
     return oracle.best_response(role, [make_policy(opponent, config.num_envs, None, 1)], [1.0], seed=0)
 

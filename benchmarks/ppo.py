@@ -70,15 +70,16 @@ def update_rate(config: PPOConfig) -> float:
     return config.frames_per_rollout / (time.perf_counter() - start)
 
 
-def learning_checks(frames: int) -> None:
+def learning_checks(pursuer_frames: int, evader_frames: int) -> None:
     """Train the slow tests' two oracles with the cpu preset and print frames, time and win rates."""
     from skyduel.oracles import make_policy
     from skyduel.oracles.ppo import PPOOracle
     from skyduel.oracles.ppo.evaluation import outcome_rates, play_games
 
-    config = dataclasses.replace(preset("cpu"), frames=frames)
     for role, trainer_opponent, eval_opponent in (("pursuer", "trajectories", "hover"),
                                                   ("evader", "frpn", "frpn")):
+        frames = pursuer_frames if role == "pursuer" else evader_frames
+        config = dataclasses.replace(preset("cpu"), frames=frames)
         oracle = PPOOracle(config, progress=False, tensorboard=False)
         start = time.perf_counter()
         policy = oracle.best_response(role, [make_policy(trainer_opponent, config.num_envs, None, 1)], [1.0],
@@ -101,7 +102,8 @@ def main() -> None:
     parser.add_argument("--paper-envs", type=int, default=1024, help="games in the paper preset's rollout")
     parser.add_argument("--cuda", action="store_true", help="also measure on CUDA (full paper preset)")
     parser.add_argument("--learning", action="store_true", help="also run the learning checks")
-    parser.add_argument("--learning-frames", type=int, default=6_000_000)
+    parser.add_argument("--pursuer-frames", type=int, default=12_000_000)
+    parser.add_argument("--evader-frames", type=int, default=20_000_000)
     args = parser.parse_args()
     torch.set_num_threads(1)
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, torch "
@@ -120,7 +122,7 @@ def main() -> None:
               f"update {update:,.0f} frames/s ({1e6 / update:.0f} us/frame), "
               f"whole loop ~{whole:,.0f} frames/s -> 50M frames in {50e6 / whole / 3600:.1f} h")
     if args.learning:
-        learning_checks(args.learning_frames)
+        learning_checks(args.pursuer_frames, args.evader_frames)
 
 
 if __name__ == "__main__":

@@ -56,6 +56,8 @@ class CascadeGains:
     """Smallest commanded upward specific force [m/s^2], so the cascade never asks to fly inverted."""
     max_speed: float = 3.0
     """Clamp on the velocity reference made by the position loop [m/s]."""
+    thrust_margin: float = 0.9
+    """Share of the thrust command limit T_max the acceleration command may use (headroom for the loops)."""
 
     def __post_init__(self) -> None:
         """Reject negative gains and impossible limits, naming the field."""
@@ -68,6 +70,8 @@ class CascadeGains:
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ConfigError(f"{name} must be a finite non-negative number, got {value!r}")
+        if not 0 < self.thrust_margin <= 1:
+            raise ConfigError(f"thrust_margin must be in (0, 1], got {self.thrust_margin!r}")
         if not 0 < self.max_tilt < math.pi / 2:
             raise ConfigError(f"max_tilt must be in (0, pi/2) rad, got {self.max_tilt!r}")
 
@@ -182,9 +186,13 @@ class CascadeController:
         gains, params = self.gains, self.params
         rotation = np.asarray(rotation, dtype=np.float32)
         force = np.asarray(accel, dtype=np.float32) + GRAVITY * _E3  # desired specific force [m/s^2]
-        force[:, 2] = np.maximum(force[:, 2], gains.min_vertical_accel)
+        # Vertical first: the thrust left after holding the vertical demand bounds the horizontal part, so
+        # a weak (randomized) drone tilts less instead of sinking while it accelerates sideways.
+        available = gains.thrust_margin * params.thrust_max / params.mass
+        force[:, 2] = np.clip(force[:, 2], gains.min_vertical_accel, available)
         horizontal = np.linalg.norm(force[:, :2], axis=1)
-        cap = math.tan(gains.max_tilt) * force[:, 2]
+        spare = np.sqrt(np.maximum(available**2 - force[:, 2] ** 2, 0.0))
+        cap = np.minimum(math.tan(gains.max_tilt) * force[:, 2], spare)
         scale = np.where(horizontal > cap, cap / np.maximum(horizontal, 1e-9), 1.0)
         force[:, :2] *= scale[:, None]
         magnitude = np.linalg.norm(force, axis=1)

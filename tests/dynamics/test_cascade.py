@@ -136,3 +136,16 @@ def test_reset_with_a_longer_mask_grows_the_state() -> None:
     assert controller.num_slots == 4
     controller.reset()
     assert controller.num_slots is None
+
+
+def test_vertical_demand_has_priority_over_tilt_when_thrust_saturates() -> None:
+    params = QuadrotorParams.crazyflie_brushless()
+    controller = CascadeController(params)
+    rotation = np.eye(3, dtype=np.float32)[None]
+    available = controller.gains.thrust_margin * params.thrust_max / params.mass
+    climb = available - GRAVITY - 0.5  # leaves only a little thrust for the horizontal demand
+    actions = controller.acceleration_action(rotation, np.array([[20.0, 0.0, climb]], dtype=np.float32))
+    omega_cmd, _ = action_to_command(actions, params)
+    spare = np.sqrt(available**2 - (climb + GRAVITY) ** 2)
+    expected_tilt = np.arctan2(spare, climb + GRAVITY)
+    assert omega_cmd[0, 1] == pytest.approx(controller.gains.attitude_kp * expected_tilt, rel=1e-3)

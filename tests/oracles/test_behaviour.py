@@ -75,3 +75,12 @@ def test_mpc_evader_survives_a_slow_pure_pursuit_pursuer_and_stays_inside() -> N
                           seed=6)
     assert result.counts["evader_oob"] <= 0.1 * games, result.counts
     assert result.counts["escape"] >= 0.8 * games, result.counts
+
+
+def test_frpn_and_trajectory_evaders_stay_inside_under_training_conditions() -> None:
+    games = 128  # random spawns near walls and floor, Table I randomization (thrust-to-weight down to ~1.5)
+    pursuer, evader = make_policy("frpn", games, seed=0), make_policy("trajectories", games, seed=1)
+    result = play_matchup(pursuer, evader, games, seed=2, condition="training")
+    assert result.counts["pursuer_oob"] <= 0.05 * games, result.counts
+    assert result.counts["evader_oob"] == 0, result.counts
+    assert result.counts["capture"] >= 0.9 * games, result.counts

@@ -5,10 +5,10 @@ evaluation games; an evader trained against FRPN must survive (escape or pursuer
 ``benchmarks/ppo.py --learning`` runs the same procedure and prints the frames and wall time it took.
 
 Budgets (override with SKYDUEL_PPO_PURSUER_FRAMES / SKYDUEL_PPO_EVADER_FRAMES) come from runs on the shared
-2-core machine: a cpu-preset pursuer trained against hover evaders alone captured 100% of 256 evaluation
-games after 3.7M frames; against the trajectory mix it approached to ~0.2 m (median closest distance) after
-5M frames, so it gets 12M here. The evader against FRPN was still at a 25-40% evaluation survival rate
-after 6.4M frames, so it gets 20M. Neither budget has yet been verified to pass end to end.
+2-core machine: the cpu-preset pursuer trained against the trajectory mix (seed 0, this exact setup) first
+captured >= 90% of the 256 hover evaluation games after 6.39M frames (100% from then on to 7.1M), so it
+gets 8M here. The evader against FRPN was still at a 25-40% evaluation survival rate
+after 6.4M frames, so it gets 20M. The evader budget has not yet been verified end to end.
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ pytest.importorskip("skyduel.game")
 
 from skyduel.oracles.ppo import PPOOracle, preset
 
-PURSUER_FRAMES = int(os.environ.get("SKYDUEL_PPO_PURSUER_FRAMES", 12_000_000))
+PURSUER_FRAMES = int(os.environ.get("SKYDUEL_PPO_PURSUER_FRAMES", 8_000_000))
 EVADER_FRAMES = int(os.environ.get("SKYDUEL_PPO_EVADER_FRAMES", 20_000_000))
 
 

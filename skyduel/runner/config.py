@@ -286,18 +286,20 @@ def load_run_config(path: str | Path) -> RunConfig:
 def quick_default(method: str = "amspbh", seed: int = 0) -> RunConfig:
     """Return the embedded quick default: small nets, a few generations, ~10-15 minutes on 2 CPU cores.
 
-    Budgets: the ``cpu`` PPO preset ([128, 128] nets, 1024 games x 24 steps per rollout), 1.5M frames of
-    pretraining per role and 0.5M per role and generation over 3 generations (6M frames in all, ~7-15 min at
-    the 7-15k frames/s measured on this machine under load), 128 episodes per matchup before each
-    generation and 256 in the final evaluation.
+    Budgets: the ``cpu`` PPO preset ([128, 128] nets, 1024 games x 24 steps per rollout), 3M frames of
+    pretraining per role and 1M per role and generation over 3 generations (12M frames in all), 128
+    episodes per matchup before each generation and 256 in the final evaluation. Measured on this 2-core
+    machine with other jobs running: 12.7 minutes, final pursuer capturing 97% of hover and 59% of circle
+    evaders (papers/amspbh/README.md). Half these frames (6M) took 21.8 minutes under heavier load and left
+    the pursuer at 11% / 5%: the PPO oracle needs ~6M frames before a pursuer reliably captures.
     """
     return RunConfig(
         method=method_preset(method),
         generations=3,
-        frames_per_oracle=500_000,
+        frames_per_oracle=1_000_000,
         num_envs=1024,
         seed=seed,
-        pretrain=PretrainConfig(frames=1_500_000),
+        pretrain=PretrainConfig(frames=3_000_000),
         evaluation=EvaluationConfig(training_episodes=128, final_episodes=256, num_envs=4096),
         ppo_preset="cpu",
     )

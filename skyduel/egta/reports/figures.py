@@ -181,7 +181,11 @@ def trajectories_figure(rollouts: pd.DataFrame) -> Figure:
     count = max(len(engagements), 1)
     figure = Figure(figsize=(2.8 * count, 3.2), layout="constrained")
     axes = figure.subplots(1, count, squeeze=False)[0]
+    low = rollouts[["x", "y"]].min().to_numpy() - 0.2
+    high = rollouts[["x", "y"]].max().to_numpy() + 0.2
     for ax, engagement in zip(axes, engagements, strict=False):
+        ax.set_xlim(low[0], high[0])
+        ax.set_ylim(low[1], high[1])
         frame = rollouts[rollouts["engagement"] == engagement]
         for role, cmap in (("pursuer", "Blues"), ("evader", "Reds")):
             path = frame[frame["role"] == role].sort_values("step")

@@ -60,10 +60,10 @@ class MPCConfig:
     slack_weight: float = 1e3
     """Exact-penalty weight of the arena slack."""
     solver: str = "ipopt"
-    """``ipopt`` or ``sqpmethod`` (with ``qrqp``), chosen by measurement on this machine (under load):
-    sqpmethod was fast when few bounds were active (~1 ms median) but stalled for 0.2-7 s per solve once the
-    speed box and arena rows became active, and with the evader's concave cost; IPOPT took a steady
-    20-70 ms. ``benchmarks/oracles.py`` prints both."""
+    """``ipopt`` or ``sqpmethod`` (with ``qrqp``), chosen by measurement (benchmarks/oracles.py, 2 shared
+    cores, closed loop, per game): IPOPT warm-started 10 ms median, p95 16-25 ms for both roles;
+    sqpmethod 1.8 ms median for the pursuer but p95 0.3 s (stalls once the speed box and arena rows are
+    active), and 0.6 s median for the evader's concave cost."""
     max_iter: int = 30
     """Iteration cap of one solve."""
 

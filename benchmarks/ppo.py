@@ -61,6 +61,7 @@ def update_rate(config: PPOConfig) -> float:
                     torch.zeros(games, dtype=torch.bool, device=agent.device),
                     torch.zeros(games, device=agent.device))
     storage.compute_returns(torch.zeros(games, device=agent.device), config.gamma, config.lam)
+    agent.update(storage)  # warm-up: the first optimizer step pays one-time imports and allocations
     if agent.device.type == "cuda":
         torch.cuda.synchronize()
     start = time.perf_counter()

@@ -104,7 +104,7 @@ def main() -> None:
     parser.add_argument("--cuda", action="store_true", help="also measure on CUDA (full paper preset)")
     parser.add_argument("--learning", action="store_true", help="also run the learning checks")
     parser.add_argument("--pursuer-frames", type=int, default=8_000_000)
-    parser.add_argument("--evader-frames", type=int, default=20_000_000)
+    parser.add_argument("--evader-frames", type=int, default=14_000_000)
     args = parser.parse_args()
     torch.set_num_threads(1)
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, torch "

@@ -7,8 +7,9 @@ evaluation games; an evader trained against FRPN must survive (escape or pursuer
 Budgets (override with SKYDUEL_PPO_PURSUER_FRAMES / SKYDUEL_PPO_EVADER_FRAMES) come from runs on the shared
 2-core machine: the cpu-preset pursuer trained against the trajectory mix (seed 0, this exact setup) first
 captured >= 90% of the 256 hover evaluation games after 6.39M frames (100% from then on to 7.1M), so it
-gets 8M here. The evader against FRPN was still at a 25-40% evaluation survival rate
-after 6.4M frames, so it gets 20M. The evader budget has not yet been verified end to end.
+gets 8M here. The evader against FRPN (seed 0, trained in three resumed segments of one agent) first
+survived >= 80% of the 256 evaluation games after 10.1M frames and stayed at 80-93% up to 11M, so it gets
+14M here; a single uninterrupted run follows a different trajectory and has not been run end to end.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ pytest.importorskip("skyduel.game")
 from skyduel.oracles.ppo import PPOOracle, preset
 
 PURSUER_FRAMES = int(os.environ.get("SKYDUEL_PPO_PURSUER_FRAMES", 8_000_000))
-EVADER_FRAMES = int(os.environ.get("SKYDUEL_PPO_EVADER_FRAMES", 20_000_000))
+EVADER_FRAMES = int(os.environ.get("SKYDUEL_PPO_EVADER_FRAMES", 14_000_000))
 
 
 def _train(role: str, opponent: str):

@@ -8,8 +8,11 @@ Budgets (override with SKYDUEL_PPO_PURSUER_FRAMES / SKYDUEL_PPO_EVADER_FRAMES) c
 2-core machine: the cpu-preset pursuer trained against the trajectory mix (seed 0, this exact setup) first
 captured >= 90% of the 256 hover evaluation games after 6.39M frames (100% from then on to 7.1M), so it
 gets 8M here. The evader against FRPN (seed 0, trained in three resumed segments of one agent) first
-survived >= 80% of the 256 evaluation games after 10.1M frames and stayed at 80-93% up to 11M, so it gets
-14M here; a single uninterrupted run follows a different trajectory and has not been run end to end.
+survived >= 80% of the 256 evaluation games after 10.1M frames and was at 70-96% (mostly >= 83%) in every
+evaluation up to 14.2M, about a third of them FRPN leaving the arena, so it gets 14M here; a single
+uninterrupted run follows a different trajectory and has not been run end to end (the first 8.6M frames
+also predate the cascade fix 6c1c068 that changed FRPN's thrust saturation; the last segment ran after it).
+
 """
 
 from __future__ import annotations

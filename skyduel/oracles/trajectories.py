@@ -71,34 +71,38 @@ class TrajectoryEvader(HandcraftedPolicy):
         self.kinds = np.asarray([PathKind(kind) for kind in kinds], dtype=np.int64)
         self.name = name or "+".join(PathKind(kind).name.lower() for kind in kinds)
         self._size = 0
+        # Generator for slots created by growth (``act`` or a longer mask): that of the last reset(None).
+        self._growth_rng = self.rng
         self._allocate(num_envs or 0)
 
     # ----------------------------------------------------------------------------------- per-slot state
-    def _allocate(self, size: int) -> None:
-        """(Re)size the per-slot arrays, keeping existing rows; new rows are sampled from ``self.rng``."""
-        old = self._size
+    def _allocate(self, size: int, sampled: np.ndarray | None = None) -> None:
+        """Resize the per-slot arrays to ``size``, keeping the rows both sizes share.
+
+        New rows get paths from the growth generator, except those in the bool mask ``sampled`` (rows the
+        caller samples itself right after).
+        """
+        old, keep = self._size, min(self._size, size)
         fields = {"kind": np.int64, "radius": np.float32, "aspect": np.float32, "heading": np.float32,
                   "rate": np.float32, "phase": np.float32, "height": np.float32, "time": np.float32,
                   "anchored": bool}
-        for name, dtype in fields.items():
-            grown = np.zeros(size, dtype=dtype)
-            if old:
-                grown[:old] = getattr(self, f"_{name}")[:old]
-            setattr(self, f"_{name}", grown)
-        for name in ("anchor", "center"):
-            grown = np.zeros((size, 3), dtype=np.float32)
-            if old:
-                grown[:old] = getattr(self, f"_{name}")[:old]
-            setattr(self, f"_{name}", grown)
+        shapes = {**dict.fromkeys(fields, (size,)), "anchor": (size, 3), "center": (size, 3)}
+        dtypes = {**fields, "anchor": np.float32, "center": np.float32}
+        for name, shape in shapes.items():
+            resized = np.zeros(shape, dtype=dtypes[name])
+            if keep:
+                resized[:keep] = getattr(self, f"_{name}")[:keep]
+            setattr(self, f"_{name}", resized)
         self._size = size
-        if size > old:
-            fresh = np.zeros(size, dtype=bool)
-            fresh[old:] = True
-            self._sample(fresh, self.rng)
+        fresh = np.arange(old, size)
+        if sampled is not None:
+            fresh = fresh[~sampled[fresh]]
+        if fresh.size:
+            self._sample(fresh, self._growth_rng)
 
-    def _sample(self, mask: np.ndarray, rng: np.random.Generator) -> None:
-        """Draw new paths for the slots in ``mask`` and restart their clocks."""
-        count = int(mask.sum())
+    def _sample(self, rows: np.ndarray, rng: np.random.Generator) -> None:
+        """Draw new paths for the slots ``rows`` (int indices) and restart their clocks."""
+        count = int(rows.size)
         kind = self.kinds[rng.integers(0, len(self.kinds), size=count)]
         circle_radius = rng.uniform(*CIRCLE_RADIUS, size=count)
         lemniscate_radius = rng.uniform(*LEMNISCATE_RADIUS, size=count)
@@ -121,15 +125,22 @@ class TrajectoryEvader(HandcraftedPolicy):
         values = {"kind": kind, "radius": radius, "aspect": aspect, "heading": heading, "rate": rate,
                   "phase": phase, "height": height, "time": 0.0, "anchored": False}
         for name, value in values.items():
-            getattr(self, f"_{name}")[mask] = value
+            getattr(self, f"_{name}")[rows] = value
 
     def _reset(self, mask: np.ndarray | None, rng: np.random.Generator) -> None:
-        """Sample new paths for the reset slots (all slots when ``mask`` is None)."""
+        """Sample new paths for the slots in ``mask``; ``None`` forgets every slot (sized by the next use).
+
+        As in ``CascadeController.reset``, a mask longer than the state grows it and a shorter one resets
+        only the first ``len(mask)`` slots. After ``reset(None, rng)`` the slots that the next ``act`` or
+        mask creates draw their paths from ``rng``.
+        """
         if mask is None:
-            mask = np.ones(self._size, dtype=bool)
+            self._allocate(0)
+            self._growth_rng = rng
+            return
         if mask.shape[0] > self._size:
-            self._allocate(mask.shape[0])
-        self._sample(mask, rng)
+            self._allocate(mask.shape[0], sampled=mask)
+        self._sample(np.flatnonzero(mask), rng)
 
     def _rows(self, count: int, index: np.ndarray | None) -> np.ndarray:
         """Slot indices of the rows of this call, growing the state if needed."""

@@ -129,8 +129,8 @@ def test_reference_derivatives_are_consistent() -> None:
 def test_trajectory_reset_draws_from_the_given_rng_independent_of_layout() -> None:
     first = TrajectoryEvader(4, None, seed=0, kinds=(PathKind.CIRCLE,))
     second = TrajectoryEvader(4, None, seed=99, kinds=(PathKind.CIRCLE,))
-    first.reset(None, np.random.default_rng(7))
-    second.reset(None, np.random.default_rng(7))
+    first.reset(np.ones(4, dtype=bool), np.random.default_rng(7))
+    second.reset(np.ones(4, dtype=bool), np.random.default_rng(7))
     np.testing.assert_array_equal(first._radius, second._radius)
     radius = first._radius.copy()
     first.reset(np.array([False, True, False, False]), np.random.default_rng(8))

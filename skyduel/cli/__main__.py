@@ -1,0 +1,7 @@
+"""``python -m skyduel.cli``: the same as the ``skyduel`` console script."""
+
+import sys
+
+from skyduel.cli import main
+
+sys.exit(main())

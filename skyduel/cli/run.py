@@ -27,6 +27,9 @@ def add_parser(subparsers: Any) -> None:
     parser.add_argument("--device", help="torch device (overrides CONFIG), e.g. cuda")
     parser.add_argument("--no-report", action="store_true", help="skip building the report at the end")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
+    from skyduel.distributed.cli_options import add_executor_arguments
+
+    add_executor_arguments(parser)
     parser.set_defaults(handler=run)
 
 
@@ -58,6 +61,7 @@ def _config_from_args(args: argparse.Namespace) -> Any:
 
 def run(args: argparse.Namespace) -> int:
     """Start or resume a run; print where it is and the final win rates."""
+    from skyduel.distributed.cli_options import close_executor, executor_name, make_run_backend
     from skyduel.runner import default_run_name, load_run_config, resume_run, start_run
 
     if args.resume and args.out:
@@ -65,19 +69,29 @@ def run(args: argparse.Namespace) -> int:
     if args.resume and not (Path(args.resume) / "config.toml").is_file():
         raise ConfigError(f"{args.resume} is not a run directory (no config.toml)")
     config = _config_from_args(args)
-    backend = (config or load_run_config(Path(args.resume) / "config.toml")).backend
-    if backend == "quadrotor":
+    backend_name = (config or load_run_config(Path(args.resume) / "config.toml")).backend
+    if backend_name == "quadrotor":
         import torch
 
         torch.set_num_threads(1)  # one thread per process: two spinning threads on 2 cores collapse 4x
     start = time.perf_counter()
     log = None if args.quiet else (lambda line: print(line, flush=True))
-    if args.resume:
-        directory = resume_run(args.resume, config, report=not args.no_report, bar=not args.quiet, log=log)
-    else:
-        out = Path(args.out) if args.out else default_run_name(config)
+    out = Path(args.resume) if args.resume else (Path(args.out) if args.out else default_run_name(config))
+    if not args.resume:
         print(f"skyduel run: {config.method.name} seed {config.seed} -> {out}", flush=True)
-        directory = start_run(config, out, report=not args.no_report, bar=not args.quiet, log=log)
+    executor_name(args)  # a contradictory --executor/--ray-address fails before anything is written
+    # A new run's directory does not exist yet: the backend is given the config (it only needs the root).
+    backend = make_run_backend(args, out, config)
+    try:
+        if args.resume:
+            directory = resume_run(args.resume, config, report=not args.no_report, bar=not args.quiet,
+                                   log=log, backend=backend)
+        else:
+            directory = start_run(config, out, report=not args.no_report, bar=not args.quiet, log=log,
+                                  backend=backend)
+    finally:
+        if backend is not None:
+            close_executor(backend.executor)
     _print_summary(directory, time.perf_counter() - start)
     return 0
 

@@ -7,7 +7,8 @@ evaluation games; an evader trained against FRPN must survive (escape or pursuer
 Budgets (override with SKYDUEL_PPO_PURSUER_FRAMES / SKYDUEL_PPO_EVADER_FRAMES) come from runs on the shared
 2-core machine: the cpu-preset pursuer trained against the trajectory mix (seed 0, this exact setup) first
 captured >= 90% of the 256 hover evaluation games after 6.39M frames (100% from then on to 7.1M), so it
-gets 8M here. The evader against FRPN (seed 0, trained in three resumed segments of one agent) first
+gets 8M here (this test then passed: 8.06M frames in 364 s, load average ~2-3). The evader against
+FRPN (seed 0, trained in three resumed segments of one agent) first
 survived >= 80% of the 256 evaluation games after 10.1M frames and was at 70-96% (mostly >= 83%) in every
 evaluation up to 14.2M, about a third of them FRPN leaving the arena, so it gets 14M here; a single
 uninterrupted run follows a different trajectory and has not been run end to end (the first 8.6M frames

@@ -28,25 +28,12 @@ from skyduel.distributed.artifacts import (
 from skyduel.egta.executor import Executor, LocalExecutor
 from skyduel.errors import ConfigError
 from skyduel.policy import Role
-from skyduel.runner.backend import Backend, Rollout, make_backend
+from skyduel.runner.backend import Backend, Rollout, TrainRequest, make_backend, train_all  # re-exported
 from skyduel.runner.config import RunConfig
 from skyduel.runner.members import Member
 
 __all__ = ["EvaluateJob", "ExecutorBackend", "TrainJob", "TrainRequest", "evaluate_job", "train_all",
            "train_job"]
-
-
-@dataclasses.dataclass(frozen=True)
-class TrainRequest:
-    """The arguments of one ``Backend.train`` call."""
-
-    role: Role
-    opponents: tuple[Member, ...]
-    probabilities: np.ndarray
-    frames: int
-    warm_start: Member | None
-    seed: int
-    folder: Path
 
 
 @dataclasses.dataclass(frozen=True)
@@ -100,15 +87,6 @@ def train_job(job: TrainJob) -> tuple[pd.DataFrame, FolderFiles]:
         log = backend.train(request.role, list(request.opponents), request.probabilities, request.frames,
                             request.warm_start, request.seed, out)
         return log, pack_folder(out)
-
-
-def train_all(backend: Backend, requests: Sequence[TrainRequest]) -> list[pd.DataFrame]:
-    """Train independent oracles: in parallel when ``backend`` has ``train_many``, else one by one."""
-    many = getattr(backend, "train_many", None)
-    if callable(many):
-        return list(many(requests))
-    return [backend.train(r.role, list(r.opponents), r.probabilities, r.frames, r.warm_start, r.seed,
-                          r.folder) for r in requests]
 
 
 class ExecutorBackend:

@@ -7,6 +7,7 @@ analytic stand-in used by tests; ``quadrotor`` wires the paper's game, PPO and h
 
 from __future__ import annotations
 
+import dataclasses
 import zlib
 from collections.abc import Sequence
 from pathlib import Path
@@ -19,7 +20,7 @@ from skyduel.policy import Role
 from skyduel.runner.config import RunConfig
 from skyduel.runner.members import Member
 
-__all__ = ["Backend", "Rollout", "make_backend", "matchup_seed", "step_seed"]
+__all__ = ["Backend", "Rollout", "TrainRequest", "make_backend", "matchup_seed", "step_seed", "train_all"]
 
 Rollout = dict[str, Any]
 """One engagement for plots: ``pursuer`` (T,3), ``evader`` (T,3) positions, ``outcome`` int, labels."""
@@ -44,6 +45,28 @@ class Backend(Protocol):
     def rollouts(self, pursuer: Member, evader: Member, count: int, seed: int) -> list[Rollout]:
         """Return ``count`` evaluation-condition engagements of the pair for top-view plots."""
         ...
+
+
+@dataclasses.dataclass(frozen=True)
+class TrainRequest:
+    """The arguments of one ``Backend.train`` call."""
+
+    role: Role
+    opponents: tuple[Member, ...]
+    probabilities: np.ndarray
+    frames: int
+    warm_start: Member | None
+    seed: int
+    folder: Path
+
+
+def train_all(backend: Backend, requests: Sequence[TrainRequest]) -> list[pd.DataFrame]:
+    """Train independent oracles: in parallel when ``backend`` has ``train_many``, else one by one."""
+    many = getattr(backend, "train_many", None)
+    if callable(many):
+        return list(many(requests))
+    return [backend.train(r.role, list(r.opponents), r.probabilities, r.frames, r.warm_start, r.seed,
+                          r.folder) for r in requests]
 
 
 def _crc(text: str) -> int:

@@ -21,7 +21,7 @@ import pandas as pd
 from skyduel.errors import ConfigError
 from skyduel.io import atomic_write_with
 from skyduel.policy import ROLES, Role, opposite
-from skyduel.runner.backend import Backend, step_seed
+from skyduel.runner.backend import Backend, TrainRequest, step_seed, train_all
 from skyduel.runner.config import OpponentMode
 from skyduel.runner.members import Member, handcrafted_role, learned_name, read_member, write_member_json
 from skyduel.runner.mixtures import ROW_SOLVERS, solve_mixture
@@ -133,34 +133,61 @@ class GenerationLoop:
         episodes = np.full(len(opponents), self.config.evaluation.training_episodes)
         self.directory.mixtures.set(generation, role.value, names, probabilities, win_rates, episodes)
 
-    def _train(self, generation: int, role: Role, opponents: list[Member]) -> None:
-        """Train the generation's best response of ``role`` and move it into the population."""
+    def _train_request(self, generation: int, role: Role, opponents: list[Member]) -> TrainRequest | None:
+        """The ``TrainRequest`` of the generation's best response of ``role`` (None: already written)."""
         step = f"gen{generation:02d}/{role.value}/train"
-        name = learned_name(role, generation)
-        folder = self.directory.member_folder(role, name)
-        if read_member(folder) is not None:
-            return  # written before a kill, not yet recorded
+        if read_member(self.directory.member_folder(role, learned_name(role, generation))) is not None:
+            return None  # written before a kill, not yet recorded
         mixture = self.directory.mixtures.get(generation, role.value)
         if list(mixture["opponent"]) != [member.name for member in opponents]:
             raise RuntimeError(f"{step}: stored mixture does not match the opponents")
-        probabilities = mixture["probability"].to_numpy()
         warm_start = self._learned(role, generation - 1) if generation > 0 else None
         frames = self.config.pretrain_frames if generation == 0 else self.config.frames_per_oracle
-        seed = step_seed(self.config.seed, step)
-        member = Member(role, name, "learned", generation)
-        staging = self.directory.staging_folder(role, name)
-        log = self.backend.train(role, opponents, probabilities, frames, warm_start, seed, staging)
+        return TrainRequest(role, tuple(opponents), mixture["probability"].to_numpy(), frames, warm_start,
+                            step_seed(self.config.seed, step),
+                            self.directory.staging_folder(role, learned_name(role, generation)))
+
+    def _install(self, generation: int, request: TrainRequest, log: pd.DataFrame) -> None:
+        """Write the trained member's log and ``member.json``, then move it into the population."""
+        role = request.role
+        step = f"gen{generation:02d}/{role.value}/train"
+        name = learned_name(role, generation)
+        staging, warm_start = request.folder, request.warm_start
         atomic_write_with(staging / "train_log.csv", lambda path: log.to_csv(path, index=False))
-        write_member_json(staging, member, {"frames": frames, "seed": seed,
-                                            "warm_start": warm_start.name if warm_start else None,
-                                            "opponents": [m.name for m in opponents],
-                                            "probabilities": [float(p) for p in probabilities]})
+        write_member_json(staging, Member(role, name, "learned", generation),
+                          {"frames": request.frames, "seed": request.seed,
+                           "warm_start": warm_start.name if warm_start else None,
+                           "opponents": [m.name for m in request.opponents],
+                           "probabilities": [float(p) for p in request.probabilities]})
         _maybe_kill(f"{step}:staged")
+        folder = self.directory.member_folder(role, name)
         if folder.exists():
             shutil.rmtree(folder)
         os.replace(staging, folder)
-        self.directory.clear_staging()
         self._write_members_table()
+
+    def _train_roles(self, generation: int, opponents: dict[Role, list[Member]]) -> None:
+        """Train the unrecorded roles' best responses together (parallel jobs on a distributed backend)."""
+        steps = {role: f"gen{generation:02d}/{role.value}/train" for role in opponents}
+        roles = [role for role in opponents if not self.directory.progress.done(steps[role])]
+        start = time.perf_counter()
+        requests = {role: self._train_request(generation, role, opponents[role]) for role in roles}
+        todo = [request for request in requests.values() if request is not None]
+        for request, log in zip(todo, train_all(self.backend, todo), strict=True):
+            self._install(generation, request, log)
+        self.directory.clear_staging()
+        for role in roles:
+            self._step(steps[role], lambda: None)
+        if roles:
+            self.log(f"trained {', '.join(role.value for role in roles)} of generation {generation} "
+                     f"({time.perf_counter() - start:.1f} s)")
+
+    def _train(self, generation: int, role: Role, opponents: list[Member]) -> None:
+        """Train the generation's best response of ``role`` and move it into the population."""
+        request = self._train_request(generation, role, opponents)
+        if request is not None:
+            self._install(generation, request, train_all(self.backend, [request])[0])
+            self.directory.clear_staging()
 
     def _write_members_table(self) -> None:
         """Snapshot both populations to ``game/members.parquet``."""
@@ -182,22 +209,28 @@ class GenerationLoop:
         return self.population(other, generation - 1)
 
     def _generation(self, generation: int) -> None:
-        """Run the steps of one generation for both roles (pursuer first)."""
+        """Run the steps of one generation: both mixtures, then both oracles (parallel jobs when the
+        opponent mode makes them independent; AMSDRL trains the evader after the new pursuer)."""
+        parallel = self.config.method.opponents is not OpponentMode.LATEST_SEQUENTIAL
+        opponents: dict[Role, list[Member]] = {}
         for role in ROLES:
             prefix = f"gen{generation:02d}/{role.value}"
-            opponents = self._opponents(generation, role)
+            opponents[role] = self._opponents(generation, role)
             if generation == 0:
-                def pretrain_mixture(role: Role = role, opponents: list[Member] = opponents) -> None:
+                def pretrain_mixture(role: Role = role, opponents: list[Member] = opponents[role]) -> None:
                     count = len(opponents)
                     self.directory.mixtures.set(0, role.value, [m.name for m in opponents],
                                                 np.full(count, 1.0 / count), np.full(count, np.nan),
                                                 np.zeros(count, dtype=np.int64))
                 self._step(f"{prefix}/mixture", pretrain_mixture)
             else:
-                self._step(f"{prefix}/mixture",
-                           lambda role=role, opponents=opponents: self._mixture(generation, role, opponents))
-            self._step(f"{prefix}/train",
-                       lambda role=role, opponents=opponents: self._train(generation, role, opponents))
+                self._step(f"{prefix}/mixture", lambda role=role, opponents=opponents[role]:
+                           self._mixture(generation, role, opponents))
+            if not parallel:
+                self._step(f"{prefix}/train", lambda role=role, opponents=opponents[role]:
+                           self._train(generation, role, opponents))
+        if parallel:
+            self._train_roles(generation, opponents)
 
     def final_pairs(self) -> list[tuple[Member, Member]]:
         """Every final-evaluation matchup: all learned and handcrafted pursuers x all evaders."""

@@ -17,6 +17,7 @@ import pandas as pd
 import pytest
 
 from skyduel.runner import RunDirectory, resume_run, start_run
+from skyduel.runner.config import OpponentMode
 from skyduel.runner.loop import KILL_ENV, GenerationLoop
 from skyduel.runner.members import read_member
 from tests.runner.conftest import build_toy_config
@@ -36,8 +37,11 @@ def _run_killed(config, out, kill_at: str, report: bool) -> subprocess.Completed
 def _check_complete(directory, config, report: bool) -> None:
     """Every step recorded, every member complete, the final evaluation full, no leftovers."""
     progress = json.loads((directory.root / "progress.json").read_text())
-    steps = [f"gen{g:02d}/{role}/{step}" for g in range(config.generations + 1)
-             for role in ("pursuer", "evader") for step in ("mixture", "train")]
+    if config.method.opponents is OpponentMode.LATEST_SEQUENTIAL:  # AMSDRL: the evader trains after
+        order = [(role, step) for role in ("pursuer", "evader") for step in ("mixture", "train")]
+    else:  # population methods: both mixtures, then both oracles (trained together)
+        order = [(role, step) for step in ("mixture", "train") for role in ("pursuer", "evader")]
+    steps = [f"gen{g:02d}/{role}/{step}" for g in range(config.generations + 1) for role, step in order]
     assert progress["completed"] == [*steps, "final/evaluate", *(["report"] if report else [])]
     for role, prefix in (("pursuer", "P"), ("evader", "E")):
         for generation in range(config.generations + 1):

@@ -58,6 +58,15 @@ class CascadeGains:
     """Clamp on the velocity reference made by the position loop [m/s]."""
     thrust_margin: float = 0.9
     """Share of the thrust command limit T_max the acceleration command may use (headroom for the loops)."""
+    reserved_tilt: float = math.radians(15.0)
+    """Tilt the vertical demand never takes from the thrust budget [rad]: the vertical specific force is
+    capped at ``cos(reserved_tilt)`` of the budget, so at least ``sin(reserved_tilt)`` of it stays for the
+    horizontal demand. Without it the horizontal share ``sqrt(F^2 - f_z^2)`` has an unbounded slope as f_z
+    nears the budget F, and velocity-estimate errors (~0.1 m/s with motion-capture latency, times the
+    vertical gain) became large horizontal swings; the slope is now at most ``cot(reserved_tilt)``.
+    15 deg measured here: simulated hardware trials of FRPN vs hover capture within 22 policy steps of the
+    pure simulator (was up to 65 without the reserve), FRPN pursuer_oob vs trajectory evaders under Table I
+    randomization stays at 1-3 of 256 games (0-1 without; 8 of 256 with 20 deg)."""
 
     def __post_init__(self) -> None:
         """Reject negative gains and impossible limits, naming the field."""
@@ -74,6 +83,8 @@ class CascadeGains:
             raise ConfigError(f"thrust_margin must be in (0, 1], got {self.thrust_margin!r}")
         if not 0 < self.max_tilt < math.pi / 2:
             raise ConfigError(f"max_tilt must be in (0, pi/2) rad, got {self.max_tilt!r}")
+        if not 0 < self.reserved_tilt <= self.max_tilt:
+            raise ConfigError(f"reserved_tilt must be in (0, max_tilt] rad, got {self.reserved_tilt!r}")
 
 
 def rotation_from_quaternion(quat: np.ndarray) -> np.ndarray:
@@ -180,21 +191,30 @@ class CascadeController:
             accel = accel + accel_ff
         return self.acceleration_action(rotation, accel, jerk_ff, yaw_ref)
 
-    def acceleration_action(self, rotation: np.ndarray, accel: np.ndarray, jerk_ff: np.ndarray | None = None,
-                            yaw_ref: np.ndarray | None = None) -> np.ndarray:
-        """Turn a desired world acceleration (M, 3) into thrust and body-rate actions (stateless)."""
+    def _limited_force(self, accel: np.ndarray) -> np.ndarray:
+        """Desired specific force (M, 3) [m/s^2] for a world acceleration, within thrust and tilt limits."""
         gains, params = self.gains, self.params
-        rotation = np.asarray(rotation, dtype=np.float32)
-        force = np.asarray(accel, dtype=np.float32) + GRAVITY * _E3  # desired specific force [m/s^2]
+        force = np.asarray(accel, dtype=np.float32) + GRAVITY * _E3
         # Vertical first: the thrust left after holding the vertical demand bounds the horizontal part, so
-        # a weak (randomized) drone tilts less instead of sinking while it accelerates sideways.
+        # a weak (randomized) drone tilts less instead of sinking while it accelerates sideways. The vertical
+        # part may take the budget only up to cos(reserved_tilt), which bounds how strongly noise on the
+        # vertical demand moves the horizontal share (see ``CascadeGains.reserved_tilt``).
         available = gains.thrust_margin * params.thrust_max / params.mass
-        force[:, 2] = np.clip(force[:, 2], gains.min_vertical_accel, available)
+        vertical_limit = max(available * math.cos(gains.reserved_tilt), gains.min_vertical_accel)
+        force[:, 2] = np.clip(force[:, 2], gains.min_vertical_accel, vertical_limit)
         horizontal = np.linalg.norm(force[:, :2], axis=1)
         spare = np.sqrt(np.maximum(available**2 - force[:, 2] ** 2, 0.0))
         cap = np.minimum(math.tan(gains.max_tilt) * force[:, 2], spare)
         scale = np.where(horizontal > cap, cap / np.maximum(horizontal, 1e-9), 1.0)
         force[:, :2] *= scale[:, None]
+        return force
+
+    def acceleration_action(self, rotation: np.ndarray, accel: np.ndarray, jerk_ff: np.ndarray | None = None,
+                            yaw_ref: np.ndarray | None = None) -> np.ndarray:
+        """Turn a desired world acceleration (M, 3) into thrust and body-rate actions (stateless)."""
+        gains, params = self.gains, self.params
+        rotation = np.asarray(rotation, dtype=np.float32)
+        force = self._limited_force(accel)
         magnitude = np.linalg.norm(force, axis=1)
         axis_des = force / magnitude[:, None]
         axis = rotation[:, :, 2]  # current body z in the world frame

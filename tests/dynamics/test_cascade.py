@@ -143,9 +143,41 @@ def test_vertical_demand_has_priority_over_tilt_when_thrust_saturates() -> None:
     controller = CascadeController(params)
     rotation = np.eye(3, dtype=np.float32)[None]
     available = controller.gains.thrust_margin * params.thrust_max / params.mass
-    climb = available - GRAVITY - 0.5  # leaves only a little thrust for the horizontal demand
+    vertical_limit = available * np.cos(controller.gains.reserved_tilt)
+    climb = vertical_limit - GRAVITY - 0.5  # leaves only a little thrust for the horizontal demand
     actions = controller.acceleration_action(rotation, np.array([[20.0, 0.0, climb]], dtype=np.float32))
-    omega_cmd, _ = action_to_command(actions, params)
+    omega_cmd, thrust = action_to_command(actions, params)
     spare = np.sqrt(available**2 - (climb + GRAVITY) ** 2)
     expected_tilt = np.arctan2(spare, climb + GRAVITY)
     assert omega_cmd[0, 1] == pytest.approx(controller.gains.attitude_kp * expected_tilt, rel=1e-3)
+    assert thrust[0] == pytest.approx(params.mass * (climb + GRAVITY), rel=1e-3)  # vertical demand met
+
+
+def test_vertical_demand_leaves_the_reserved_tilt_to_the_horizontal_demand() -> None:
+    params = QuadrotorParams.crazyflie_brushless()
+    controller = CascadeController(params)
+    rotation = np.eye(3, dtype=np.float32)[None]
+    reserved = controller.gains.reserved_tilt
+    for climb in (20.0, 40.0):  # vertical demands beyond the whole thrust budget
+        actions = controller.acceleration_action(rotation, np.array([[20.0, 0.0, climb]], dtype=np.float32))
+        omega_cmd, _ = action_to_command(actions, params)
+        assert omega_cmd[0, 1] == pytest.approx(controller.gains.attitude_kp * reserved, rel=1e-3)
+
+
+def test_horizontal_share_moves_boundedly_with_the_vertical_demand() -> None:
+    params = QuadrotorParams.crazyflie_brushless()
+    controller = CascadeController(params)
+    available = controller.gains.thrust_margin * params.thrust_max / params.mass
+    climbs = np.linspace(0.0, available, 2001, dtype=np.float32) - GRAVITY
+    accel = np.stack([np.full_like(climbs, 50.0), np.zeros_like(climbs), climbs], axis=1)
+    force = controller._limited_force(accel)
+    slope = np.abs(np.diff(force[:, 0]) / np.diff(climbs))
+    bound = 1.0 / np.tan(controller.gains.reserved_tilt)
+    assert slope.max() <= bound * 1.01, (slope.max(), bound)
+
+
+def test_reserved_tilt_is_validated() -> None:
+    with pytest.raises(ConfigError, match="reserved_tilt"):
+        CascadeGains(reserved_tilt=0.0)
+    with pytest.raises(ConfigError, match="reserved_tilt"):
+        CascadeGains(reserved_tilt=1.0, max_tilt=0.5)

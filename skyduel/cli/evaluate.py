@@ -34,6 +34,9 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     parser.add_argument("--config", type=Path, default=None, help="GameConfig TOML file (default: paper)")
     parser.add_argument("--batch-size", type=int, default=1024, help="games stepped at once (default 1024)")
     parser.add_argument("--json", action="store_true", help="print one JSON object instead of text")
+    from skyduel.distributed.cli_options import add_executor_arguments
+
+    add_executor_arguments(parser)  # each batch of --batch-size games is one job
     parser.set_defaults(handler=run)
     return parser
 
@@ -87,6 +90,7 @@ def _format_text(summary: dict[str, Any]) -> str:
 def run(args: argparse.Namespace) -> int:
     """Run the matchup and print the report; returns the exit code."""
     from skyduel.config import load_toml
+    from skyduel.distributed.cli_options import close_executor, executor_name, make_executor
     from skyduel.game import GameConfig
     from skyduel.oracles.rollout import play_matchup
 
@@ -94,12 +98,17 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError(f"--episodes must be at least 1, got {args.episodes}")
     if args.batch_size < 1:
         raise ConfigError(f"--batch-size must be at least 1, got {args.batch_size}")
+    executor_name(args)  # a contradictory --executor/--ray-address fails before any policy is loaded
     config = load_toml(GameConfig, args.config) if args.config is not None else GameConfig()
     num_envs = min(args.episodes, args.batch_size)
     pursuer = load_any_policy(args.pursuer, Role.PURSUER, num_envs, config, args.seed)
     evader = load_any_policy(args.evader, Role.EVADER, num_envs, config, args.seed + 1)
-    result = play_matchup(pursuer, evader, args.episodes, seed=args.seed, condition=args.condition,
-                          config=config, batch_size=num_envs)
+    executor = make_executor(args)
+    try:
+        result = play_matchup(pursuer, evader, args.episodes, seed=args.seed, condition=args.condition,
+                              config=config, batch_size=num_envs, executor=executor)
+    finally:
+        close_executor(executor)
     summary = result.to_dict()
     summary.update(condition=args.condition, seed=args.seed)
     if args.json:

@@ -186,31 +186,33 @@ class MPCPolicy(HandcraftedPolicy):
         self._allocate(num_envs or 0)
 
     def _allocate(self, size: int) -> None:
-        """Grow the warm-start buffers to ``size`` slots (new slots start cold)."""
-        old = self._size
-        if size <= old and old:
-            return
+        """Resize the warm-start buffers to ``size`` slots, keeping the rows both sizes share (new: cold)."""
+        keep = min(self._size, size)
         shapes = {"_primal": self.problem.num_vars, "_dual_x": self.problem.num_vars,
                   "_dual_g": self.problem.num_constraints}
         for name, width in shapes.items():
-            grown = np.zeros((size, width))
-            if old:
-                grown[:old] = getattr(self, name)
-            setattr(self, name, grown)
+            resized = np.zeros((size, width))
+            if keep:
+                resized[:keep] = getattr(self, name)[:keep]
+            setattr(self, name, resized)
         warm = np.zeros(size, dtype=bool)
-        if old:
-            warm[:old] = self._warm
+        if keep:
+            warm[:keep] = self._warm[:keep]
         self._warm = warm
         self._size = size
 
     def _reset(self, mask: np.ndarray | None, rng: np.random.Generator) -> None:
-        """Reset slots start cold."""
+        """Reset slots start cold; ``None`` forgets every slot (the next ``act`` or mask sizes them).
+
+        As in ``CascadeController.reset``, a mask longer than the state grows it and a shorter one resets
+        only the first ``len(mask)`` slots.
+        """
         if mask is None:
-            self._warm[:] = False
+            self._allocate(0)
             return
         if mask.shape[0] > self._size:
             self._allocate(mask.shape[0])
-        self._warm[mask] = False
+        self._warm[: mask.shape[0]][mask] = False
 
     def _solver_for(self, count: int) -> ca.Function:
         """The solver mapped over ``count`` games (built once per batch size)."""

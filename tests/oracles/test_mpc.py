@@ -73,3 +73,51 @@ def test_act_on_a_subset_of_slots_grows_and_addresses_state() -> None:
     policy = MPCPolicy(None, role="pursuer")
     policy.act(_observations(1), index=np.array([3]))
     assert policy._size == 4 and policy._warm[3] and not policy._warm[:3].any()
+
+
+def test_reset_with_a_shorter_mask_resets_only_those_slots() -> None:
+    policy = MPCPolicy(4, role="pursuer")
+    policy.act(_observations(4))
+    plans = policy._primal.copy()
+    policy.reset(np.array([False, True]))
+    assert policy._size == 4
+    np.testing.assert_array_equal(policy._warm, [True, False, True, True])
+    np.testing.assert_array_equal(policy._primal, plans)  # cold slots keep their buffers until solved
+    assert np.isfinite(policy.act(_observations(2))).all()
+
+
+def test_reset_with_a_longer_mask_grows_the_state_cold() -> None:
+    policy = MPCPolicy(2, role="pursuer")
+    policy.act(_observations(2))
+    policy.reset(np.array([False, False, True, False, True]))
+    assert policy._size == 5 and policy._primal.shape[0] == 5 and policy._dual_g.shape[0] == 5
+    np.testing.assert_array_equal(policy._warm, [True, True, False, False, False])
+
+
+def test_reset_none_forgets_the_slots_and_the_next_use_sizes_them() -> None:
+    policy = MPCPolicy(6, role="evader")
+    policy.act(_observations(6))
+    policy.reset(None)
+    assert policy._size == 0 and policy._primal.shape[0] == 0 and policy.controller.num_slots is None
+    assert policy.act(_observations(3)).shape == (3, 4)
+    assert policy._size == 3 and policy._warm.all() and policy.controller.num_slots == 3
+    policy.reset(None)
+    policy.reset(np.array([True, True, False, False, True]))
+    assert policy._size == 5 and not policy._warm.any() and policy.controller.num_slots == 5
+
+
+def test_policy_is_reused_across_matchup_blocks_of_different_sizes() -> None:
+    # The way egta's evaluate_missing drives a policy: reset(None), one mask per matchup block, then act on
+    # the block's rows by index; each pass may have another total size than the one before.
+    policy = MPCPolicy(None, role="pursuer")
+    for total, block in ((7, slice(4, 7)), (3, slice(0, 2)), (5, slice(1, 5))):
+        policy.reset(None)
+        mask = np.zeros(total, dtype=bool)
+        mask[block] = True
+        policy.reset(mask, np.random.default_rng(total))
+        assert policy._size == total and not policy._warm.any()
+        rows = np.flatnonzero(mask)
+        for _ in range(2):
+            actions = policy.act(_observations(rows.size), index=rows)
+            assert actions.shape == (rows.size, 4) and np.isfinite(actions).all()
+        assert policy._warm[rows].all() and not np.delete(policy._warm, rows).any()

@@ -11,8 +11,9 @@ gets 8M here (this test then passed: 8.06M frames in 364 s, load average ~2-3). 
 FRPN (seed 0, trained in three resumed segments of one agent) first
 survived >= 80% of the 256 evaluation games after 10.1M frames and was at 70-96% (mostly >= 83%) in every
 evaluation up to 14.2M, about a third of them FRPN leaving the arena, so it gets 14M here; a single
-uninterrupted run follows a different trajectory and has not been run end to end (the first 8.6M frames
-also predate the cascade fix 6c1c068 that changed FRPN's thrust saturation; the last segment ran after it).
+uninterrupted run has not completed here yet: its one attempt hit the 600 s default timeout (the
+first 8.6M frames also predate the cascade fix 6c1c068 that changed FRPN's thrust saturation; the last
+segment ran after it).
 
 """
 
@@ -41,6 +42,7 @@ def _train(role: str, opponent: str):
 
 
 @pytest.mark.slow
+@pytest.mark.timeout(1800)  # ~6-10 min for 8M frames on 2 shared cores; the suite default is 600 s
 def test_pursuer_from_scratch_captures_hover_evaders():
     from skyduel.oracles import make_policy
     from skyduel.oracles.ppo.evaluation import outcome_rates, play_games
@@ -51,6 +53,7 @@ def test_pursuer_from_scratch_captures_hover_evaders():
 
 
 @pytest.mark.slow
+@pytest.mark.timeout(2400)  # 14M frames: ~11-20 min on 2 shared cores
 def test_evader_from_scratch_survives_frpn():
     from skyduel.oracles import make_policy
     from skyduel.oracles.ppo.evaluation import outcome_rates, play_games

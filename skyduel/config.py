@@ -27,7 +27,7 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover - exercised on Python 3.10 only
     import tomli as tomllib
 
-__all__ = ["ConfigError", "from_dict", "load_toml", "replace", "save_toml", "to_dict", "to_toml"]
+__all__ = ["ConfigError", "from_dict", "load_toml", "read_toml", "replace", "save_toml", "to_dict", "to_toml"]
 
 ConfigT = TypeVar("ConfigT")
 
@@ -71,16 +71,20 @@ def save_toml(config: Any, path: str | Path) -> None:
     atomic_write_text(path, to_toml(config))
 
 
-def load_toml(cls: type[ConfigT], path: str | Path) -> ConfigT:
-    """Read a TOML file into config class ``cls``; bad keys and values raise ``ConfigError``."""
+def read_toml(path: str | Path, label: str = "config file") -> dict[str, Any]:
+    """Read a TOML file into a dict; a missing or malformed file raises ``ConfigError`` naming it."""
     path = Path(path)
     if not path.is_file():
-        raise ConfigError(f"config file {path} does not exist")
+        raise ConfigError(f"{label} {path} does not exist")
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        return tomllib.loads(path.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as error:
-        raise ConfigError(f"config file {path} is not valid TOML: {error}") from error
-    return from_dict(cls, data)
+        raise ConfigError(f"{label} {path} is not valid TOML: {error}") from error
+
+
+def load_toml(cls: type[ConfigT], path: str | Path) -> ConfigT:
+    """Read a TOML file into config class ``cls``; bad keys and values raise ``ConfigError``."""
+    return from_dict(cls, read_toml(path))
 
 
 def replace(config: ConfigT, **changes: Any) -> ConfigT:

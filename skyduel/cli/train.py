@@ -8,22 +8,16 @@ Writes ``DIR/policy.pt`` (the full agent, for ``skyduel evaluate`` and warm star
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 from pathlib import Path
 from typing import Any
 
 import tomli_w
 
-from skyduel.config import from_dict, to_dict
+from skyduel.config import from_dict, read_toml, to_dict
 from skyduel.errors import ConfigError
 from skyduel.io import atomic_write_text
 from skyduel.policy import Policy, Role, opposite
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - Python 3.10 only
-    import tomli as tomllib
 
 __all__ = ["add_parser", "build_opponents", "run"]
 
@@ -55,12 +49,7 @@ def _read_overrides(path: Path | None) -> dict[str, Any]:
     """The tables of a ``--config`` TOML file."""
     if path is None:
         return {}
-    if not path.is_file():
-        raise ConfigError(f"--config: {path} does not exist")
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as error:
-        raise ConfigError(f"--config: {path} is not valid TOML: {error}") from error
+    data = read_toml(path, label="--config:")
     unknown = sorted(set(data) - {"ppo", "game", "train"})
     if unknown:
         raise ConfigError(f"--config: unknown tables {', '.join(unknown)}; known: ppo, game, train (ignored)")

@@ -15,17 +15,11 @@ from __future__ import annotations
 
 import dataclasses
 import enum
-import sys
 from pathlib import Path
 from typing import Any
 
 from skyduel import config as config_io
 from skyduel.errors import ConfigError, UnknownNameError
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - Python 3.10 only
-    import tomli as tomllib
 
 __all__ = [
     "METHOD_PRESETS",
@@ -273,14 +267,7 @@ class RunConfig:
 
 def load_run_config(path: str | Path) -> RunConfig:
     """Read a run config TOML file (``method`` may be a preset name)."""
-    path = Path(path)
-    if not path.is_file():
-        raise ConfigError(f"config file {path} does not exist")
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as error:
-        raise ConfigError(f"config file {path} is not valid TOML: {error}") from error
-    return RunConfig.from_mapping(data)
+    return RunConfig.from_mapping(config_io.read_toml(path))
 
 
 def quick_default(method: str = "amspbh", seed: int = 0) -> RunConfig:

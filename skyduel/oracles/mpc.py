@@ -8,7 +8,10 @@ stays feasible when a drone starts near a wall. Speeds and accelerations are box
 the Crazyflie can do.
 
 - pursuer: minimize the summed squared predicted distance (plus a small effort term);
-- evader: maximize it (minimize its negative) while staying inside.
+- evader: minimize an APF-like potential of its predicted path, the pursuer repulsion ``1 / |gap|`` plus
+  ``exp(-d / wall_decay)`` for each arena face, while staying inside. (Maximizing the squared distance, as
+  at first, drives it into the arena corner farthest from the pursuer; once there every way out of the
+  corner passes nearer the pursuer within the 0.4 s horizon, so the plan stays put until it is caught.)
 
 The nonlinear program is built once (multiple shooting, ``expand=True``) as a CasADi ``Function`` and
 batched over games with ``Function.map``; each slot keeps its last primal/dual solution, which warm-starts
@@ -57,6 +60,15 @@ class MPCConfig:
     """Weight of the summed squared acceleration [m^2 of distance cost per (m/s^2)^2]."""
     smoothness_weight: float = 0.0
     """Weight of the squared change of acceleration between steps (keeps the evader's plan flyable)."""
+    distance_weight: float = 1.0
+    """Weight of the signed summed squared predicted distance (pursuer: minimize, evader: maximize)."""
+    repulsion_weight: float = 0.0
+    """Weight of the predicted inverse distance ``1 / |gap|`` (an evader's APF-like pursuer repulsion) [m]."""
+    wall_weight: float = 0.0
+    """Weight of the wall potential ``exp(-d / wall_decay)`` summed over the six arena faces, d the distance
+    of each predicted position to the face (keeps an evader off walls and out of corners)."""
+    wall_decay: float = 0.3
+    """Decay length of the wall potential [m]."""
     slack_weight: float = 1e3
     """Exact-penalty weight of the arena slack."""
     solver: str = "ipopt"
@@ -69,13 +81,17 @@ class MPCConfig:
 
     @classmethod
     def for_role(cls, role: Role | str) -> MPCConfig:
-        """Defaults per role; the evader needs effort and smoothness terms.
+        """Defaults per role; the evader flies the repulsion and wall potential, with effort and smoothness.
 
-        Without them the evader's concave cost makes its plan chatter bang-bang between the acceleration
-        bounds, which the drone cannot follow (in our runs it then hit the floor).
+        The squared-distance objective corners the evader: against pure pursuit at 1 m/s (evaluation
+        spawn, seed 6) 7 of 16 evaders sat in a corner of the wall margin until captured. The potential
+        keeps it off the walls, so it slips sideways past the pursuer instead: 16 of 16 escapes, closest
+        approach >= 0.25 m. Without the effort and smoothness terms the plan chatters bang-bang between the
+        acceleration bounds, which the drone cannot follow.
         """
         if Role(role) is Role.EVADER:
-            return cls(effort_weight=0.02, smoothness_weight=0.02)
+            return cls(effort_weight=0.02, smoothness_weight=0.02, distance_weight=0.0, repulsion_weight=3.0,
+                       wall_weight=1.0)
         return cls()
 
     def __post_init__(self) -> None:
@@ -86,8 +102,12 @@ class MPCConfig:
                      "slack_weight"):
             if not (math.isfinite(getattr(self, name)) and getattr(self, name) > 0):
                 raise ConfigError(f"{name} must be a finite positive number, got {getattr(self, name)!r}")
-        if self.wall_margin < 0 or self.effort_weight < 0 or self.smoothness_weight < 0:
-            raise ConfigError("wall_margin and effort_weight must be non-negative")
+        for name in ("wall_margin", "effort_weight", "smoothness_weight", "distance_weight",
+                     "repulsion_weight", "wall_weight"):
+            if not (math.isfinite(getattr(self, name)) and getattr(self, name) >= 0):
+                raise ConfigError(f"{name} must be a finite non-negative number, got {getattr(self, name)!r}")
+        if not (math.isfinite(self.wall_decay) and self.wall_decay > 0):
+            raise ConfigError(f"wall_decay must be a finite positive number, got {self.wall_decay!r}")
         if self.solver not in ("sqpmethod", "ipopt"):
             raise ConfigError(f"solver must be 'sqpmethod' or 'ipopt', got {self.solver!r}")
         if self.max_iter < 1:
@@ -106,6 +126,19 @@ class _Problem:
     lbg: np.ndarray
     ubg: np.ndarray
     horizon: int
+
+
+def _potential(position: ca.SX, gap: ca.SX, config: MPCConfig, arena: Arena) -> ca.SX:
+    """APF-like terms of one predicted step: pursuer repulsion ``1 / |gap|`` and the six wall potentials."""
+    value = 0
+    if config.repulsion_weight > 0:
+        value += config.repulsion_weight / ca.sqrt(ca.sumsqr(gap) + 0.05**2)  # softened at 5 cm
+    if config.wall_weight > 0:
+        to_low = position - np.asarray(arena.low, dtype=float)
+        to_high = np.asarray(arena.high, dtype=float) - position
+        value += config.wall_weight * (ca.sum1(ca.exp(-to_low / config.wall_decay))
+                                       + ca.sum1(ca.exp(-to_high / config.wall_decay)))
+    return value
 
 
 def build_mpc_solver(role: Role, config: MPCConfig, arena: Arena, dt: float) -> _Problem:
@@ -130,7 +163,8 @@ def build_mpc_solver(role: Role, config: MPCConfig, arena: Arena, dt: float) -> 
         ubg.append(np.zeros(6))
         predicted = opponent_p + (k + 1) * dt * opponent_v
         gap = X[0:3, k + 1] - predicted
-        cost += sign * ca.sumsqr(gap) + config.effort_weight * ca.sumsqr(u) + config.slack_weight * S[0, k]
+        cost += sign * config.distance_weight * ca.sumsqr(gap) + config.effort_weight * ca.sumsqr(u)
+        cost += config.slack_weight * S[0, k] + _potential(X[0:3, k + 1], gap, config, arena)
         if k > 0:
             cost += config.smoothness_weight * ca.sumsqr(u - U[:, k - 1])
         position, velocity = X[0:3, k + 1], X[3:6, k + 1]

@@ -11,10 +11,11 @@ from skyduel.game import observe
 from skyduel.oracles.mpc import MPCConfig, MPCPolicy
 
 
-def _observations(count: int) -> np.ndarray:
-    """Level drones at rest: own at y = -1.5 (pursuer side), opponent at y = +1.5."""
-    own = QuadrotorState.at_rest(np.tile([0.0, -1.5, 1.0], (count, 1)))
-    opponent = QuadrotorState.at_rest(np.tile([0.3, 1.5, 1.2], (count, 1)))
+def _observations(count: int, own_at: tuple[float, float, float] = (0.0, -1.5, 1.0),
+                  opponent_at: tuple[float, float, float] = (0.3, 1.5, 1.2)) -> np.ndarray:
+    """Level drones at rest: own at y = -1.5 (pursuer side), opponent at y = +1.5 unless told."""
+    own = QuadrotorState.at_rest(np.tile(own_at, (count, 1)))
+    opponent = QuadrotorState.at_rest(np.tile(opponent_at, (count, 1)))
     return observe(own, opponent)
 
 
@@ -38,7 +39,9 @@ def test_pursuer_plan_heads_for_the_evader_and_keeps_limits() -> None:
 
 def test_evader_plan_moves_away_and_stays_inside() -> None:
     policy = MPCPolicy(2, role="evader")
-    obs = _observations(2)  # here "own" is the evader at y = -1.5, the pursuer at y = +1.5
+    # Here "own" is the evader at y = -1.5 and the pursuer 1.5 m away at y = 0: near enough to run from (the
+    # evader's repulsion potential barely moves it for a pursuer standing still across the arena).
+    obs = _observations(2, opponent_at=(0.3, 0.0, 1.2))
     policy.act(obs)
     horizon = policy.mpc.horizon
     states = policy._primal[:, : 6 * (horizon + 1)].reshape(2, horizon + 1, 6)
@@ -46,6 +49,17 @@ def test_evader_plan_moves_away_and_stays_inside() -> None:
     low = np.asarray(policy.arena.low) + policy.mpc.wall_margin - 1e-3
     high = np.asarray(policy.arena.high) - policy.mpc.wall_margin + 1e-3
     assert ((states[:, 1:, :3] >= low) & (states[:, 1:, :3] <= high)).all()
+
+
+def test_evader_plan_keeps_out_of_the_corner_away_from_a_distant_pursuer() -> None:
+    # Root cause of the cornered evaders: maximizing the squared distance planned straight into the arena
+    # corner farthest from the pursuer, where it later had no way out. The plan must not approach it.
+    policy = MPCPolicy(1, role="evader")
+    corner = np.asarray(policy.arena.high) - policy.mpc.wall_margin
+    policy.act(_observations(1, own_at=(1.2, 1.7, 1.3), opponent_at=(-1.0, -1.5, 1.0)))
+    horizon = policy.mpc.horizon
+    states = policy._primal[0, : 6 * (horizon + 1)].reshape(horizon + 1, 6)
+    assert np.linalg.norm(states[-1, :3] - corner) > np.linalg.norm(states[0, :3] - corner)
 
 
 def test_failed_solve_falls_back_to_the_shifted_previous_plan() -> None:

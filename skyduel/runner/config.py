@@ -273,18 +273,22 @@ def load_run_config(path: str | Path) -> RunConfig:
 def quick_default(method: str = "amspbh", seed: int = 0) -> RunConfig:
     """Return the embedded quick default: small nets, a few generations, ~10-15 minutes on 2 CPU cores.
 
-    Budgets: the ``cpu`` PPO preset ([128, 128] nets, 1024 games x 24 steps per rollout), 3M frames of
-    pretraining per role and 1M per role and generation over 3 generations (12M frames in all), 128
+    Budgets: the ``cpu`` PPO preset ([128, 128] nets) on 512 games x 24 steps per rollout, 3M frames of
+    pretraining per role and 2M per role and generation over 2 generations (14M frames in all), 128
     episodes per matchup before each generation and 256 in the final evaluation. Measured on this 2-core
-    machine with other jobs running: 12.7 minutes, final pursuer capturing 97% of hover and 59% of circle
-    evaders (papers/amspbh/README.md). Half these frames (6M) took 21.8 minutes under heavier load and left
-    the pursuer at 11% / 5%: the PPO oracle needs ~6M frames before a pursuer reliably captures.
+    machine with other jobs running (papers/amspbh/README.md): 13.4 minutes; the final pursuer captures
+    100% of hover and 82% of circle evaders, the heatmap is triangular (index 1.00) and the final evader
+    escapes FRPN in 11% of games. Why these values: with 1024 games a rollout is 24.6k frames, so 1M frames
+    are only 40 PPO updates; 512 games double the updates per frame at almost the same frames/s (the
+    update, not the simulation, dominates), and two longer generations let each oracle beat the mixture
+    it meets. The earlier default (1024 games, 3M + 3 x 1M) ended at 97% / 59% with index 0.42; 512 games
+    with 3 generations of 1.5M (2.5M pretraining) reached 100% / 70% with index 0.67.
     """
     return RunConfig(
         method=method_preset(method),
-        generations=3,
-        frames_per_oracle=1_000_000,
-        num_envs=1024,
+        generations=2,
+        frames_per_oracle=2_000_000,
+        num_envs=512,
         seed=seed,
         pretrain=PretrainConfig(frames=3_000_000),
         evaluation=EvaluationConfig(training_episodes=128, final_episodes=256, num_envs=4096),

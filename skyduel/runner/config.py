@@ -276,7 +276,7 @@ def quick_default(method: str = "amspbh", seed: int = 0) -> RunConfig:
     Budgets: the ``cpu`` PPO preset ([128, 128] nets) on 512 games x 24 steps per rollout, 3M frames of
     pretraining per role and 2M per role and generation over 2 generations (14M frames in all), 128
     episodes per matchup before each generation and 256 in the final evaluation. Measured on this 2-core
-    machine with other jobs running (papers/amspbh/README.md): 13.4 minutes; the final pursuer captures
+    machine with other jobs running (papers/amspbh/README.md): 10.7-13.4 minutes; the final pursuer captures
     100% of hover and 82% of circle evaders, the heatmap is triangular (index 1.00) and the final evader
     escapes FRPN in 11% of games. Why these values: with 1024 games a rollout is 24.6k frames, so 1M frames
     are only 40 PPO updates; 512 games double the updates per frame at almost the same frames/s (the

@@ -67,15 +67,20 @@ class GenerationLoop:
 
     # ----- steps ---------------------------------------------------------------------------------
 
-    def _step(self, step: str, action: Callable[[], None]) -> None:
-        """Run ``action`` unless ``step`` is recorded, then record it."""
+    def _step(self, step: str, action: Callable[[], None], seconds: float | None = None) -> None:
+        """Run ``action`` unless ``step`` is recorded, then record it with its wall time.
+
+        ``seconds`` records a time measured by the caller instead (steps whose work ran before, such as
+        the oracles trained together by ``_train_roles``).
+        """
         if self.directory.progress.done(step):
             return
         start = time.perf_counter()
         action()
         _maybe_kill(f"{step}:written")
-        self.directory.progress.complete(step, time.perf_counter() - start)
-        self.log(f"done {step} ({time.perf_counter() - start:.1f} s)")
+        elapsed = time.perf_counter() - start if seconds is None else seconds
+        self.directory.progress.complete(step, elapsed)
+        self.log(f"done {step} ({elapsed:.1f} s)")
 
     def population(self, role: Role, generation: int) -> list[Member]:
         """Members of ``role`` after ``generation``: handcrafted first, then learned by generation."""
@@ -176,8 +181,9 @@ class GenerationLoop:
         for request, log in zip(todo, train_all(self.backend, todo), strict=True):
             self._install(generation, request, log)
         self.directory.clear_staging()
+        elapsed = time.perf_counter() - start  # roles trained together share this wall time
         for role in roles:
-            self._step(steps[role], lambda: None)
+            self._step(steps[role], lambda: None, seconds=elapsed)
         if roles:
             self.log(f"trained {', '.join(role.value for role in roles)} of generation {generation} "
                      f"({time.perf_counter() - start:.1f} s)")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import time
 
 import numpy as np
 import pytest
@@ -74,3 +75,21 @@ def test_same_seed_same_run(tmp_path) -> None:
     assert first.outcomes.frame.equals(second.outcomes.frame)
     other = start_run(build_toy_config(seed=1), tmp_path / "c", report=False)
     assert not first.outcomes.frame.equals(other.outcomes.frame)
+
+
+def test_progress_records_the_wall_time_of_each_train_step(tmp_path, monkeypatch) -> None:
+    from skyduel.runner.toy import ToyBackend
+
+    original = ToyBackend.train
+
+    def slow_train(self, *args, **kwargs):
+        time.sleep(0.05)
+        return original(self, *args, **kwargs)
+
+    monkeypatch.setattr(ToyBackend, "train", slow_train)
+    directory = start_run(build_toy_config("amspbh", generations=1), tmp_path / "run", report=False)
+    times = directory.progress.times
+    train_steps = [step for step in directory.progress.completed if step.endswith("/train")]
+    assert train_steps
+    # Both roles of a generation train in one call: each records at least its own 0.05 s of training.
+    assert all(times[step] >= 0.05 for step in train_steps), {step: times[step] for step in train_steps}

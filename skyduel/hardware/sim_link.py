@@ -21,7 +21,6 @@ thrust and sags under load; ``set_battery`` injects a voltage.
 from __future__ import annotations
 
 import bisect
-import dataclasses
 import heapq
 import math
 from collections import deque
@@ -36,75 +35,9 @@ from skyduel.dynamics.cascade import CascadeController, rotation_from_quaternion
 from skyduel.hardware.clock import SimulatedClock
 from skyduel.hardware.link import FlightPhase, LinkError, Telemetry
 from skyduel.hardware.rotations import quat_exp, yaw_of
+from skyduel.hardware.sim_firmware import FirmwareConfig, FirmwareState, MinimumJerkPlan
 
 __all__ = ["FirmwareConfig", "SimulatedCrazyflie", "SimulatedFleet"]
-
-
-@dataclasses.dataclass(frozen=True)
-class FirmwareConfig:
-    """Behaviour of the simulated firmware and radio."""
-
-    level_out_after: float = 0.5
-    """Supervisor: no setpoint for this long -> level out [s] (firmware COMMANDER_WDT_TIMEOUT_STABILIZE)."""
-    motors_off_after: float = 2.0
-    """Supervisor: no setpoint for this long -> motors off, locked [s] (COMMANDER_WDT_TIMEOUT_SHUTDOWN)."""
-    latency: float = 0.004
-    """One-way radio latency of every packet [s] (Crazyradio 2M: a few ms)."""
-    packet_loss: float = 0.0
-    """Probability that a packet is lost."""
-    requires_arming: bool = True
-    """The 2.1 Brushless must be armed before its motors spin."""
-    crash_speed: float = 1.0
-    """Touch-down speed above which the landing counts as a crash [m/s]."""
-    battery_full: float = 4.15
-    """Battery voltage at rest, fully charged [V]."""
-    battery_drain: float = 0.002
-    """Voltage lost per second of hover-equivalent thrust [V/s] (350 mAh, ~4 min of flight)."""
-    battery_sag: float = 0.25
-    """Voltage sag at full thrust [V] (internal resistance)."""
-    level_out_gain: float = 8.0
-    """Attitude gain used while levelling out [rad/s per rad]."""
-
-
-@dataclasses.dataclass
-class _Plan:
-    """A minimum-jerk high-level trajectory from ``start`` to ``goal``."""
-
-    start: np.ndarray
-    goal: np.ndarray
-    yaw: float
-    t0: float
-    duration: float
-    landing: bool = False
-
-    def reference(self, time: float) -> tuple[np.ndarray, np.ndarray]:
-        """Position and velocity reference at ``time``."""
-        tau = min(max((time - self.t0) / self.duration, 0.0), 1.0)
-        s = tau**3 * (10 - 15 * tau + 6 * tau**2)
-        ds = 30 * tau**2 * (1 - tau) ** 2 / self.duration if tau < 1.0 else 0.0
-        delta = self.goal - self.start
-        return self.start + s * delta, ds * delta
-
-
-@dataclasses.dataclass
-class _Firmware:
-    """Per-drone firmware state."""
-
-    phase: FlightPhase = FlightPhase.IDLE
-    armed: bool = False
-    plan: _Plan | None = None
-    setpoint_kind: str = ""  # "rate" or "velocity" while streaming
-    setpoint: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(4))
-    last_setpoint: float = -math.inf
-    link_cut_at: float = math.inf
-    battery_offset: float = 0.0
-    battery_override: float | None = None
-    energy: float = 0.0  # hover-equivalent seconds of thrust
-    crashed: bool = False
-    packets_received: int = 0
-    packets_lost: int = 0
-    extposes: int = 0
-    log: list[tuple[float, str]] = dataclasses.field(default_factory=list)
 
 
 class SimulatedFleet:
@@ -133,7 +66,7 @@ class SimulatedFleet:
         self._onboard = np.zeros(count, dtype=bool)
         self._onboard_actions = np.zeros((count, 4), dtype=np.float32)
         self._step_count = 0
-        self.firmware = [_Firmware() for _ in self.names]
+        self.firmware = [FirmwareState() for _ in self.names]
         self._rng = np.random.default_rng(seed)
         self._queue: list[tuple[float, int, int, str, tuple]] = []
         self._sequence = 0
@@ -252,7 +185,7 @@ class SimulatedFleet:
             mask = np.zeros(len(self.names), dtype=bool)
             mask[drone] = True
             self.cascade.reset(mask)
-        firmware.plan = _Plan(self._position(drone), np.asarray(goal, dtype=np.float64), float(yaw),
+        firmware.plan = MinimumJerkPlan(self._position(drone), np.asarray(goal, dtype=np.float64), float(yaw),
                               self.time, max(float(duration), 1e-3), landing)
         firmware.phase = FlightPhase.HIGH_LEVEL
 
@@ -348,7 +281,7 @@ class SimulatedFleet:
             firmware.phase = FlightPhase.LEVEL_OUT
             firmware.log.append((self.time, f"watchdog: level out after {silence:.2f} s without setpoint"))
 
-    def _level_out(self, rotation: np.ndarray, firmware: _Firmware) -> np.ndarray:
+    def _level_out(self, rotation: np.ndarray, firmware: FirmwareState) -> np.ndarray:
         """Roll and pitch back to level, yaw rate zero, last thrust kept."""
         axis = rotation[:, 2]
         tilt_world = np.cross(axis, np.array([0.0, 0.0, 1.0]))
@@ -357,7 +290,7 @@ class SimulatedFleet:
         thrust = firmware.setpoint[3] if firmware.setpoint_kind == "rate" else self.params.mass * 9.81
         return command_to_action(omega[None], np.array([thrust]), self.params)[0]
 
-    def _drain_battery(self, firmware: _Firmware, action: np.ndarray) -> None:
+    def _drain_battery(self, firmware: FirmwareState, action: np.ndarray) -> None:
         """Integrate the hover-equivalent thrust time."""
         thrust = (float(action[3]) + 1.0) * 0.5 * self.params.thrust_max
         firmware.energy += thrust / (self.params.mass * 9.81) * self.dt

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -78,6 +80,25 @@ def test_learned_policy_vs_trajectory_evader_matches_the_pure_simulator(session_
     assert outcome is not None, result.events
     assert result.outcome == outcome.name
     assert abs(result.steps - steps) <= STEP_TOLERANCE
+
+
+TRAINED_PURSUER = str(Path(__file__).parent / "data" / "quick_pursuer.pt")
+
+
+@pytest.mark.parametrize("evader", ["hover", "circle"])
+def test_trained_pursuer_captures_through_the_hardware_path_as_in_the_pure_simulator(session_factory, game,
+                                                                                    evader):
+    pytest.importorskip("torch")
+    session = session_factory(seed=3)
+    pairs = _compare_with_pure_simulator(session, lambda: resolve_policy(TRAINED_PURSUER, "pursuer"),
+                                         lambda: resolve_policy(evader, "evader", game, seed=1), 2, game)
+    compared = [(r, o, s) for r, o, s in pairs if o is not None]
+    assert len(compared) == 2, [r.events for r, _, _ in pairs]
+    for result, outcome, steps in compared:
+        assert outcome is Outcome.CAPTURE, (evader, outcome, steps)
+        assert result.outcome == outcome.name, (result.outcome, result.steps, outcome, steps)
+        if evader == "hover":  # against a moving evader the capture time spreads by more than a second
+            assert abs(result.steps - steps) <= STEP_TOLERANCE
 
 
 def test_trial_log_has_the_documented_columns_and_phases(session_factory, game):

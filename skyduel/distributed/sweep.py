@@ -98,21 +98,11 @@ def _point(base: dict[str, Any], values: dict[str, Any]) -> tuple[str, dict[str,
     return "-".join(parts), applied, config
 
 
-def _read_toml(path: Path) -> dict[str, Any]:
-    """Read a TOML file, naming the file in errors."""
-    if not path.is_file():
-        raise ConfigError(f"sweep file {path} does not exist")
-    try:
-        return tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as error:
-        raise ConfigError(f"sweep file {path} is not valid TOML: {error}") from error
-
-
 def load_sweep(path: str | Path, out: str | Path | None = None) -> Sweep:
     """Load a sweep file; ``out`` overrides ``sweep.out``. Points differing only in Hedge parameters of a
     non-Hedge method collapse into one run."""
     path = Path(path)
-    data = _read_toml(path)
+    data = config_io.read_toml(path, label="sweep file")
     unknown = set(data) - {"sweep", "grid", "base"}
     if unknown:
         raise ConfigError(f"{path}: unknown tables {', '.join(sorted(unknown))} (known: sweep, grid, base)")

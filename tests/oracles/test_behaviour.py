@@ -62,7 +62,7 @@ def test_mpc_pursuer_closes_in_on_hover_evaders() -> None:
 
 @pytest.mark.slow
 def test_mpc_pursuer_captures_hover_evaders() -> None:
-    games = 64  # 256 games take ~20 min at ~30 ms per IPOPT solve on this machine
+    games = 256  # the 256 games: ~2.5 min on one core of this machine (warm-started IPOPT)
     pursuer, evader = make_policy("mpc_pursuer", games, seed=0), make_policy("hover", games, seed=1)
     result = play_matchup(pursuer, evader, games, seed=5)
     assert result.counts["capture"] >= 0.95 * games, result.counts

@@ -20,6 +20,7 @@ import os
 import platform
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
@@ -41,6 +42,18 @@ def _synchronize(device: torch.device) -> None:
         torch.cuda.synchronize(device)
 
 
+def _seconds(step: Callable[[], object], steps: int, device: torch.device) -> float:
+    """Wall time of ``steps`` calls of ``step`` after three warm-up calls, synchronized on CUDA."""
+    for _ in range(3):
+        step()
+    _synchronize(device)
+    start = time.perf_counter()
+    for _ in range(steps):
+        step()
+    _synchronize(device)
+    return time.perf_counter() - start
+
+
 def _hover_actions(num: int, device: torch.device) -> torch.Tensor:
     """Normalized actions that command zero rates and the hover thrust."""
     params = QuadrotorParams.crazyflie_brushless()
@@ -54,14 +67,7 @@ def simulator_rate(num: int, device: torch.device, steps: int) -> float:
     """Drone physics steps per second of the torch simulator at ``num`` drones."""
     sim = QuadrotorSim(num, randomization=Randomization.paper(), seed=0, backend="torch", device=str(device))
     actions = _hover_actions(num, device)
-    for _ in range(3):
-        sim.step(actions)
-    _synchronize(device)
-    start = time.perf_counter()
-    for _ in range(steps):
-        sim.step(actions)
-    _synchronize(device)
-    return num * sim.substeps * steps / (time.perf_counter() - start)
+    return num * sim.substeps * steps / _seconds(lambda: sim.step(actions), steps, device)
 
 
 def game_rate(num: int, device: torch.device, steps: int) -> float:
@@ -71,14 +77,7 @@ def game_rate(num: int, device: torch.device, steps: int) -> float:
     env = PursuitEvasionEnv(num, None, 0, backend="torch", device=str(device))
     env.reset(seed=0)
     actions = {"pursuer": _hover_actions(num, device), "evader": _hover_actions(num, device)}
-    for _ in range(3):
-        env.step(actions)
-    _synchronize(device)
-    start = time.perf_counter()
-    for _ in range(steps):
-        env.step(actions)
-    _synchronize(device)
-    return num * steps / (time.perf_counter() - start)
+    return num * steps / _seconds(lambda: env.step(actions), steps, device)
 
 
 def trajectory_agreement(device: torch.device, steps: int = 500) -> float:

@@ -8,6 +8,9 @@ from __future__ import annotations
 
 import concurrent.futures
 import multiprocessing
+import os
+import threading
+import time
 from collections.abc import Callable, Sequence
 from typing import Any, Protocol, TypeVar, runtime_checkable
 
@@ -40,6 +43,19 @@ class LocalExecutor:
         return "LocalExecutor()"
 
 
+def _exit_with_parent(parent: int, interval: float = 0.5) -> None:
+    """Worker initializer: a daemon thread ends this worker once its parent process has died.
+
+    A driver killed with SIGKILL cannot shut its pool down; without this its workers would live on (and
+    keep its output pipes open), so ``kill -9`` of a run would leave orphans behind."""
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(interval)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="skyduel-parent-watch", daemon=True).start()
+
+
 class ProcessExecutor:
     """Runs jobs in a pool of worker processes; ``fn`` and the jobs must be picklable."""
 
@@ -52,7 +68,8 @@ class ProcessExecutor:
                               f"{', '.join(multiprocessing.get_all_start_methods())}")
         self.max_workers = max_workers
         self._pool = concurrent.futures.ProcessPoolExecutor(
-            max_workers=max_workers, mp_context=multiprocessing.get_context(mp_context))
+            max_workers=max_workers, mp_context=multiprocessing.get_context(mp_context),
+            initializer=_exit_with_parent, initargs=(os.getpid(),))
 
     def map(self, fn: Callable[[JobT], ResultT], jobs: Sequence[JobT]) -> list[ResultT]:
         """Return ``[fn(job) for job in jobs]``, computed by the worker processes."""

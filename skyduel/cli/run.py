@@ -29,7 +29,7 @@ def add_parser(subparsers: Any) -> None:
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
     from skyduel.distributed.cli_options import add_executor_arguments
 
-    add_executor_arguments(parser)
+    add_executor_arguments(parser, auto_workers=True)
     parser.set_defaults(handler=run)
 
 
@@ -61,7 +61,7 @@ def _config_from_args(args: argparse.Namespace) -> Any:
 
 def run(args: argparse.Namespace) -> int:
     """Start or resume a run; print where it is and the final win rates."""
-    from skyduel.distributed.cli_options import close_executor, executor_name, make_run_backend
+    from skyduel.distributed.cli_options import close_executor, executor_name, make_run_backend, worker_count
     from skyduel.runner import default_run_name, load_run_config, resume_run, start_run
 
     if args.resume and args.out:
@@ -77,9 +77,11 @@ def run(args: argparse.Namespace) -> int:
     start = time.perf_counter()
     log = None if args.quiet else (lambda line: print(line, flush=True))
     out = Path(args.resume) if args.resume else (Path(args.out) if args.out else default_run_name(config))
+    executor = executor_name(args)  # contradictory --executor/--ray-address fail before anything is written
+    workers = f" x {worker_count(args)} workers" if executor == "process" else ""
     if not args.resume:
-        print(f"skyduel run: {config.method.name} seed {config.seed} -> {out}", flush=True)
-    executor_name(args)  # a contradictory --executor/--ray-address fails before anything is written
+        print(f"skyduel run: {config.method.name} seed {config.seed} -> {out} (executor {executor}{workers})",
+              flush=True)
     # A new run's directory does not exist yet: the backend is given the config (it only needs the root).
     backend = make_run_backend(args, out, config)
     try:

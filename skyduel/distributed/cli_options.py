@@ -8,29 +8,45 @@ backend ``skyduel run`` should pass to ``start_run``/``resume_run`` (None: the r
 from __future__ import annotations
 
 import argparse
+import os
 from pathlib import Path
 from typing import Any
 
 from skyduel.egta.executor import Executor, LocalExecutor, ProcessExecutor
 from skyduel.errors import ConfigError
 
-__all__ = ["EXECUTORS", "add_executor_arguments", "close_executor", "executor_name", "make_executor",
-           "make_run_backend"]
+__all__ = ["EXECUTORS", "add_executor_arguments", "available_cores", "close_executor", "executor_name",
+           "make_executor", "make_run_backend", "worker_count"]
 
 EXECUTORS = ("local", "process", "ray")
 
 
-def add_executor_arguments(parser: argparse.ArgumentParser) -> None:
+def available_cores() -> int:
+    """CPU cores this process may run on (its affinity mask where the OS has one)."""
+    affinity = getattr(os, "sched_getaffinity", None)
+    return len(affinity(0)) if callable(affinity) else (os.cpu_count() or 1)
+
+
+def add_executor_arguments(parser: argparse.ArgumentParser, auto_workers: bool = False) -> None:
     """Add ``--executor``, ``--ray-address``, ``--workers``, ``--task-cpus``, ``--task-gpus``,
-    ``--chunk-size`` and ``--shared-fs`` to ``parser``."""
+    ``--chunk-size`` and ``--shared-fs`` to ``parser``.
+
+    With ``auto_workers`` (``skyduel run``) the default is a pool of ``min(2, available cores)`` worker
+    processes when that is more than one, and in-process execution otherwise."""
     group = parser.add_argument_group("execution (see docs/distributed.md)")
+    default = ("process with --workers min(2, cores) when 2 cores are available, else local"
+               if auto_workers else "local")
     group.add_argument("--executor", choices=EXECUTORS, default=None,
-                       help="where jobs run: local (in this process, default), process (a pool on this "
-                            "machine) or ray (a Ray cluster; needs pip install 'skyduel[ray]')")
+                       help=f"where jobs run: local (in this process), process (a pool on this machine) or "
+                            f"ray (a Ray cluster; needs pip install 'skyduel[ray]'); default: {default}")
     group.add_argument("--ray-address", metavar="ADDR", default=None,
                        help="Ray cluster to join: 'auto' (the one `ray start` runs here) or HOST:PORT; "
                             "implies --executor ray; without it a local Ray instance is started")
-    group.add_argument("--workers", type=int, default=2, help="process pool size (--executor process)")
+    group.add_argument("--workers", type=int, default=None,
+                       help="process pool size (--executor process; default 2" +
+                            (", or min(2, available cores) by default; 1 runs everything in this process)"
+                             if auto_workers else ")"))
+    parser.set_defaults(auto_workers=auto_workers)
     group.add_argument("--task-cpus", type=float, default=None,
                        help="CPUs each Ray task reserves (default 1; sweeps: the file's sweep.num_cpus)")
     group.add_argument("--task-gpus", type=float, default=None,
@@ -43,12 +59,27 @@ def add_executor_arguments(parser: argparse.ArgumentParser) -> None:
                             "instead of receiving them with each job")
 
 
+def worker_count(args: argparse.Namespace) -> int:
+    """The process pool size the arguments ask for (``--workers``, else the verb's default)."""
+    workers = getattr(args, "workers", None)
+    if workers is None:
+        return min(2, available_cores()) if getattr(args, "auto_workers", False) else 2
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ConfigError(f"--workers: must be an integer >= 1, got {workers!r}")
+    return workers
+
+
 def executor_name(args: argparse.Namespace) -> str:
-    """The executor the arguments ask for (``--ray-address`` alone means ray)."""
+    """The executor the arguments ask for (``--ray-address`` alone means ray; for ``skyduel run`` no
+    option means a process pool when it gets more than one worker)."""
     name = getattr(args, "executor", None)
     address = getattr(args, "ray_address", None)
     if name is None:
-        return "ray" if address else "local"
+        if address:
+            return "ray"
+        if getattr(args, "auto_workers", False) and worker_count(args) > 1:
+            return "process"
+        return "local"
     if address and name != "ray":
         raise ConfigError(f"--ray-address needs --executor ray (got --executor {name})")
     return name
@@ -60,7 +91,7 @@ def make_executor(args: argparse.Namespace) -> Executor:
     if name == "local":
         return LocalExecutor()
     if name == "process":
-        return ProcessExecutor(max_workers=getattr(args, "workers", 2))
+        return ProcessExecutor(max_workers=worker_count(args))
     from skyduel.distributed.ray_executor import RayExecutor
 
     cpus = getattr(args, "task_cpus", None)

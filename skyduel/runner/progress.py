@@ -28,6 +28,9 @@ class Progress:
         self.path = Path(path)
         self.completed: list[str] = []
         self.times: dict[str, float] = {}
+        self.wall_seconds = 0.0
+        """Wall-clock time of the run so far, summed over its sessions (steps that ran in parallel count
+        once, unlike the sum of ``times``)."""
         if self.path.is_file():
             try:
                 data = json.loads(self.path.read_text(encoding="utf-8"))
@@ -37,18 +40,21 @@ class Progress:
                 raise ConfigError(f"{self.path}: unsupported progress version {data.get('version')!r}")
             self.completed = list(data.get("completed", []))
             self.times = dict(data.get("times", {}))
+            self.wall_seconds = float(data.get("wall_seconds", 0.0))
 
     def done(self, step: str) -> bool:
         """True when ``step`` has completed."""
         return step in self.completed
 
-    def complete(self, step: str, seconds: float | None = None) -> None:
-        """Record ``step`` as completed and save atomically."""
+    def complete(self, step: str, seconds: float | None = None, wall: float = 0.0) -> None:
+        """Record ``step`` as completed (its own time ``seconds``; ``wall`` seconds of the run's clock
+        passed since the previous record) and save atomically."""
         if step in self.completed:
             return
         self.completed.append(step)
         if seconds is not None:
             self.times[step] = round(float(seconds), 3)
+        self.wall_seconds = round(self.wall_seconds + float(wall), 3)
         self.save()
 
     @property
@@ -58,7 +64,7 @@ class Progress:
 
     def save(self) -> None:
         """Write ``progress.json`` atomically."""
+        updated = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
         data: dict[str, Any] = {"version": _VERSION, "last_completed": self.last, "completed": self.completed,
-                                "times": self.times, "updated": time.strftime("%Y-%m-%dT%H:%M:%SZ",
-                                                                              time.gmtime())}
+                                "times": self.times, "wall_seconds": self.wall_seconds, "updated": updated}
         atomic_write_text(self.path, json.dumps(data, indent=2))

@@ -174,17 +174,21 @@ def build_report(root: str | Path) -> Path:
 
 
 def _run_summary(root: Path, config: dict[str, Any]) -> str:
-    """One paragraph: method, budgets, wall time."""
+    """One paragraph: method, budgets, the run's wall time and each step's own time."""
     progress_path = root / "progress.json"
-    seconds = 0.0
+    progress: dict[str, Any] = {}
     if progress_path.is_file():
-        seconds = sum(json.loads(progress_path.read_text(encoding="utf-8")).get("times", {}).values())
+        progress = json.loads(progress_path.read_text(encoding="utf-8"))
+    times = progress.get("times", {})
+    wall = float(progress.get("wall_seconds", 0.0)) or sum(times.values())
+    steps = "; ".join(f"{step} {seconds / 60:.1f}" for step, seconds in times.items() if seconds >= 1.0)
     method = config.get("method", {})
     return (f"Method {method.get('name')} (meta-solver {method.get('meta_solver')} "
             f"{method.get('params', {})}, opponents {method.get('opponents')}); {config.get('generations')} "
             f"generations after pretraining, {config.get('frames_per_oracle'):,} frames per oracle on "
-            f"{config.get('num_envs')} environments, backend {config.get('backend')}; step time so far "
-            f"{seconds / 60:.1f} min.")
+            f"{config.get('num_envs')} environments, backend {config.get('backend')}. Wall time so far "
+            f"{wall / 60:.1f} min. Time of each step in minutes (the two roles of a generation train at "
+            f"the same time, so these add up to more than the wall time): {steps or 'none yet'}.")
 
 
 def _final_section(report: Report, outcomes: pd.DataFrame) -> None:

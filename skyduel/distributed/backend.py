@@ -85,7 +85,7 @@ def train_job(job: TrainJob) -> tuple[pd.DataFrame, FolderFiles]:
         out = Path(scratch) / "out"
         out.mkdir()
         log = backend.train(request.role, list(request.opponents), request.probabilities, request.frames,
-                            request.warm_start, request.seed, out)
+                            request.warm_start, request.seed, out, oracle=request.oracle)
         return log, pack_folder(out)
 
 
@@ -148,10 +148,10 @@ class ExecutorBackend:
         return logs
 
     def train(self, role: Role, opponents: Sequence[Member], probabilities: np.ndarray, frames: int,
-              warm_start: Member | None, seed: int, folder: Path) -> pd.DataFrame:
+              warm_start: Member | None, seed: int, folder: Path, oracle: str = "ppo") -> pd.DataFrame:
         """Train one oracle as a job (see ``train_many``)."""
         request = TrainRequest(Role(role), tuple(opponents), np.asarray(probabilities), frames, warm_start,
-                               seed, Path(folder))
+                               seed, Path(folder), oracle)
         return self.train_many([request])[0]
 
     def _local_backend(self) -> Backend:

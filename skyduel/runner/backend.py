@@ -30,9 +30,10 @@ class Backend(Protocol):
     """What the generation loop needs from the environment, the oracle and the evaluation engine."""
 
     def train(self, role: Role, opponents: Sequence[Member], probabilities: np.ndarray, frames: int,
-              warm_start: Member | None, seed: int, folder: Path) -> pd.DataFrame:
-        """Train a best response of ``role`` against the mixture; write its checkpoint files into
-        ``folder`` and return the training log (one row per iteration, a ``frames`` column first)."""
+              warm_start: Member | None, seed: int, folder: Path, oracle: str = "ppo") -> pd.DataFrame:
+        """Train a best response of ``role`` against the mixture with ``oracle`` (``ppo``, or
+        ``imitation:<teacher>`` then PPO); write its checkpoint files into ``folder`` and return the
+        training log (one row per iteration, a ``frames`` column first)."""
         ...
 
     def evaluate(self, pairs: Sequence[tuple[Member, Member]], episodes: int, condition: str,
@@ -58,6 +59,8 @@ class TrainRequest:
     warm_start: Member | None
     seed: int
     folder: Path
+    oracle: str = "ppo"
+    """``ppo``, or ``imitation:<teacher>`` (a DAgger warm start, then PPO; generation 0 only)."""
 
 
 def train_all(backend: Backend, requests: Sequence[TrainRequest]) -> list[pd.DataFrame]:
@@ -66,7 +69,7 @@ def train_all(backend: Backend, requests: Sequence[TrainRequest]) -> list[pd.Dat
     if callable(many):
         return list(many(requests))
     return [backend.train(r.role, list(r.opponents), r.probabilities, r.frames, r.warm_start, r.seed,
-                          r.folder) for r in requests]
+                          r.folder, oracle=r.oracle) for r in requests]
 
 
 def _crc(text: str) -> int:

@@ -56,8 +56,9 @@ class ToyBackend:
         return float(data["skill"]), float(data["style"])
 
     def train(self, role: Role, opponents: Sequence[Member], probabilities: np.ndarray, frames: int,
-              warm_start: Member | None, seed: int, folder: Path) -> pd.DataFrame:
-        """Grow the skill by the frame budget and choose the best-response style against the mixture."""
+              warm_start: Member | None, seed: int, folder: Path, oracle: str = "ppo") -> pd.DataFrame:
+        """Grow the skill by the frame budget and choose the best-response style against the mixture
+        (the toy world has no teachers: every ``oracle`` trains the same way)."""
         rng = np.random.default_rng(seed)
         skill = self._parameters(warm_start)[0] if warm_start is not None else 0.0
         opponent_skill = np.array([self._parameters(member)[0] for member in opponents])

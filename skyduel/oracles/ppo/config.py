@@ -66,6 +66,12 @@ class PPOConfig:
     """Torch device of the learner and of the game ("cuda" runs the game on torch tensors)."""
     torch_threads: int = 1
     """Torch CPU threads; one avoids the 4x OpenMP collapse on a shared 2-core machine."""
+    selection_points: int = 0
+    """0: the best response is the agent after all frames (the paper). N > 0: train in N equal segments,
+    score the deterministic actor after each by its win rate against the training mixture and keep the
+    best checkpoint (``skyduel.oracles.ppo.selection``)."""
+    selection_games: int = 256
+    """Training-condition games (the same ones for every checkpoint) that score one checkpoint."""
 
     def __post_init__(self) -> None:
         """Check ranges; the error names the field."""
@@ -87,7 +93,10 @@ class PPOConfig:
         for name in ("entropy_coef", "value_coef"):
             if getattr(self, name) < 0:
                 raise ConfigError(f"{name}: must be >= 0, got {getattr(self, name)!r}")
-        for name in ("num_epochs", "num_mini_batches", "num_envs", "rollout_steps", "torch_threads"):
+        if self.selection_points < 0:
+            raise ConfigError(f"selection_points: must be >= 0, got {self.selection_points!r}")
+        for name in ("num_epochs", "num_mini_batches", "num_envs", "rollout_steps", "torch_threads",
+                     "selection_games"):
             if getattr(self, name) < 1:
                 raise ConfigError(f"{name}: must be >= 1, got {getattr(self, name)!r}")
         if self.frames < 0:

@@ -20,6 +20,7 @@ from typing import Any
 
 from skyduel import config as config_io
 from skyduel.errors import ConfigError, UnknownNameError
+from skyduel.oracles.imitation_config import ImitationConfig
 
 __all__ = [
     "METHOD_PRESETS",
@@ -146,10 +147,23 @@ class PretrainConfig:
     """Handcrafted pursuers the generation-0 evader trains against (and that stay pursuer members)."""
     frames: int = 0
     """Frames of pretraining per role; 0 means the same budget as one generation (``frames_per_oracle``)."""
+    pursuer_oracle: str = "ppo"
+    """How the generation-0 pursuer is made: ``ppo`` (the paper) or ``imitation:<teacher>`` (DAgger of a
+    handcrafted pursuer such as ``imitation:frpn``, then ``frames`` of PPO fine-tuning from it)."""
+    evader_oracle: str = "ppo"
+    """How the generation-0 evader is made: ``ppo`` or ``imitation:<teacher>`` (a handcrafted evader)."""
+    imitation: ImitationConfig = dataclasses.field(default_factory=ImitationConfig)
+    """Settings of the DAgger warm start (the teacher is named by ``*_oracle``)."""
+
+    def oracle(self, role: str) -> str:
+        """The generation-0 oracle name of ``role`` (``pursuer`` or ``evader``)."""
+        return self.pursuer_oracle if str(role) == "pursuer" else self.evader_oracle
 
     def __post_init__(self) -> None:
         """Check that each role has opponents and that every name is a known policy."""
         known = known_policies()
+        for field, role in (("pursuer_oracle", "pursuer"), ("evader_oracle", "evader")):
+            _check_pretrain_oracle(field, getattr(self, field), role)
         for field in ("pursuer_opponents", "evader_opponents"):
             names = getattr(self, field)
             if not names:
@@ -160,6 +174,29 @@ class PretrainConfig:
                                            f"known: {', '.join(known)}")
         if self.frames < 0:
             raise ConfigError(f"pretrain.frames: {self.frames} must be >= 0")
+
+
+PRETRAIN_ORACLES = ("ppo", "imitation:<teacher>")
+
+
+def _check_pretrain_oracle(field: str, value: str, role: str) -> None:
+    """Refuse an oracle name other than ``ppo`` / ``imitation:<handcrafted policy of role>``."""
+    if value == "ppo":
+        return
+    kind, _, teacher = str(value).partition(":")
+    if kind != "imitation" or not teacher:
+        raise UnknownNameError(f"pretrain.{field}: unknown oracle {value!r}; "
+                               f"known: {', '.join(PRETRAIN_ORACLES)}")
+    known = known_policies()
+    if teacher not in known:
+        raise UnknownNameError(f"pretrain.{field}: unknown teacher policy {teacher!r}; "
+                               f"known: {', '.join(known)}")
+    from skyduel.oracles import policy_entry
+
+    teacher_role = policy_entry(teacher).role.value
+    if teacher_role != role:
+        raise ConfigError(f"pretrain.{field}: teacher {teacher!r} is a {teacher_role} policy, this oracle "
+                          f"trains the {role}")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -271,26 +308,26 @@ def load_run_config(path: str | Path) -> RunConfig:
 
 
 def quick_default(method: str = "amspbh", seed: int = 0) -> RunConfig:
-    """Return the embedded quick default: small nets, a few generations, ~10-15 minutes on 2 CPU cores.
+    """Return the embedded quick default: small nets, two generations, ~15 minutes on 2 CPU cores.
 
-    Budgets: the ``cpu`` PPO preset ([128, 128] nets) on 512 games x 24 steps per rollout, 3M frames of
-    pretraining per role and 2M per role and generation over 2 generations (14M frames in all), 128
-    episodes per matchup before each generation and 256 in the final evaluation. Measured on this 2-core
-    machine with other jobs running (papers/amspbh/README.md): 10.7-13.4 minutes; the final pursuer captures
-    100% of hover and 82% of circle evaders, the heatmap is triangular (index 1.00) and the final evader
-    escapes FRPN in 11% of games. Why these values: with 1024 games a rollout is 24.6k frames, so 1M frames
-    are only 40 PPO updates; 512 games double the updates per frame at almost the same frames/s (the
-    update, not the simulation, dominates), and two longer generations let each oracle beat the mixture
-    it meets. The earlier default (1024 games, 3M + 3 x 1M) ended at 97% / 59% with index 0.42; 512 games
-    with 3 generations of 1.5M (2.5M pretraining) reached 100% / 70% with index 0.67.
+    Budgets: the ``cpu`` PPO preset ([128, 128] nets) on 512 games x 24 steps per rollout; generation 0 is
+    the pursuer cloned from FRPN by DAgger against the trajectory and APF evaders (``imitation:frpn``,
+    ~30 s) and the evader trained by PPO against FRPN, each then 5M frames of PPO; two generations of 4M
+    frames per role follow (13M frames per role). The two roles of a generation train at the same time in
+    two worker processes (``skyduel run --workers``). 128 episodes per matchup before each generation
+    and 256 in the final evaluation. Why these choices, and the three-seed results they give, are in
+    papers/amspbh/README.md.
     """
     return RunConfig(
         method=method_preset(method),
         generations=2,
-        frames_per_oracle=2_000_000,
+        frames_per_oracle=4_000_000,
         num_envs=512,
         seed=seed,
-        pretrain=PretrainConfig(frames=3_000_000),
+        pretrain=PretrainConfig(pursuer_opponents=("trajectories", "apf"), frames=5_000_000,
+                                pursuer_oracle="imitation:frpn",
+                                imitation=ImitationConfig(kickstart_steps=8)),
         evaluation=EvaluationConfig(training_episodes=128, final_episodes=256, num_envs=4096),
         ppo_preset="cpu",
+        ppo={"selection_points": 4},
     )

@@ -53,6 +53,7 @@ class GenerationLoop:
         self.config = directory.config
         self.backend = backend
         self.log = log or (lambda line: None)
+        self._clock = time.perf_counter()  # run clock: wall time since the last recorded step
         self.handcrafted = {
             Role.EVADER: [Member.handcrafted(Role.EVADER, name)
                           for name in self.config.pretrain.pursuer_opponents],
@@ -78,8 +79,10 @@ class GenerationLoop:
         start = time.perf_counter()
         action()
         _maybe_kill(f"{step}:written")
-        elapsed = time.perf_counter() - start if seconds is None else seconds
-        self.directory.progress.complete(step, elapsed)
+        now = time.perf_counter()
+        elapsed = now - start if seconds is None else seconds
+        self.directory.progress.complete(step, elapsed, wall=now - self._clock)
+        self._clock = now
         self.log(f"done {step} ({elapsed:.1f} s)")
 
     def population(self, role: Role, generation: int) -> list[Member]:
@@ -148,9 +151,10 @@ class GenerationLoop:
             raise RuntimeError(f"{step}: stored mixture does not match the opponents")
         warm_start = self._learned(role, generation - 1) if generation > 0 else None
         frames = self.config.pretrain_frames if generation == 0 else self.config.frames_per_oracle
+        oracle = self.config.pretrain.oracle(role.value) if generation == 0 else "ppo"
         return TrainRequest(role, tuple(opponents), mixture["probability"].to_numpy(), frames, warm_start,
                             step_seed(self.config.seed, step),
-                            self.directory.staging_folder(role, learned_name(role, generation)))
+                            self.directory.staging_folder(role, learned_name(role, generation)), oracle)
 
     def _install(self, generation: int, request: TrainRequest, log: pd.DataFrame) -> None:
         """Write the trained member's log and ``member.json``, then move it into the population."""
@@ -160,7 +164,7 @@ class GenerationLoop:
         staging, warm_start = request.folder, request.warm_start
         atomic_write_with(staging / "train_log.csv", lambda path: log.to_csv(path, index=False))
         write_member_json(staging, Member(role, name, "learned", generation),
-                          {"frames": request.frames, "seed": request.seed,
+                          {"frames": request.frames, "seed": request.seed, "oracle": request.oracle,
                            "warm_start": warm_start.name if warm_start else None,
                            "opponents": [m.name for m in request.opponents],
                            "probabilities": [float(p) for p in request.probabilities]})
@@ -178,15 +182,18 @@ class GenerationLoop:
         start = time.perf_counter()
         requests = {role: self._train_request(generation, role, opponents[role]) for role in roles}
         todo = [request for request in requests.values() if request is not None]
+        own_seconds: dict[Role, float] = {}
         for request, log in zip(todo, train_all(self.backend, todo), strict=True):
             self._install(generation, request, log)
+            own_seconds[request.role] = _training_seconds(log)
         self.directory.clear_staging()
-        elapsed = time.perf_counter() - start  # roles trained together share this wall time
+        elapsed = time.perf_counter() - start  # the wall time of the roles trained together
         for role in roles:
-            self._step(steps[role], lambda: None, seconds=elapsed)
+            # Each role's own training time (its log's clock); the shared wall time when it has none.
+            self._step(steps[role], lambda: None, seconds=own_seconds.get(role) or elapsed)
         if roles:
             self.log(f"trained {', '.join(role.value for role in roles)} of generation {generation} "
-                     f"({time.perf_counter() - start:.1f} s)")
+                     f"({elapsed:.1f} s wall)")
 
     def _train(self, generation: int, role: Role, opponents: list[Member]) -> None:
         """Train the generation's best response of ``role`` and move it into the population."""
@@ -262,6 +269,7 @@ class GenerationLoop:
         from tqdm.auto import tqdm
 
         generations = range(self.config.generations + 1)
+        self._clock = time.perf_counter()
         for generation in tqdm(generations, desc="generations", disable=not bar, unit="gen"):
             self._generation(generation)
         self._step("final/evaluate", self.final_evaluation)
@@ -272,6 +280,14 @@ class GenerationLoop:
     def finished(self) -> bool:
         """True when every step, report included, is recorded."""
         return self.directory.progress.done("report")
+
+
+def _training_seconds(log: pd.DataFrame) -> float | None:
+    """A best response's own training time: the last ``time/total_s`` of its log (None without one)."""
+    if "time/total_s" not in log or log.empty:
+        return None
+    value = float(log["time/total_s"].iloc[-1])
+    return value if np.isfinite(value) else None
 
 
 def final_win_rates(directory: RunDirectory) -> pd.DataFrame:

@@ -18,6 +18,7 @@ import pandas as pd
 
 from skyduel import config as config_io
 from skyduel.errors import ConfigError
+from skyduel.io import atomic_write_with
 from skyduel.policy import Policy, Role
 from skyduel.runner.backend import Rollout
 from skyduel.runner.config import RunConfig
@@ -79,20 +80,66 @@ class QuadrotorBackend:
     # ----- training ------------------------------------------------------------------------------
 
     def train(self, role: Role, opponents: Sequence[Member], probabilities: np.ndarray, frames: int,
-              warm_start: Member | None, seed: int, folder: Path) -> pd.DataFrame:
-        """PPO best response against the mixture, warm-started from the previous generation's full agent."""
+              warm_start: Member | None, seed: int, folder: Path, oracle: str = "ppo") -> pd.DataFrame:
+        """PPO best response against the mixture, warm-started from the previous generation's full agent.
+
+        ``oracle = "imitation:<teacher>"`` first clones the teacher by DAgger against the same mixture
+        (``imitation_log.csv``) and fine-tunes that actor-critic with ``frames`` of PPO (fresh optimizer).
+        """
         from skyduel.oracles.ppo import PPOOracle
 
-        oracle = PPOOracle(self.ppo_config, self.game_config, progress=self.progress, tensorboard=False)
+        learner = PPOOracle(self.ppo_config, self.game_config, progress=self.progress, tensorboard=False)
+        mixture = [float(p) for p in probabilities]
+        start: Any = None
+        mode = None
+        if oracle.startswith("imitation:"):
+            start = self._imitate(oracle.partition(":")[2], role, opponents, mixture, seed, folder)
+            mode = "policy"
+        elif oracle != "ppo":
+            raise ConfigError(f"unknown oracle {oracle!r}; known: ppo, imitation:<teacher>")
+        elif warm_start is not None:
+            start = self.members_root / warm_start.role.value / warm_start.name / "policy.pt"
         policies = [self.policy(member, self.ppo_config.num_envs, seed + index)
                     for index, member in enumerate(opponents)]
-        start = None
-        if warm_start is not None:
-            start = self.members_root / warm_start.role.value / warm_start.name / "policy.pt"
-        oracle.best_response(role, policies, [float(p) for p in probabilities], frames=frames,
-                             warm_start=start, seed=seed, log_dir=folder, name=folder.name)
-        history = oracle.last_trainer.history if oracle.last_trainer is not None else []
+        judges = None
+        if self.ppo_config.selection_points > 0:  # separate instances: stateful opponents keep per-slot state
+            judges = [self.policy(member, self.ppo_config.selection_games, seed + index)
+                      for index, member in enumerate(opponents)]
+        learner.best_response(role, policies, mixture, frames=frames, warm_start=start, seed=seed,
+                              log_dir=folder, name=folder.name, warm_start_mode=mode,
+                              selection_opponents=judges, select_start=oracle != "ppo",
+                              kickstart=self._kickstart(role, seed))
+        history = learner.last_trainer.history if learner.last_trainer is not None else []
         return pd.DataFrame(history)
+
+    def _kickstart(self, role: Role, seed: int) -> Any:
+        """The teacher distillation of ``role``'s PPO runs: its generation-0 imitation teacher, when
+        ``pretrain.imitation.kickstart_steps`` > 0 (None otherwise)."""
+        from skyduel.oracles.ppo.kickstart import Kickstart
+
+        oracle = self.config.pretrain.oracle(role.value)
+        imitation = self.config.pretrain.imitation
+        if not oracle.startswith("imitation:") or imitation.kickstart_steps == 0:
+            return None
+        from skyduel.oracles import make_policy
+
+        teacher = make_policy(oracle.partition(":")[2], self.ppo_config.num_envs, self.game_config, seed)
+        return Kickstart(teacher, imitation.kickstart_steps, learning_rate=imitation.kickstart_learning_rate)
+
+    def _imitate(self, teacher: str, role: Role, opponents: Sequence[Member], mixture: list[float], seed: int,
+                 folder: Path) -> dict[str, Any]:
+        """DAgger of ``teacher`` against the mixture; return the checkpoint PPO starts from."""
+        from skyduel.oracles.imitation import ImitationOracle
+
+        imitation = self.config.pretrain.imitation
+        policies = [self.policy(member, imitation.num_envs, seed + index)
+                    for index, member in enumerate(opponents)]
+        oracle = ImitationOracle(teacher, imitation, self.ppo_config, self.game_config)
+        _, payload = oracle.best_response(role, policies, mixture, seed=seed, name=folder.name)
+        frame = pd.DataFrame(oracle.history)
+        folder.mkdir(parents=True, exist_ok=True)
+        atomic_write_with(folder / "imitation_log.csv", lambda path: frame.to_csv(path, index=False))
+        return payload
 
     # ----- evaluation ----------------------------------------------------------------------------
 

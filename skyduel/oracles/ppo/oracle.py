@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -19,8 +20,10 @@ from skyduel.oracles.ppo.checkpoint import (
     load_checkpoint,
 )
 from skyduel.oracles.ppo.config import PPOConfig, WarmStartMode
+from skyduel.oracles.ppo.kickstart import Kickstart
 from skyduel.oracles.ppo.networks import DeterministicActor
 from skyduel.oracles.ppo.policy import NeuralPolicy
+from skyduel.oracles.ppo.selection import Candidate, mixture_win_rate
 from skyduel.oracles.ppo.trainer import Trainer
 from skyduel.policy import Policy, Role
 
@@ -73,7 +76,8 @@ class PPOOracle:
     def best_response(self, role: Role | str, opponents: Sequence[Policy], probabilities: Sequence[float],
                       frames: int | None = None, warm_start: WarmStart = None, seed: int = 0,
                       log_dir: str | Path | None = None, *, warm_start_mode: WarmStartMode | None = None,
-                      name: str | None = None) -> NeuralPolicy:
+                      name: str | None = None, selection_opponents: Sequence[Policy] | None = None,
+                      select_start: bool = False, kickstart: Kickstart | None = None) -> NeuralPolicy:
         """Train ``role`` for ``frames`` learner frames against the mixture; return the frozen policy.
 
         ``warm_start`` (a ``policy.pt`` path or folder, a ``NeuralPolicy`` carrying its agent, or a checkpoint
@@ -93,19 +97,61 @@ class PPOOracle:
         env = self.make_env(role, opponents, probabilities, seed)
         log_path = Path(log_dir) if log_dir is not None else None
         trainer = Trainer(env, agent, role, env_seed=seed, log_dir=log_path, progress=self.progress,
-                          tensorboard=self.tensorboard)
+                          tensorboard=self.tensorboard, kickstart=kickstart)
         self.last_trainer = trainer
-        trainer.learn(self.config.frames if frames is None else int(frames))
+        total = self.config.frames if frames is None else int(frames)
+        metadata: dict[str, Any] = {}
+        if self.config.selection_points > 0 and selection_opponents:
+            trained, metadata = self._learn_and_select(trainer, role, selection_opponents, probabilities,
+                                                       total, seed, select_start)
+        else:
+            trainer.learn(total)
+            trained = trainer.frames
         name = name or f"ppo-{role.value}-s{seed}"
         start_frames = int(self._payload(warm_start).get("frames", 0)) if warm_start is not None and \
             mode != "fresh" else 0
-        payload = checkpoint_payload(agent, role, name=name, frames=start_frames + trainer.frames,
-                                     iteration=trainer.iteration)
+        payload = checkpoint_payload(agent, role, name=name, frames=start_frames + trained,
+                                     iteration=trainer.iteration, metadata=metadata)
         policy = NeuralPolicy(DeterministicActor(agent.model), role, name, device, agent_state=payload)
         if log_path is not None:
             atomic_write_with(log_path / "policy.pt", lambda temporary: torch.save(payload, temporary))
             export_onnx(DeterministicActor(agent.model).cpu(), log_path / "policy.onnx")
         return policy
+
+    def _learn_and_select(self, trainer: Trainer, role: Role, opponents: Sequence[Policy],
+                          probabilities: Sequence[float], frames: int, seed: int,
+                          select_start: bool) -> tuple[int, dict[str, Any]]:
+        """Train in ``selection_points`` segments, score each checkpoint, restore the best; return its
+        frames and the selection record (``selection/win_rate`` is logged on each segment's last row)."""
+        points = self.config.selection_points
+        iterations = math.ceil(frames / self.config.frames_per_rollout)
+        segments = [iterations // points + (1 if k < iterations % points else 0) for k in range(points)]
+        best: Candidate | None = None
+        scores = []
+
+        def score() -> None:
+            nonlocal best
+            actor = NeuralPolicy(DeterministicActor(trainer.agent.model).cpu(), role, "candidate")
+            rate = mixture_win_rate(actor, role, opponents, probabilities, self.config.selection_games,
+                                    seed, self.game_config)
+            if trainer.history:
+                trainer.history[-1]["selection/win_rate"] = rate
+            scores.append({"frames": trainer.frames, "win_rate": rate})
+            if best is None or rate > best.win_rate:
+                best = Candidate.of(trainer.agent, trainer.frames, rate, trainer.iteration)
+
+        if select_start:
+            score()
+        for count in (count for count in segments if count > 0):
+            trainer.learn(count * self.config.frames_per_rollout)
+            score()
+        if best is None:  # no frames to train
+            return trainer.frames, {}
+        if trainer.log_dir is not None:
+            trainer.write_csv(trainer.log_dir / "train_log.csv")
+        trainer.agent.load_state_dict(best.state)
+        return best.frames, {"selection": {"frames": best.frames, "win_rate": best.win_rate,
+                                           "candidates": scores}}
 
     @staticmethod
     def _payload(warm_start: WarmStart) -> dict[str, Any]:

@@ -20,6 +20,7 @@ import torch
 
 from skyduel.io import atomic_write_text
 from skyduel.oracles.ppo.algorithm import PPO
+from skyduel.oracles.ppo.kickstart import Kickstart, KickstartBuffer
 from skyduel.oracles.ppo.storage import RolloutStorage
 from skyduel.policy import Role
 
@@ -49,8 +50,10 @@ class Trainer:
     """Runs PPO on one vectorized env: ``learn(frames)`` collects rollouts and updates the agent."""
 
     def __init__(self, env: Any, agent: PPO, role: Role | str, *, env_seed: int | None = None,
-                 log_dir: str | Path | None = None, progress: bool = True, tensorboard: bool = True) -> None:
-        """Wrap ``env`` and ``agent``; logs go to ``log_dir`` (CSV, plus TensorBoard if installed)."""
+                 log_dir: str | Path | None = None, progress: bool = True, tensorboard: bool = True,
+                 kickstart: Kickstart | None = None) -> None:
+        """Wrap ``env`` and ``agent``; logs go to ``log_dir`` (CSV, plus TensorBoard if installed);
+        ``kickstart`` adds a teacher-distillation phase after each update (see ``ppo.kickstart``)."""
         self.env = env
         self.agent = agent
         self.role = Role(role)
@@ -67,6 +70,8 @@ class Trainer:
         self._numpy_env = True
         self._writer = self._tensorboard_writer() if tensorboard and self.log_dir is not None else None
         self.storage: RolloutStorage | None = None
+        self.kickstart = kickstart
+        self._kick: KickstartBuffer | None = None
         self._episode_return = torch.zeros(self.num_envs, device=self.device)
         self._episode_length = torch.zeros(self.num_envs, device=self.device)
 
@@ -86,6 +91,9 @@ class Trainer:
         obs_size = self._obs.shape[1]
         self.storage = RolloutStorage(self.config.rollout_steps, self.num_envs, obs_size,
                                       self.agent.model.action_size, self.device)
+        if self.kickstart is not None:
+            self._kick = KickstartBuffer(self.kickstart, self.agent, self.config.rollout_steps, self.num_envs,
+                                         self.env_seed or 0)
 
     def _env_actions(self, actions: torch.Tensor) -> Any:
         """Actions for the env: clamped to [-1, 1], numpy for a numpy game."""
@@ -129,6 +137,8 @@ class Trainer:
         rollout_s = time.perf_counter() - tick
         tick = time.perf_counter()
         stats = self.agent.update(self.storage)
+        if self._kick is not None:
+            stats["loss/kickstart"] = self._kick.distill(self.storage.obs)
         self.agent.model.update_normalizer(self.storage.obs)
         update_s = time.perf_counter() - tick
         frames = self.num_envs * self.config.rollout_steps
@@ -153,6 +163,8 @@ class Trainer:
         wins = 0.0
         obs = self._obs
         while not storage.full:
+            if self._kick is not None:
+                self._kick.record(storage.step, obs)
             step = self.agent.act(obs)
             next_obs, reward, terminated, truncated, info = self.env.step(self._env_actions(step["actions"]))
             next_obs = to_tensor(next_obs, self.device)
@@ -169,6 +181,8 @@ class Trainer:
             self._episode_return += reward
             self._episode_length += 1
             done = terminated | truncated
+            if self._kick is not None and bool(done.any()):
+                self._kick.episodes_ended(done)
             if bool(done.any()):
                 outcome = to_tensor(info["outcome"], self.device, torch.long)[done]
                 counts += torch.bincount(outcome.clamp(0, 4), minlength=5).to(counts.dtype)
@@ -204,7 +218,7 @@ class Trainer:
         """Write the log rows so far to ``path`` as CSV (atomically)."""
         if not self.history:
             return
-        columns = list(self.history[0])
+        columns = list(dict.fromkeys(key for row in self.history for key in row))  # rows may add keys
         buffer = io.StringIO()
         writer = csv.DictWriter(buffer, fieldnames=columns, extrasaction="ignore")
         writer.writeheader()

@@ -181,7 +181,7 @@ def _run_summary(root: Path, config: dict[str, Any]) -> str:
         progress = json.loads(progress_path.read_text(encoding="utf-8"))
     times = progress.get("times", {})
     wall = float(progress.get("wall_seconds", 0.0)) or sum(times.values())
-    steps = "; ".join(f"{step} {seconds / 60:.1f}" for step, seconds in times.items() if seconds >= 1.0)
+    steps = "; ".join(f"{step} {seconds / 60:.1f}" for step, seconds in times.items() if seconds >= 3.0)
     method = config.get("method", {})
     return (f"Method {method.get('name')} (meta-solver {method.get('meta_solver')} "
             f"{method.get('params', {})}, opponents {method.get('opponents')}); {config.get('generations')} "

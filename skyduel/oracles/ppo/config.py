@@ -71,7 +71,10 @@ class PPOConfig:
     score the deterministic actor after each by its win rate against the training mixture and keep the
     best checkpoint (``skyduel.oracles.ppo.selection``)."""
     selection_games: int = 256
-    """Training-condition games (the same ones for every checkpoint) that score one checkpoint."""
+    """Games per condition (the same ones for every checkpoint) that score one checkpoint."""
+    selection_conditions: tuple[str, ...] = ("training",)
+    """Game conditions the checkpoints are scored under (mean win rate): ``training`` (randomized spawn and
+    dynamics) and/or ``evaluation`` (the paper's evaluation spawn, nominal dynamics)."""
 
     def __post_init__(self) -> None:
         """Check ranges; the error names the field."""
@@ -93,6 +96,10 @@ class PPOConfig:
         for name in ("entropy_coef", "value_coef"):
             if getattr(self, name) < 0:
                 raise ConfigError(f"{name}: must be >= 0, got {getattr(self, name)!r}")
+        unknown = [name for name in self.selection_conditions if name not in ("training", "evaluation")]
+        if unknown or not self.selection_conditions:
+            raise ConfigError(f"selection_conditions: {list(self.selection_conditions)!r} must be a "
+                              "non-empty list of 'training', 'evaluation'")
         if self.selection_points < 0:
             raise ConfigError(f"selection_points: must be >= 0, got {self.selection_points!r}")
         for name in ("num_epochs", "num_mini_batches", "num_envs", "rollout_steps", "torch_threads",

@@ -8,6 +8,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import torch
 
 from skyduel.errors import ConfigError
@@ -132,8 +133,10 @@ class PPOOracle:
         def score() -> None:
             nonlocal best
             actor = NeuralPolicy(DeterministicActor(trainer.agent.model).cpu(), role, "candidate")
-            rate = mixture_win_rate(actor, role, opponents, probabilities, self.config.selection_games,
-                                    seed, self.game_config)
+            games = self.config.selection_games
+            rate = float(np.mean([mixture_win_rate(actor, role, opponents, probabilities, games, seed,
+                                                   self.game_config, condition)
+                                  for condition in self.config.selection_conditions]))
             if trainer.history:
                 trainer.history[-1]["selection/win_rate"] = rate
             scores.append({"frames": trainer.frames, "win_rate": rate})

@@ -5,7 +5,9 @@ rate (capture or evader out of bounds for the pursuer; escape or pursuer out of 
 two can disagree: a pursuer can learn gentler, more "rewarding" interceptions (the capture bonus decays
 with the closing speed) that win fewer games. When ``PPOConfig.selection_points`` > 0 the oracle trains in
 that many equal segments, scores the deterministic actor after each on the same games against the training
-mixture (training conditions, common random numbers) and keeps the checkpoint with the highest win rate,
+mixture (common random numbers; under each of ``selection_conditions``: the training conditions, and, if
+listed, the paper's evaluation spawn with nominal dynamics, which is also the hardware trials' spawn, so
+that a member is chosen that also wins from there) and keeps the checkpoint with the highest mean win rate,
 as an approximate best response in the payoff of the empirical game (the meta-game of PSRO; Lanctot et
 al. 2017, "A Unified Game-Theoretic Approach to Multiagent Reinforcement Learning").
 """
@@ -42,13 +44,14 @@ class Candidate:
 
 
 def mixture_win_rate(policy: Policy, role: Role | str, opponents: Sequence[Policy],
-                     probabilities: Sequence[float], games: int, seed: int, game_config: Any = None) -> float:
-    """Win rate of ``policy`` over the first episode of ``games`` training-condition games against
+                     probabilities: Sequence[float], games: int, seed: int, game_config: Any = None,
+                     condition: str = "training") -> float:
+    """Win rate of ``policy`` over the first episode of ``games`` games under ``condition`` against
     opponents drawn from the mixture (the same games for the same ``seed``)."""
     from skyduel.game import OpponentMixtureEnv, PursuitEvasionEnv
 
     role = Role(role)
-    game = PursuitEvasionEnv(games, game_config, seed, condition="training")
+    game = PursuitEvasionEnv(games, game_config, seed, condition=condition)
     env = OpponentMixtureEnv(game, role, list(opponents), list(probabilities), seed=seed)
     obs, _ = env.reset(seed=seed)
     outcome = np.zeros(games, dtype=np.int64)

@@ -66,6 +66,8 @@ class Trainer:
         self.history: list[dict[str, float]] = []
         self.frames = 0
         self.iteration = 0
+        self.seconds = 0.0
+        """Wall time spent in ``learn`` so far, over all its calls (``time/total_s`` of the log)."""
         self._obs: torch.Tensor | None = None
         self._numpy_env = True
         self._writer = self._tensorboard_writer() if tensorboard and self.log_dir is not None else None
@@ -106,11 +108,11 @@ class Trainer:
             self._reset()
         iterations = math.ceil(int(frames) / (self.num_envs * self.config.rollout_steps))
         bar = self._progress_bar(iterations * self.num_envs * self.config.rollout_steps)
-        start = time.perf_counter()
+        start = time.perf_counter() - self.seconds
         try:
             for _ in range(iterations):
                 row = self._iteration()
-                row["time/total_s"] = time.perf_counter() - start
+                row["time/total_s"] = self.seconds = time.perf_counter() - start
                 self._log(row)
                 if bar is not None:
                     bar.update(self.num_envs * self.config.rollout_steps)

@@ -49,3 +49,11 @@ def test_negative_selection_points_are_refused() -> None:
     """The error names the field."""
     with pytest.raises(ConfigError, match="selection_points"):
         dataclasses.replace(PPOConfig.cpu(), selection_points=-1)
+
+
+def test_unknown_selection_conditions_are_refused() -> None:
+    """Only the game's two conditions can score checkpoints; the error names the field."""
+    with pytest.raises(ConfigError, match="selection_conditions"):
+        dataclasses.replace(PPOConfig.cpu(), selection_conditions=("deployment",))
+    with pytest.raises(ConfigError, match="selection_conditions"):
+        dataclasses.replace(PPOConfig.cpu(), selection_conditions=())

@@ -329,5 +329,6 @@ def quick_default(method: str = "amspbh", seed: int = 0) -> RunConfig:
                                 imitation=ImitationConfig(kickstart_steps=8)),
         evaluation=EvaluationConfig(training_episodes=128, final_episodes=256, num_envs=4096),
         ppo_preset="cpu",
-        ppo={"selection_points": 4, "selection_conditions": ["training", "evaluation"]},
+        ppo={"selection_points": 4, "selection_games": 128,
+             "selection_conditions": ["training", "evaluation"]},
     )

@@ -1,26 +1,41 @@
-"""Benchmark of the PPO oracle: rollout and update frames/s for the ``cpu`` and ``paper`` presets.
+"""Benchmark of the PPO oracle: the update's FLOP accounting, whole-loop rates, and per-preset rates.
 
-Rollout = learner act + game step against a handcrafted opponent (``OpponentMixtureEnv``); update = the
-PPO epochs x mini-batches on one rollout. Per-frame update cost does not depend much on the rollout size,
-so ``--paper-envs`` (default 1024) shrinks the paper preset's 6144-game rollout to keep the run short.
-``--learning`` also runs the learning checks of the slow tests (hover pursuer, evader vs FRPN) and prints
-frames, wall time and whole-loop frames/s. Run:
-``OMP_WAIT_POLICY=PASSIVE OMP_NUM_THREADS=1 .venv/bin/python benchmarks/ppo.py [--cuda] [--learning]``
+- Update (``cpu`` preset): us/frame, matmul FLOPs/frame counted analytically (``update_flops_per_frame``
+  states the convention), the FLOP/s that gives, and its ratio to the FLOP/s of the update's own matmuls
+  (``torch.addmm`` / ``torch.matmul`` at the mini-batch x width shapes) measured in the same process on
+  one thread. Both are thread-CPU times, so the ratio holds on a loaded machine; wall times there are
+  lower bounds. ``--variants`` compares the update options (fused Adam, torch.compile, fewer mini-batches).
+- Whole loop (rollout + update, ``Trainer.learn``, pursuer vs trajectories, ``cpu`` preset): frames/s of
+  one learner process, then of two spawned learner processes at once (one torch thread each): what two
+  workers give on two cores.
+- Per preset: rollout (act + game step against a handcrafted opponent) and update frames/s. Per-frame
+  update cost does not depend much on the rollout size, so ``--paper-envs`` (default 1024) shrinks the
+  paper preset's 6144-game rollout to keep the run short.
+
+``--learning`` also runs the learning checks of the slow tests (hover pursuer, evader vs FRPN). Run:
+``OMP_WAIT_POLICY=PASSIVE OMP_NUM_THREADS=1 .venv/bin/python benchmarks/ppo.py [--variants] [--cuda]
+[--learning]``
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import itertools
+import math
 import os
 import platform
+import statistics
 import time
+from typing import Any
 
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 import torch
 
 from skyduel.oracles.ppo import PPO, PPOConfig, RolloutStorage, Trainer, preset
+
+OBS_SIZE, ACTION_SIZE = 24, 4
 
 
 def _mixture_env(config: PPOConfig, role: str, opponent: str, seed: int = 0):
@@ -46,29 +61,189 @@ def rollout_rate(config: PPOConfig, rollouts: int = 3) -> float:
     return rollouts * config.frames_per_rollout / (time.perf_counter() - start)
 
 
-def update_rate(config: PPOConfig) -> float:
-    """Learner frames/s of one PPO update (epochs x mini-batches) on a synthetic rollout."""
-    agent = PPO(24, 4, config, seed=0)
-    generator = torch.Generator(device=agent.device).manual_seed(0)
+def synthetic_storage(agent: PPO, seed: int = 0) -> RolloutStorage:
+    """A filled rollout of the agent's config shape: random observations, the agent's own actions."""
+    config = agent.config
+    generator = torch.Generator(device=agent.device).manual_seed(seed)
     steps, games = config.rollout_steps, config.num_envs
-    storage = RolloutStorage(steps, games, 24, 4, agent.device)
+    storage = RolloutStorage(steps, games, OBS_SIZE, ACTION_SIZE, agent.device)
     for _ in range(steps):
-        obs = torch.randn(games, 24, generator=generator, device=agent.device)
+        obs = torch.randn(games, OBS_SIZE, generator=generator, device=agent.device)
         step = agent.act(obs)
         storage.add(obs, step["actions"], step["log_probs"], step["values"], step["action_means"],
-                    step["action_stds"], torch.randn(games, device=agent.device),
+                    step["action_stds"], torch.randn(games, generator=generator, device=agent.device),
                     torch.zeros(games, dtype=torch.bool, device=agent.device),
                     torch.zeros(games, dtype=torch.bool, device=agent.device),
                     torch.zeros(games, device=agent.device))
     storage.compute_returns(torch.zeros(games, device=agent.device), config.gamma, config.lam)
-    agent.update(storage)  # warm-up: the first optimizer step pays one-time imports and allocations
-    if agent.device.type == "cuda":
+    return storage
+
+
+def _sync(device: torch.device) -> None:
+    """Wait for queued CUDA work (no-op on CPU)."""
+    if device.type == "cuda":
         torch.cuda.synchronize()
+
+
+def update_cost(config: PPOConfig, updates: int = 3) -> dict[str, float]:
+    """Per-frame cost of the PPO update (median of ``updates`` after one warm-up): wall and thread-CPU
+    microseconds per frame, and the warm-up's wall seconds (one-time allocations, torch.compile)."""
+    agent = PPO(OBS_SIZE, ACTION_SIZE, config, seed=0)
+    storage = synthetic_storage(agent)
     start = time.perf_counter()
     agent.update(storage)
-    if agent.device.type == "cuda":
-        torch.cuda.synchronize()
-    return config.frames_per_rollout / (time.perf_counter() - start)
+    _sync(agent.device)
+    warm_up_s = time.perf_counter() - start
+    walls, cpus = [], []
+    for _ in range(updates):
+        wall, cpu = time.perf_counter(), time.thread_time()
+        agent.update(storage)
+        _sync(agent.device)
+        walls.append(time.perf_counter() - wall)
+        cpus.append(time.thread_time() - cpu)
+    frames = config.frames_per_rollout
+    return {"wall_us": 1e6 * statistics.median(walls) / frames,
+            "cpu_us": 1e6 * statistics.median(cpus) / frames, "warm_up_s": warm_up_s}
+
+
+def update_rate(config: PPOConfig) -> float:
+    """Learner frames/s of one PPO update (epochs x mini-batches) on a synthetic rollout (wall clock)."""
+    return 1e6 / update_cost(config, updates=1)["wall_us"]
+
+
+def layer_shapes(config: PPOConfig) -> list[tuple[int, int, bool]]:
+    """(in, out, is first layer) of every Linear layer of the actor and the critic."""
+    shapes = []
+    for hidden, outputs in ((config.actor_hidden, ACTION_SIZE), (config.critic_hidden, 1)):
+        pairs = itertools.pairwise((OBS_SIZE, *hidden, outputs))
+        shapes += [(inputs, width, index == 0) for index, (inputs, width) in enumerate(pairs)]
+    return shapes
+
+
+def update_flops_per_frame(config: PPOConfig) -> int:
+    """Matmul FLOPs of the update per rollout frame (multiply + add = 2 FLOPs).
+
+    Per Linear layer (in, out) and sample: forward 2 in out; backward 2 in out for the weight gradient plus
+    2 in out for the input gradient, except the first layer's (the observation needs no gradient), i.e.
+    backward ~ 2 x forward. Times ``num_epochs`` (each frame is in one mini-batch per epoch). Bias adds,
+    activations, the loss and Adam (O(width) per sample or per parameter) are not counted.
+    """
+    total = 0
+    for inputs, outputs, first in layer_shapes(config):
+        total += 2 * inputs * outputs * (2 if first else 3)
+    return total * config.num_epochs
+
+
+def _mini_batch_matmuls(config: PPOConfig, generator: torch.Generator) -> list[tuple[Any, int]]:
+    """The update's matmuls of one mini-batch step as (thunk, FLOPs): forward addmm, input- and
+    weight-gradient mm, at the mini-batch x width shapes, on fresh float32 operands."""
+    batch = config.frames_per_rollout // config.num_mini_batches
+    work = []
+    for inputs, outputs, first in layer_shapes(config):
+        x = torch.randn(batch, inputs, generator=generator)
+        weight = torch.randn(outputs, inputs, generator=generator)
+        bias = torch.randn(outputs, generator=generator)
+        grad = torch.randn(batch, outputs, generator=generator)
+        flops = 2 * batch * inputs * outputs
+        work.append((lambda b=bias, x=x, w=weight: torch.addmm(b, x, w.t()), flops))
+        work.append((lambda g=grad, x=x: torch.matmul(g.t(), x), flops))
+        if not first:
+            work.append((lambda g=grad, w=weight: torch.matmul(g, w), flops))
+    return work
+
+
+def matmul_limit(config: PPOConfig, repeats: int = 20) -> dict[str, float]:
+    """Thread-CPU FLOP/s of the update's own matmuls run back to back (the update's ceiling if nothing
+    else cost time), and of one square-ish 3072 x 128 x 128 addmm for reference; best of ``repeats``."""
+    generator = torch.Generator().manual_seed(0)
+    work = _mini_batch_matmuls(config, generator)
+    flops = sum(count for _, count in work)
+    for thunk, _ in work:
+        thunk()
+    best = math.inf
+    for _ in range(repeats):
+        cpu = time.thread_time()
+        for thunk, _ in work:
+            thunk()
+        best = min(best, time.thread_time() - cpu)
+    x, weight, bias = torch.randn(3072, 128), torch.randn(128, 128), torch.randn(128)
+    square_best = math.inf
+    for _ in range(repeats):
+        cpu = time.thread_time()
+        for _ in range(10):
+            torch.addmm(bias, x, weight)
+        square_best = min(square_best, (time.thread_time() - cpu) / 10)
+    return {"update_shapes_flops": flops / best, "square_flops": 2 * 3072 * 128 * 128 / square_best}
+
+
+def update_report(config: PPOConfig, name: str) -> None:
+    """Print update us/frame, FLOPs/frame, achieved FLOP/s and its ratio to the measured matmul limit."""
+    cost = update_cost(config)
+    limit = matmul_limit(config)
+    flops = update_flops_per_frame(config)
+    achieved = flops / (cost["cpu_us"] * 1e-6)
+    print(f"{name:>10} update: {cost['cpu_us']:.1f} us/frame thread CPU ({cost['wall_us']:.1f} wall, warm-up "
+          f"{cost['warm_up_s']:.1f} s), {flops / 1e6:.3f} MFLOP/frame -> {achieved / 1e9:.1f} GFLOP/s; "
+          f"matmuls alone at the update's shapes {limit['update_shapes_flops'] / 1e9:.1f} GFLOP/s "
+          f"(3072x128x128 addmm {limit['square_flops'] / 1e9:.1f}): ratio "
+          f"{achieved / limit['update_shapes_flops']:.2f}")
+
+
+def loop_rate(config: PPOConfig, iterations: int = 4, barrier: Any = None) -> dict[str, float]:
+    """Whole training loop (rollout + update, ``Trainer.learn``) of one learner, pursuer vs trajectories:
+    frames/s over ``iterations`` rollouts after one warm-up iteration; ``barrier`` lines up processes."""
+    from skyduel.game import OpponentMixtureEnv, PursuitEvasionEnv
+    from skyduel.oracles import make_policy
+
+    torch.set_num_threads(1)
+    game = PursuitEvasionEnv(config.num_envs, None, 0, backend="numpy")
+    env = OpponentMixtureEnv(game, "pursuer", [make_policy("trajectories", config.num_envs, None, 1)], [1.0])
+    trainer = Trainer(env, PPO(OBS_SIZE, ACTION_SIZE, config, seed=0), "pursuer", env_seed=0, progress=False,
+                      tensorboard=False)
+    trainer.learn(config.frames_per_rollout)  # warm-up (first update, torch.compile if on)
+    if barrier is not None:
+        barrier.wait()
+    wall, cpu = time.perf_counter(), time.process_time()
+    rows = trainer.learn(iterations * config.frames_per_rollout)[-iterations:]
+    wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
+    frames = iterations * config.frames_per_rollout
+    return {"frames_per_s": frames / wall, "cpu_frames_per_s": frames / cpu,
+            "rollout_s": sum(row["time/rollout_s"] for row in rows),
+            "update_s": sum(row["time/update_s"] for row in rows)}
+
+
+def _loop_worker(config: PPOConfig, iterations: int, barrier: Any, results: Any) -> None:
+    """One learner process of ``parallel_loop_rate``."""
+    results.put(loop_rate(config, iterations, barrier))
+
+
+def parallel_loop_rate(config: PPOConfig, workers: int = 2, iterations: int = 4) -> list[dict[str, float]]:
+    """``loop_rate`` in ``workers`` spawned processes at once (one torch thread each), timed together."""
+    import multiprocessing
+
+    context = multiprocessing.get_context("spawn")
+    barrier, results = context.Barrier(workers), context.Queue()
+    processes = [context.Process(target=_loop_worker, args=(config, iterations, barrier, results))
+                 for _ in range(workers)]
+    for process in processes:
+        process.start()
+    rates = [results.get() for _ in processes]
+    for process in processes:
+        process.join()
+    return rates
+
+
+def loop_report(config: PPOConfig, iterations: int) -> None:
+    """Print whole-loop frames/s of one learner, then of two learner processes at once."""
+    one = loop_rate(config, iterations)
+    print(f"whole loop, 1 learner: {one['frames_per_s']:,.0f} frames/s wall "
+          f"({one['cpu_frames_per_s']:,.0f} per CPU second; rollout {one['rollout_s']:.1f} s + update "
+          f"{one['update_s']:.1f} s)")
+    two = parallel_loop_rate(config, 2, iterations)
+    total = sum(rate["frames_per_s"] for rate in two)
+    print(f"whole loop, 2 learner processes at once: {total:,.0f} frames/s together ("
+          + ", ".join(f"{rate['frames_per_s']:,.0f}" for rate in two)
+          + f"), {total / one['frames_per_s']:.2f}x one learner")
 
 
 def learning_checks(pursuer_frames: int, evader_frames: int) -> None:
@@ -97,22 +272,69 @@ def learning_checks(pursuer_frames: int, evader_frames: int) -> None:
               f"evader win {rates['evader_win']:.3f}")
 
 
+def with_options(config: PPOConfig, **options: Any) -> PPOConfig:
+    """``config`` with extra update options (``fused_optimizer``, ``compile_update``) set, whether or not
+    ``PPOConfig`` declares them yet (``PPO`` reads them with getattr)."""
+    declared = {field.name for field in dataclasses.fields(config)}
+    config = dataclasses.replace(config, **{key: value for key, value in options.items() if key in declared})
+    for key, value in options.items():
+        if key not in declared:
+            object.__setattr__(config, key, value)
+    return config
+
+
+UPDATE_VARIANTS = {
+    "eager": {"fused_optimizer": False, "compile_update": False},
+    "fused": {"fused_optimizer": True, "compile_update": False},
+    "compile": {"fused_optimizer": False, "compile_update": True},
+    "both": {"fused_optimizer": True, "compile_update": True},
+}
+
+
+def variants_report(config: PPOConfig, rounds: int) -> None:
+    """Update us/frame (thread CPU, best of ``rounds`` interleaved medians) of each update variant, and of
+    4 and 2 mini-batches (a different algorithm: fewer, larger gradient steps)."""
+    cases = {name: with_options(config, **options) for name, options in UPDATE_VARIANTS.items()}
+    for batches in (4, 2):
+        cases[f"eager, {batches} mini-batches"] = with_options(
+            dataclasses.replace(config, num_mini_batches=batches), **UPDATE_VARIANTS["eager"])
+    best = dict.fromkeys(cases, math.inf)
+    warm_up = {}
+    for _ in range(rounds):
+        for name, case in cases.items():
+            cost = update_cost(case, updates=2)
+            best[name] = min(best[name], cost["cpu_us"])
+            warm_up.setdefault(name, cost["warm_up_s"])
+    for name, cost in best.items():
+        print(f"  {name:>22}: {cost:5.1f} us/frame ({best['eager'] / cost:.2f}x eager), first update "
+              f"{warm_up[name]:.1f} s")
+
+
 def main() -> None:
-    """Print the rates for both presets (and CUDA when asked and available)."""
+    """Print the update's FLOP accounting, the whole-loop rates and the per-preset rates."""
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--paper-envs", type=int, default=1024, help="games in the paper preset's rollout")
     parser.add_argument("--cuda", action="store_true", help="also measure on CUDA (full paper preset)")
     parser.add_argument("--learning", action="store_true", help="also run the learning checks")
+    parser.add_argument("--variants", action="store_true", help="compare the update options (compile, ...)")
+    parser.add_argument("--rounds", type=int, default=3, help="interleaved rounds of --variants")
+    parser.add_argument("--loop-iterations", type=int, default=4, help="timed rollouts of the whole loop")
     parser.add_argument("--pursuer-frames", type=int, default=8_000_000)
     parser.add_argument("--evader-frames", type=int, default=14_000_000)
     args = parser.parse_args()
     torch.set_num_threads(1)
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, torch "
-          f"{torch.__version__}, 1 torch thread (timings on a shared machine are noisy)")
+          f"{torch.__version__}, 1 torch thread, load average {os.getloadavg()[0]:.1f} (wall times on a "
+          "shared machine are lower bounds; the FLOP ratio is thread-CPU time in one process)")
+    cpu = preset("cpu")
+    update_report(cpu, "cpu")
+    if args.variants:
+        variants_report(cpu, args.rounds)
+    loop_report(cpu, args.loop_iterations)
     paper = dataclasses.replace(preset("paper"), num_envs=args.paper_envs)
-    cases = [("cpu", preset("cpu")), ("paper", paper)]
+    cases = [("cpu", cpu), ("paper", paper)]
     if args.cuda and torch.cuda.is_available():
-        cases += [("cpu@cuda", dataclasses.replace(preset("cpu"), device="cuda")),
+        cases += [("cpu@cuda", dataclasses.replace(cpu, device="cuda")),
                   ("paper@cuda", dataclasses.replace(preset("paper"), device="cuda"))]
     for name, config in cases:
         rollout = rollout_rate(config)

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import contextlib
 import math
+import warnings
+from collections.abc import Callable
 from typing import Any
 
 import torch
@@ -14,7 +16,8 @@ from skyduel.oracles.ppo.config import PPOConfig
 from skyduel.oracles.ppo.networks import ActorCritic
 from skyduel.oracles.ppo.storage import RolloutStorage
 
-__all__ = ["PPO", "adapt_learning_rate", "clipped_surrogate_loss", "gaussian_kl", "value_loss"]
+__all__ = ["PPO", "adapt_learning_rate", "clipped_surrogate_loss", "gaussian_kl", "ppo_losses",
+           "value_loss"]
 
 
 def gaussian_kl(mean_old: torch.Tensor, std_old: torch.Tensor, mean_new: torch.Tensor,
@@ -38,7 +41,11 @@ def adapt_learning_rate(learning_rate: float, kl: float, desired_kl: float, mini
 def clipped_surrogate_loss(log_probs: torch.Tensor, old_log_probs: torch.Tensor, advantages: torch.Tensor,
                            clip: float) -> torch.Tensor:
     """Clipped policy loss ``mean(max(-A r, -A clip(r, 1 - e, 1 + e)))``, r = exp(logp - logp_old)."""
-    ratio = torch.exp(log_probs - old_log_probs)
+    return _surrogate_from_ratio(torch.exp(log_probs - old_log_probs), advantages, clip)
+
+
+def _surrogate_from_ratio(ratio: torch.Tensor, advantages: torch.Tensor, clip: float) -> torch.Tensor:
+    """``clipped_surrogate_loss`` given the probability ratio r (so the update computes r once)."""
     unclipped = -advantages * ratio
     clipped = -advantages * ratio.clamp(1.0 - clip, 1.0 + clip)
     return torch.max(unclipped, clipped).mean()
@@ -52,6 +59,90 @@ def value_loss(values: torch.Tensor, old_values: torch.Tensor, returns: torch.Te
         return unclipped.mean()
     clipped_values = old_values + (values - old_values).clamp(-clip, clip)
     return torch.max(unclipped, (clipped_values - returns).square()).mean()
+
+
+FUSED_OPTIMIZER_DEFAULT = False
+"""Default of ``PPOConfig.fused_optimizer`` while the config has no such field."""
+COMPILE_UPDATE_DEFAULT = False
+"""Default of ``PPOConfig.compile_update`` while the config has no such field."""
+
+_STAT_NAMES = ("loss/surrogate", "loss/value", "loss/entropy", "policy/kl", "policy/clip_fraction")
+_KL = _STAT_NAMES.index("policy/kl")
+_HALF_LOG_TWO_PI = math.log(math.sqrt(2 * math.pi))
+_ENTROPY_CONSTANT = 0.5 + 0.5 * math.log(2 * math.pi)
+
+
+def _pack_rollout(data: dict[str, torch.Tensor], advantages: torch.Tensor) -> torch.Tensor:
+    """The per-frame training targets side by side in one (M, 3A + 4) tensor, so a mini-batch is one
+    gather: actions, old log-prob, old value, return, advantage, old action mean, old action std."""
+    columns = (data["actions"], data["log_probs"].unsqueeze(1), data["values"].unsqueeze(1),
+               data["returns"].unsqueeze(1), advantages.unsqueeze(1), data["action_means"],
+               data["action_stds"])
+    return torch.cat(columns, dim=1)
+
+
+def ppo_losses(model: ActorCritic, obs: torch.Tensor, batch: torch.Tensor, clip: float,
+               value_clip: float | None, value_coef: float,
+               entropy_coef: float) -> tuple[torch.Tensor, torch.Tensor]:
+    """Total PPO loss of one mini-batch and its stats ``_STAT_NAMES`` (float32, detached).
+
+    ``obs`` is already normalized; ``batch`` is ``_pack_rollout``'s layout. The Gaussian log-prob, entropy
+    and KL are written out in one pass with exactly the operations of ``torch.distributions.Normal`` (no
+    argument validation, no distribution objects), so the result matches that formulation bit for bit.
+    """
+    size = model.action_size
+    actions, old_log_probs = batch[:, :size], batch[:, size]
+    old_values, returns, advantages = batch[:, size + 1], batch[:, size + 2], batch[:, size + 3]
+    old_means, old_stds = batch[:, size + 4:2 * size + 4], batch[:, 2 * size + 4:]
+    mean = model.actor(obs)
+    std = model.action_std().expand_as(mean)
+    log_probs = (-((actions - mean) ** 2) / (2 * std**2) - std.log() - _HALF_LOG_TWO_PI).sum(dim=-1)
+    entropy = (_ENTROPY_CONSTANT + torch.log(std)).sum(dim=-1).mean()
+    values = model.critic(obs).squeeze(-1)
+    ratio = torch.exp(log_probs - old_log_probs)
+    surrogate = _surrogate_from_ratio(ratio, advantages, clip)
+    critic_loss = value_loss(values, old_values, returns, value_clip)
+    loss = surrogate + value_coef * critic_loss - entropy_coef * entropy
+    with torch.no_grad():
+        kl = gaussian_kl(old_means, old_stds, mean, std).mean()
+        clip_fraction = ((ratio - 1.0).abs() > clip).float().mean()
+        stats = torch.stack([surrogate, critic_loss, entropy, kl, clip_fraction])
+    return loss, stats
+
+
+class CompiledLosses:
+    """``ppo_losses`` through ``torch.compile`` (inductor, static shapes), falling back to eager for good,
+    with a warning, if compilation fails here (e.g. no C++ compiler). Compiles once per mini-batch shape
+    per process; the network parameters are graph inputs, so a new agent of the same shapes reuses it."""
+
+    def __init__(self) -> None:
+        """Wrap ``ppo_losses``; nothing is compiled until the first call."""
+        self._compiled: Callable[..., tuple[torch.Tensor, torch.Tensor]] | None = None
+        self.failed = False
+
+    def __call__(self, *args: Any) -> tuple[torch.Tensor, torch.Tensor]:
+        """``ppo_losses(*args)``, compiled when possible."""
+        if not self.failed:
+            try:
+                if self._compiled is None:
+                    self._compiled = torch.compile(ppo_losses, dynamic=False)
+                return self._compiled(*args)
+            except Exception as error:  # a compiler failure; a real error re-raises from eager below
+                warnings.warn(f"torch.compile of the PPO loss failed ({type(error).__name__}: {error}); "
+                              "the update runs eagerly", RuntimeWarning, stacklevel=2)
+                self.failed = True
+        return ppo_losses(*args)
+
+
+_COMPILED_LOSSES: CompiledLosses | None = None
+
+
+def compiled_ppo_losses() -> CompiledLosses:
+    """The process-wide ``CompiledLosses`` (one compile cache shared by every agent)."""
+    global _COMPILED_LOSSES
+    if _COMPILED_LOSSES is None:
+        _COMPILED_LOSSES = CompiledLosses()
+    return _COMPILED_LOSSES
 
 
 def _initialize(model: nn.Module, generator: torch.Generator) -> None:
@@ -77,7 +168,10 @@ class PPO:
         _initialize(model, init_generator)
         self.model = model.to(self.device)
         self.learning_rate = float(config.learning_rate)
-        self.optimizer = torch.optim.Adam(self.model.parameters(), lr=self.learning_rate)
+        self.fused_optimizer = bool(getattr(config, "fused_optimizer", FUSED_OPTIMIZER_DEFAULT))
+        self.optimizer = self._adam()
+        self.compile_update = bool(getattr(config, "compile_update", COMPILE_UPDATE_DEFAULT))
+        self._losses = compiled_ppo_losses() if self.compile_update else ppo_losses
         self.generator = torch.Generator(device=self.device).manual_seed(int(seed) + 1)
 
     @torch.no_grad()
@@ -96,6 +190,12 @@ class PPO:
         """Critic estimate V(obs), (N,)."""
         return self.model.value(obs)
 
+    def _adam(self) -> torch.optim.Adam:
+        """Adam over the model: the fused kernel, or the multi-tensor one (equal bit for bit to the
+        per-parameter loop that ``torch.optim.Adam`` picks by default on CPU, and faster)."""
+        implementation = {"fused": True} if self.fused_optimizer else {"foreach": True}
+        return torch.optim.Adam(self.model.parameters(), lr=self.learning_rate, **implementation)
+
     def _set_learning_rate(self, learning_rate: float) -> None:
         """Apply a new learning rate to the optimizer."""
         self.learning_rate = float(learning_rate)
@@ -109,52 +209,45 @@ class PPO:
         advantages = data["advantages"]
         if config.normalize_advantages:
             advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
+        # The normalizer is frozen during an update (the trainer folds the rollout in afterwards), so the
+        # observations are normalized once here rather than twice per mini-batch (same values bit for bit).
+        with torch.no_grad():
+            obs = self.model.normalized(data["obs"])
+        rollout = _pack_rollout(data, advantages)
         total = advantages.shape[0]
         batch_size = total // config.num_mini_batches
         order = torch.randperm(config.num_mini_batches * batch_size, generator=self.generator,
                                device=self.device)
-        sums = {"loss/surrogate": 0.0, "loss/value": 0.0, "loss/entropy": 0.0, "policy/kl": 0.0,
-                "policy/clip_fraction": 0.0}
+        sums = torch.zeros(len(_STAT_NAMES), dtype=torch.float64, device=self.device)
         count = 0
         for _ in range(config.num_epochs):
             for start in range(0, config.num_mini_batches * batch_size, batch_size):
                 index = order[start:start + batch_size]
-                stats = self._mini_batch_step({key: value[index] for key, value in data.items()},
-                                              advantages[index])
-                for key, value in stats.items():
-                    sums[key] += value
+                sums += self._mini_batch_step(obs[index], rollout[index])
                 count += 1
-        result = {key: value / count for key, value in sums.items()}
+        result = dict(zip(_STAT_NAMES, (sums / count).tolist(), strict=True))
         result["policy/learning_rate"] = self.learning_rate
         result["policy/mean_std"] = float(self.model.action_std().detach().mean())
         result["value/explained_variance"] = explained_variance(data["values"], data["returns"])
         return result
 
-    def _mini_batch_step(self, batch: dict[str, torch.Tensor], advantages: torch.Tensor) -> dict[str, float]:
-        """One gradient step; the learning rate adapts first on the KL of this mini-batch (rsl_rl order)."""
+    def _mini_batch_step(self, obs: torch.Tensor, batch: torch.Tensor) -> torch.Tensor:
+        """One gradient step on normalized ``obs`` and a packed batch; the learning rate adapts first on
+        this mini-batch's KL (rsl_rl order). Returns the stats as a float64 tensor in ``_STAT_NAMES``
+        order, so no value leaves the device except the KL the adaptive rule needs."""
         config = self.config
-        distribution = self.model.distribution(batch["obs"])
-        log_probs = distribution.log_prob(batch["actions"]).sum(dim=-1)
-        entropy = distribution.entropy().sum(dim=-1).mean()
-        values = self.model.value(batch["obs"])
-        with torch.no_grad():
-            kl = float(gaussian_kl(batch["action_means"], batch["action_stds"], distribution.mean,
-                                   distribution.stddev).mean())
-            clip_fraction = float(((torch.exp(log_probs - batch["log_probs"]) - 1.0).abs() > config.clip)
-                                  .float().mean())
+        loss, stats = self._losses(self.model, obs, batch, config.clip,
+                                   config.clip if config.clip_value_loss else None, config.value_coef,
+                                   config.entropy_coef)
         if config.schedule == "adaptive":
+            kl = float(stats[_KL])
             self._set_learning_rate(adapt_learning_rate(self.learning_rate, kl, config.desired_kl,
                                                         config.min_learning_rate, config.max_learning_rate))
-        surrogate = clipped_surrogate_loss(log_probs, batch["log_probs"], advantages, config.clip)
-        critic_loss = value_loss(values, batch["values"], batch["returns"],
-                                 config.clip if config.clip_value_loss else None)
-        loss = surrogate + config.value_coef * critic_loss - config.entropy_coef * entropy
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
         nn.utils.clip_grad_norm_(self.model.parameters(), config.max_grad_norm)
         self.optimizer.step()
-        return {"loss/surrogate": surrogate.item(), "loss/value": critic_loss.item(),
-                "loss/entropy": entropy.item(), "policy/kl": kl, "policy/clip_fraction": clip_fraction}
+        return stats.to(torch.float64)
 
     def state_dict(self) -> dict[str, Any]:
         """Everything needed to continue exactly: networks, normalizer, optimizer, lr, generator state."""
@@ -166,6 +259,8 @@ class PPO:
         self.model.load_state_dict(state["model"])
         if optimizer:
             self.optimizer.load_state_dict(state["optimizer"])
+            for group in self.optimizer.param_groups:  # a checkpoint carries its writer's Adam kernel
+                group["fused"], group["foreach"] = self.fused_optimizer, not self.fused_optimizer
             self._set_learning_rate(float(state["learning_rate"]))
             # A generator state saved on another device type (CPU vs CUDA) does not fit; keep this
             # agent's seeded generator then. Exact resumption needs the same device.

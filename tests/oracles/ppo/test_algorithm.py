@@ -102,3 +102,145 @@ def test_same_seed_same_agent_and_samples():
     obs = torch.ones(8, 24)
     torch.testing.assert_close(first.act(obs)["actions"], second.act(obs)["actions"], rtol=0, atol=0)
     assert not torch.equal(first.model.actor[0].weight, other.model.actor[0].weight)
+
+
+def _with(config: PPOConfig, **options) -> PPOConfig:
+    """``config`` with update options set whether or not PPOConfig declares them yet (PPO uses getattr)."""
+    declared = {field.name for field in dataclasses.fields(config)}
+    config = dataclasses.replace(config, **{key: value for key, value in options.items() if key in declared})
+    for key, value in options.items():
+        if key not in declared:
+            object.__setattr__(config, key, value)
+    return config
+
+
+def _textbook_update(agent: PPO, optimizer: torch.optim.Optimizer, storage: RolloutStorage) -> dict:
+    """The update written plainly (torch.distributions.Normal, the model's own normalizing forward per
+    mini-batch, per-parameter Adam, one .item() per statistic): the reference the fast update must equal."""
+    config = agent.config
+    data = storage.flat()
+    advantages = (data["advantages"] - data["advantages"].mean()) / (data["advantages"].std() + 1e-8)
+    batch_size = advantages.shape[0] // config.num_mini_batches
+    order = torch.randperm(config.num_mini_batches * batch_size, generator=agent.generator)
+    names = ("loss/surrogate", "loss/value", "loss/entropy", "policy/kl", "policy/clip_fraction")
+    sums = dict.fromkeys(names, 0.0)
+    count = 0
+    for _ in range(config.num_epochs):
+        for start in range(0, config.num_mini_batches * batch_size, batch_size):
+            index = order[start:start + batch_size]
+            batch = {key: value[index] for key, value in data.items()}
+            distribution = agent.model.distribution(batch["obs"])
+            log_probs = distribution.log_prob(batch["actions"]).sum(dim=-1)
+            entropy = distribution.entropy().sum(dim=-1).mean()
+            values = agent.model.value(batch["obs"])
+            with torch.no_grad():
+                kl = float(gaussian_kl(batch["action_means"], batch["action_stds"], distribution.mean,
+                                       distribution.stddev).mean())
+                clip_fraction = float(((torch.exp(log_probs - batch["log_probs"]) - 1.0).abs() > config.clip)
+                                      .float().mean())
+            agent.learning_rate = adapt_learning_rate(agent.learning_rate, kl, config.desired_kl)
+            for group in optimizer.param_groups:
+                group["lr"] = agent.learning_rate
+            surrogate = clipped_surrogate_loss(log_probs, batch["log_probs"], advantages[index], config.clip)
+            critic = value_loss(values, batch["values"], batch["returns"], config.clip)
+            loss = surrogate + config.value_coef * critic - config.entropy_coef * entropy
+            optimizer.zero_grad(set_to_none=True)
+            loss.backward()
+            torch.nn.utils.clip_grad_norm_(agent.model.parameters(), config.max_grad_norm)
+            optimizer.step()
+            for key, value in zip(sums, (surrogate.item(), critic.item(), entropy.item(), kl, clip_fraction),
+                                  strict=True):
+                sums[key] += value
+            count += 1
+    return {key: value / count for key, value in sums.items()}
+
+
+def _update_config(**options) -> PPOConfig:
+    config = PPOConfig(actor_hidden=(16, 16), critic_hidden=(16, 16), learning_rate=1e-3, num_envs=32,
+                       rollout_steps=4, num_mini_batches=4, num_epochs=3)
+    return _with(config, **options)
+
+
+def _run_updates(agent: PPO, update, rollouts: int = 2) -> list[dict]:
+    """``update`` on ``rollouts`` seeded rollouts, folding each into the normalizer as the trainer does."""
+    stats = []
+    for seed in range(rollouts):
+        storage = _filled_storage(agent, steps=4, games=32, seed=seed)
+        storage.obs.mul_(3.0).add_(1.0)  # give the normalizer something to do
+        stats.append(update(storage))
+        agent.model.update_normalizer(storage.obs)
+    return stats
+
+
+def test_update_equals_the_textbook_update_bit_for_bit():
+    fast = PPO(24, 4, _update_config(fused_optimizer=False, compile_update=False), seed=3)
+    reference = PPO(24, 4, _update_config(), seed=3)
+    # torch's default Adam on CPU: the per-parameter loop
+    optimizer = torch.optim.Adam(reference.model.parameters(), lr=reference.learning_rate)
+    fast_stats = _run_updates(fast, fast.update)
+    reference_stats = _run_updates(reference, lambda storage: _textbook_update(reference, optimizer, storage))
+    for mine, theirs in zip(fast_stats, reference_stats, strict=True):
+        assert {key: mine[key] for key in theirs} == theirs
+    for (name, mine), theirs in zip(fast.model.state_dict().items(), reference.model.state_dict().values(),
+                                    strict=True):
+        assert torch.equal(mine, theirs), name
+    assert fast.learning_rate == reference.learning_rate
+
+
+def _assert_agree(first: PPO, second: PPO, first_stats: list[dict], second_stats: list[dict]) -> None:
+    """Float rounding only: the same learning-rate path, stats and weights equal to a tight tolerance."""
+    assert first.learning_rate == second.learning_rate
+    for mine, theirs in zip(first_stats, second_stats, strict=True):
+        assert mine.keys() == theirs.keys()
+        for key in mine:
+            assert mine[key] == pytest.approx(theirs[key], rel=1e-4, abs=1e-6), key
+    for (name, mine), theirs in zip(first.model.state_dict().items(), second.model.state_dict().values(),
+                                    strict=True):
+        torch.testing.assert_close(mine, theirs, rtol=1e-4, atol=1e-5, msg=name)
+
+
+def test_fused_adam_agrees_with_the_default_update():
+    plain = PPO(24, 4, _update_config(fused_optimizer=False), seed=4)
+    fused = PPO(24, 4, _update_config(fused_optimizer=True), seed=4)
+    assert fused.optimizer.param_groups[0]["fused"]
+    _assert_agree(plain, fused, _run_updates(plain, plain.update), _run_updates(fused, fused.update))
+
+
+def test_loaded_optimizer_state_keeps_this_agents_adam_kernel():
+    plain = PPO(24, 4, _update_config(fused_optimizer=False), seed=4)
+    _run_updates(plain, plain.update, rollouts=1)
+    fused = PPO(24, 4, _update_config(fused_optimizer=True), seed=4)
+    fused.load_state_dict(plain.state_dict())
+    group = fused.optimizer.param_groups[0]
+    assert group["fused"] and not group["foreach"]
+    _run_updates(fused, fused.update, rollouts=1)  # the fused kernel accepts the loop's state
+
+
+def test_compile_failure_falls_back_to_eager(monkeypatch):
+    from skyduel.oracles.ppo import algorithm
+
+    def broken_compile(*args, **kwargs):
+        raise RuntimeError("no C++ compiler")
+
+    monkeypatch.setattr(algorithm, "_COMPILED_LOSSES", None)
+    monkeypatch.setattr(torch, "compile", broken_compile)
+    eager = PPO(24, 4, _update_config(compile_update=False), seed=5)
+    fallback = PPO(24, 4, _update_config(compile_update=True), seed=5)
+    eager_stats = _run_updates(eager, eager.update, rollouts=1)
+    with pytest.warns(RuntimeWarning, match="torch.compile of the PPO loss failed"):
+        fallback_stats = _run_updates(fallback, fallback.update, rollouts=1)
+    assert fallback_stats == eager_stats
+    assert all(torch.equal(mine, theirs) for mine, theirs in
+               zip(eager.model.state_dict().values(), fallback.model.state_dict().values(), strict=True))
+
+
+@pytest.mark.slow
+def test_compiled_update_agrees_with_eager():
+    eager = PPO(24, 4, _update_config(compile_update=False), seed=6)
+    compiled = PPO(24, 4, _update_config(compile_update=True), seed=6)
+    eager_stats = _run_updates(eager, eager.update)
+    compiled_stats = _run_updates(compiled, compiled.update)
+    from skyduel.oracles.ppo import algorithm
+    if algorithm.compiled_ppo_losses().failed:
+        pytest.skip("torch.compile does not run on this machine")
+    _assert_agree(eager, compiled, eager_stats, compiled_stats)

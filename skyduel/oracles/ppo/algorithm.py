@@ -61,7 +61,7 @@ def value_loss(values: torch.Tensor, old_values: torch.Tensor, returns: torch.Te
     return torch.max(unclipped, (clipped_values - returns).square()).mean()
 
 
-FUSED_OPTIMIZER_DEFAULT = False
+FUSED_OPTIMIZER_DEFAULT = True
 """Default of ``PPOConfig.fused_optimizer`` while the config has no such field."""
 COMPILE_UPDATE_DEFAULT = False
 """Default of ``PPOConfig.compile_update`` while the config has no such field."""

@@ -1,5 +1,13 @@
 """PPO update (rsl_rl's maths): clipped surrogate, clipped value loss, entropy bonus, gradient-norm clip and
-the KL-adaptive learning rate applied per mini-batch."""
+the KL-adaptive learning rate applied per mini-batch.
+
+Speed on a CPU (``benchmarks/ppo.py`` counts the FLOPs and compares with the matmul limit): observations
+are normalized once per update, a mini-batch is two gathers, the Gaussian terms are computed in one pass
+(``ppo_losses``) and the statistics stay tensors until the end; all of that equals the plain formulation
+bit for bit. Two options change float rounding only: fused Adam (``fused_optimizer``, default on) and
+``torch.compile`` of the loss (``compile_update``, default off: it pays only on long runs, see
+``CompiledLosses``).
+"""
 
 from __future__ import annotations
 

@@ -243,7 +243,8 @@ def loop_report(config: PPOConfig, iterations: int) -> None:
     total = sum(rate["frames_per_s"] for rate in two)
     print(f"whole loop, 2 learner processes at once: {total:,.0f} frames/s together ("
           + ", ".join(f"{rate['frames_per_s']:,.0f}" for rate in two)
-          + f"), {total / one['frames_per_s']:.2f}x one learner")
+          + f"), {total / one['frames_per_s']:.2f}x one learner; per CPU second "
+          + ", ".join(f"{rate['cpu_frames_per_s']:,.0f}" for rate in two))
 
 
 def learning_checks(pursuer_frames: int, evader_frames: int) -> None:

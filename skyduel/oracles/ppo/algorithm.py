@@ -4,7 +4,8 @@ the KL-adaptive learning rate applied per mini-batch.
 Speed on a CPU (``benchmarks/ppo.py`` counts the FLOPs and compares with the matmul limit): observations
 are normalized once per update, a mini-batch is two gathers, the Gaussian terms are computed in one pass
 (``ppo_losses``) and the statistics stay tensors until the end; all of that equals the plain formulation
-bit for bit. Two options change float rounding only: fused Adam (``fused_optimizer``, default on) and
+bit for bit. Two options change float rounding only: fused Adam (``fused_optimizer``, default off so that
+runs reproduce the recorded results bit for bit on one machine; ~5% of the update) and
 ``torch.compile`` of the loss (``compile_update``, default off: it pays only on long runs, see
 ``CompiledLosses``).
 """
@@ -69,10 +70,6 @@ def value_loss(values: torch.Tensor, old_values: torch.Tensor, returns: torch.Te
     return torch.max(unclipped, (clipped_values - returns).square()).mean()
 
 
-FUSED_OPTIMIZER_DEFAULT = True
-"""Default of ``PPOConfig.fused_optimizer`` while the config has no such field."""
-COMPILE_UPDATE_DEFAULT = False
-"""Default of ``PPOConfig.compile_update`` while the config has no such field."""
 
 _STAT_NAMES = ("loss/surrogate", "loss/value", "loss/entropy", "policy/kl", "policy/clip_fraction")
 _KL = _STAT_NAMES.index("policy/kl")
@@ -176,9 +173,9 @@ class PPO:
         _initialize(model, init_generator)
         self.model = model.to(self.device)
         self.learning_rate = float(config.learning_rate)
-        self.fused_optimizer = bool(getattr(config, "fused_optimizer", FUSED_OPTIMIZER_DEFAULT))
+        self.fused_optimizer = bool(config.fused_optimizer)
         self.optimizer = self._adam()
-        self.compile_update = bool(getattr(config, "compile_update", COMPILE_UPDATE_DEFAULT))
+        self.compile_update = bool(config.compile_update)
         self._losses = compiled_ppo_losses() if self.compile_update else ppo_losses
         self.generator = torch.Generator(device=self.device).manual_seed(int(seed) + 1)
 

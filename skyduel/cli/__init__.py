@@ -13,6 +13,19 @@ from skyduel.errors import SkyduelError
 
 __all__ = ["main"]
 
+DESCRIPTION = """\
+Train quadrotor pursuers and evaders against each other with game-theoretic population training
+(PSRO / AMSPBH), evaluate and compare the policies, read the reports, and fly them on Crazyflies or
+simulated ones. Run `skyduel VERB --help` for what each verb does, its options and an example."""
+
+EPILOG = """\
+examples:
+  skyduel run --out runs/quick                             quick AMSPBH run on the CPU, with a report
+  skyduel evaluate --pursuer frpn --evader circle          play two handcrafted policies
+  skyduel fly --pursuer frpn --evader hover --sim --trials 3 --out runs/fly
+
+documentation: docs/ (build the site with `mkdocs serve`), README.md"""
+
 # Every module skyduel/cli/<verb>.py defines add_parser(subparsers), which registers the verb and sets
 # ``handler`` (args -> exit code) with ``parser.set_defaults(handler=...)``. Modules are found by name,
 # so adding a verb touches no shared file.
@@ -26,8 +39,9 @@ def _configure_threads() -> None:
 
 def build_parser() -> argparse.ArgumentParser:
     """Return the top-level parser with every available subcommand."""
-    parser = argparse.ArgumentParser(prog="skyduel", description=__doc__)
-    subparsers = parser.add_subparsers(dest="command", required=True)
+    parser = argparse.ArgumentParser(prog="skyduel", description=DESCRIPTION, epilog=EPILOG,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    subparsers = parser.add_subparsers(dest="command", required=True, title="verbs", metavar="VERB")
     for info in sorted(pkgutil.iter_modules(__path__), key=lambda item: item.name):
         if info.name.startswith("_"):
             continue

@@ -10,7 +10,15 @@ __all__ = ["add_parser", "run"]
 
 def add_parser(subparsers: Any) -> None:
     """Register the ``compare`` verb."""
-    parser = subparsers.add_parser("compare", help="cross-method evaluation of finished runs")
+    parser = subparsers.add_parser(
+        "compare", help="play the final members of finished runs against each other",
+        description="Play the final pursuers and evaders of several finished runs against each other and\n"
+                    "against the handcrafted baselines, then print and write to --out a cross-method\n"
+                    "table with each method's mean and spread over its seeds, and a report.",
+        epilog="example:\n"
+               "  skyduel compare runs/amspbh-seed0 runs/amspbh-seed1 runs/amsdrl-seed0 --out"
+               " runs/compare",
+        formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("directories", nargs="+", metavar="DIR", help="finished run directories")
     parser.add_argument("--out", default="runs/compare", help="output folder (default runs/compare)")
     parser.add_argument("--episodes", type=int, help="episodes per matchup (default: final_episodes)")

@@ -22,8 +22,17 @@ __all__ = ["add_parser", "load_any_policy", "run"]
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Register the ``evaluate`` verb."""
-    parser = subparsers.add_parser("evaluate", help="play a pursuer against an evader and report outcomes",
-                                   description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = subparsers.add_parser(
+        "evaluate", help="play a pursuer against an evader and print outcome counts and win rates",
+        description="Play a pursuer against an evader for --episodes games and print the outcome counts\n"
+                    "(capture, escape, pursuer or evader out of bounds), both win rates and mean episode\n"
+                    "statistics. Each side is a handcrafted policy name (pursuers: frpn, pure_pursuit,\n"
+                    "mpc_pursuer; evaders: hover, circle, lemniscate, trajectories, apf, mpc_evader) or\n"
+                    "the path of a learned policy.pt or member folder.",
+        epilog="examples:\n"
+               "  skyduel evaluate --pursuer frpn --evader circle --episodes 256 --seed 0\n"
+               "  skyduel evaluate --pursuer runs/p0/policy.pt --evader hover --json",
+        formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--pursuer", required=True, help="policy name or path to a learned pursuer")
     parser.add_argument("--evader", required=True, help="policy name or path to a learned evader")
     parser.add_argument("--episodes", type=int, default=256, help="number of episodes (default 256)")

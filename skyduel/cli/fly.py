@@ -22,8 +22,21 @@ Pre-flight checklist (docs/hardware.md):
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
     """Register ``fly``."""
-    parser = subparsers.add_parser("fly", help="fly pursuit-evasion trials on Crazyflies or in simulation",
-                                   description=__doc__)
+    parser = subparsers.add_parser(
+        "fly", help="fly pursuit-evasion trials on two Crazyflies, or simulated ones with --sim",
+        description="Fly pursuit-evasion trials: both drones take off, hover at the evaluation spawn\n"
+                    "points, fly the 10 s engagement with the two policies at 50 Hz on motion capture,\n"
+                    "and land. With --sim the radio, firmware and motion capture are simulated. Writes\n"
+                    "one trial log per trial and the matchup summary table (summary.csv, summary.parquet)\n"
+                    "to --out. Before flying real drones read docs/hardware.md (props-off checks,\n"
+                    "safety).",
+        epilog="examples:\n"
+               "  skyduel fly --pursuer frpn --evader hover --sim --trials 3 --out runs/fly\n"
+               "  skyduel fly --pursuer runs/p0/policy.pt --evader circle --uri-pursuer"
+               " radio://0/80/2M/E7E7E7E701 \\\n"
+               "      --uri-evader radio://0/80/2M/E7E7E7E702 --mocap vicon --mocap-host"
+               " 192.168.1.10 --out flights/p0",
+        formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--pursuer", required=True, help="policy name (frpn, ...) or path to policy.pt")
     parser.add_argument("--evader", required=True, help="policy name (hover, circle, ...) or path")
     target = parser.add_mutually_exclusive_group(required=True)

@@ -15,9 +15,17 @@ __all__ = ["add_parser", "run"]
 def add_parser(subparsers: Any) -> None:
     """Register the ``run`` verb."""
     parser = subparsers.add_parser(
-        "run", help="train populations (AMSPBH, AMSPB, AMSDRL, ...) and write a report",
-        description="Train pursuer and evader populations with PSRO. Without CONFIG runs the embedded quick "
-                    "default (small nets, a few generations, ~10-15 minutes on 2 CPU cores).")
+        "run", help="train pursuer and evader populations (AMSPBH, AMSPB, AMSDRL, ...) and write a report",
+        description="Train a pursuer population and an evader population against each other with PSRO and\n"
+                    "write a run directory (config, outcome tables, members, mixtures) with a report in\n"
+                    "DIR/report/report.md and report.html. Without CONFIG it runs the embedded quick\n"
+                    "default (AMSPBH with small networks, about 11-13 minutes on 2 CPU cores). A stopped\n"
+                    "run continues with --resume DIR; an existing run directory is never overwritten.",
+        epilog="examples:\n"
+               "  skyduel run --out runs/quick\n"
+               "  skyduel run --resume runs/quick\n"
+               "  skyduel run papers/amspbh/configs/full/amspbh.toml --seed 1 --device cuda",
+        formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("config", nargs="?", help="run config TOML (see papers/amspbh/configs)")
     parser.add_argument("--method", help="amspbh, amspb, amsdrl or a meta-solver name (overrides CONFIG)")
     parser.add_argument("--seed", type=int, help="run seed (overrides CONFIG)")

@@ -14,11 +14,15 @@ def add_parser(subparsers: Any) -> None:
     from skyduel.distributed.cli_options import add_executor_arguments
 
     parser = subparsers.add_parser(
-        "sweep", help="run a grid of runs (seeds, methods, Hedge gamma_h/eta_h) as concurrent jobs",
-        description="Run every grid point of a sweep file as a normal run directory <out>/<name>, "
-                    "concurrently on a Ray cluster (--executor ray) or one after another locally. "
-                    "Finished runs are skipped and unfinished ones resumed, so rerunning continues the "
-                    "sweep. File format: docs/distributed.md.")
+        "sweep", help="run a grid of runs (seeds, methods, Hedge gamma_h/eta_h), locally or on Ray",
+        description="Run every grid point of a sweep file as a normal run directory <out>/<name>,\n"
+                    "concurrently on a Ray cluster (--executor ray or --ray-address) or one after another\n"
+                    "locally. Finished runs are skipped and unfinished ones resumed, so rerunning\n"
+                    "continues the sweep. File format: docs/distributed.md.",
+        epilog="examples:\n"
+               "  skyduel sweep papers/amspbh/ablation.toml --list\n"
+               "  skyduel sweep papers/amspbh/ablation.toml --ray-address auto",
+        formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("sweep", help="sweep file (TOML), e.g. papers/amspbh/ablation.toml")
     parser.add_argument("--out", help="folder of the run directories (overrides sweep.out)")
     parser.add_argument("--only", nargs="+", metavar="NAME", help="run only these grid points")

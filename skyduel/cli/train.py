@@ -24,8 +24,16 @@ __all__ = ["add_parser", "build_opponents", "run"]
 
 def add_parser(subparsers: Any) -> None:
     """Register ``skyduel train``."""
-    parser = subparsers.add_parser("train", help="train one PPO best response against fixed opponents",
-                                   description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = subparsers.add_parser(
+        "train", help="train one PPO policy against handcrafted opponents or a saved policy",
+        description="Train one PPO pursuer or evader as a best response to a uniform mixture of named\n"
+                    "handcrafted opponents, or to a saved policy. Writes DIR/policy.pt (the full agent,\n"
+                    "for `skyduel evaluate` and warm starts), DIR/policy.onnx (for deployment),\n"
+                    "DIR/config.toml and DIR/train_log.csv.",
+        epilog="example:\n"
+               "  skyduel train --role pursuer --against trajectories --preset cpu --frames"
+               " 8000000 --seed 0 --out runs/p0",
+        formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--role", required=True, choices=[role.value for role in Role], help="role to train")
     parser.add_argument("--against", required=True,
                         help="opponents: registered policy names separated by commas (uniform mixture), or "

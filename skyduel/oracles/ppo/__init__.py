@@ -3,7 +3,7 @@
 Public API: ``PPOConfig`` (presets ``paper`` and ``cpu``), ``PPOOracle.best_response``, ``NeuralPolicy``,
 ``load_policy``, checkpoint save/load and ONNX / TorchScript export with ``OnnxPolicy`` for deployment.
 
-Conventions (rsl_rl 5.x maths, see FACTS.md), and where this implementation differs on purpose:
+Conventions (rsl_rl 5.x maths), and where this implementation differs on purpose:
 - KL-adaptive lr per mini-batch (KL > 2 x target: lr / 1.5; 0 < KL < target / 2: lr x 1.5; clamped to
   [1e-5, 1e-2]); clipped surrogate; value clipping with the policy clip; entropy bonus; grad-norm clip 1.0;
   advantages normalized over the whole rollout; one shuffle reused across epochs; state-independent std.

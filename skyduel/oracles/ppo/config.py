@@ -116,7 +116,7 @@ class PPOConfig:
         """Settings sized for a shared 2-core CPU with one torch thread.
 
         What changes and why: the update of a [512,256,256,128] actor-critic costs ~225 us per frame on one
-        core against ~30 us for [128,128] (FACTS.md), so the networks shrink to [128,128] and a generation
+        core against ~30 us for [128,128] (measured), so the networks shrink to [128,128] and a generation
         of a few million frames fits in minutes rather than hours. 6144 games would make each rollout
         147k frames, and updates would be too rare for a short run; 1024 games x 24 steps (24.6k frames,
         8 mini-batches of ~3k) keep the numpy game's vectorization efficient (chunks of ~1-4k drones) while

@@ -23,6 +23,20 @@ def _python_blocks(page: Path) -> list[CodeBlock]:
     return [block for block in page_blocks(page) if block.language in ("python", "py")]
 
 
+# Optional extras some pages use, by the top-level module whose absence means the extra is missing.
+_EXTRAS = {"pyspiel": "openspiel", "open_spiel": "openspiel", "onnx": "export", "onnxruntime": "export",
+           "ray": "ray", "pettingzoo": "pettingzoo", "gymnasium": "pettingzoo"}
+
+
+def _missing_extra(error: BaseException | None) -> str | None:
+    """The extra whose missing module caused ``error`` (anywhere in its cause chain), else None."""
+    while error is not None:
+        if isinstance(error, ModuleNotFoundError) and error.name:
+            return _EXTRAS.get(error.name.split(".")[0])
+        error = error.__cause__ or error.__context__
+    return None
+
+
 def _run_page(blocks: list[CodeBlock], path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """Exec ``blocks`` in order in one namespace with ``path`` as the working directory."""
     import matplotlib
@@ -43,6 +57,9 @@ def _run_page(blocks: list[CodeBlock], path: Path, monkeypatch: pytest.MonkeyPat
             try:
                 exec(code, namespace)
             except Exception as error:  # name the block; the traceback points into it
+                extra = _missing_extra(error)
+                if extra is not None:
+                    pytest.skip(f"{block.label} needs the '{extra}' extra (scripts/setup.sh installs it)")
                 raise AssertionError(f"docs example {block.label} failed: {error!r}") from error
     finally:
         plt.close("all")
@@ -65,6 +82,7 @@ _SLOW = [page for page in _PAGES if any("slow" in block.markers for block in _py
 
 
 @pytest.mark.slow
+@pytest.mark.timeout(1800)  # the train-and-export page trains 3M frames: minutes, more on a loaded machine
 @pytest.mark.parametrize("page", _SLOW, ids=[str(page.relative_to(DOCS)) for page in _SLOW])
 def test_page_examples_run_with_slow_ones(page: Path, tmp_path: Path,
                                           monkeypatch: pytest.MonkeyPatch) -> None:

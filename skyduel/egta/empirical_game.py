@@ -233,8 +233,8 @@ class EmpiricalGame:
         """Return the names of the summed episode statistics recorded so far."""
         return [column[len(STAT_PREFIX):] for column in self._columns if column.startswith(STAT_PREFIX)]
 
-    def _matrix(self, column: str | None, role: str | None = None) -> np.ndarray:
-        """Return a (row members, col members) array of one column's sum divided by episodes (NaN if 0)."""
+    def _sums(self, column: str | None) -> tuple[np.ndarray, np.ndarray]:
+        """Return ``(sums of column, episodes)``, each a (row members, col members) array (0 if missing)."""
         rows, cols = self._order[self._roles[0]], self._order[self._roles[1]]
         sums = np.zeros((len(rows), len(cols)))
         episodes = np.zeros((len(rows), len(cols)))
@@ -245,8 +245,92 @@ class EmpiricalGame:
             i, j = row_index[row], col_index[col]
             episodes[i, j] = values[0]
             sums[i, j] = values[at]
+        return sums, episodes
+
+    def _matrix(self, column: str | None, role: str | None = None) -> np.ndarray:
+        """Return a (row members, col members) array of one column's sum divided by episodes (NaN if 0)."""
+        sums, episodes = self._sums(column)
         with np.errstate(invalid="ignore", divide="ignore"):
             return np.where(episodes > 0, sums / np.where(episodes > 0, episodes, 1.0), np.nan)
+
+    def outcome_count_array(self) -> tuple[np.ndarray, np.ndarray]:
+        """Return ``(counts, episodes)``: counts shaped (row members, col members, outcomes), row role rows.
+
+        Outcomes follow ``scheme.outcomes``; a matchup never evaluated has episodes 0 and counts 0.
+        """
+        if not self._scheme.outcomes:
+            raise EmpiricalGameError("this game counts no outcomes (payoff-only scheme); binomial intervals "
+                                     "and the outcome bootstrap need outcome counts")
+        arrays = [self._sums(name) for name in self._scheme.outcomes]
+        return np.stack([sums for sums, _ in arrays], axis=-1), arrays[0][1]
+
+    def win_count_array(self, role: str) -> tuple[np.ndarray, np.ndarray]:
+        """Return ``(wins, episodes)`` of ``role`` per matchup, shape (its members, opponents)."""
+        role = self._role(role)
+        wins = self._scheme.wins_for(role)
+        if not wins:
+            raise EmpiricalGameError(f"the outcome scheme defines no wins for {role}; binomial win-rate "
+                                     "intervals need win counts")
+        total = sum(self._sums(name)[0] for name in wins)
+        episodes = self._sums(None)[1]
+        return (total, episodes) if role == self._roles[0] else (total.T, episodes.T)
+
+    def win_rate_interval(self, role: str | None = None, level: float = 0.95,
+                          method: str = "wilson") -> tuple[pd.DataFrame, pd.DataFrame]:
+        """Return ``(low, high)`` frames: ``method`` binomial interval of ``role``'s win rate at ``level``.
+
+        Computed from the summed win and episode counts, so merged games give exactly the interval of
+        the pooled episodes; a matchup never evaluated is NaN. ``method`` is "wilson" or "jeffreys".
+        """
+        from skyduel.egta.intervals import binomial_interval
+
+        role = self._roles[0] if role is None else self._role(role)
+        low, high = binomial_interval(*self.win_count_array(role), level, method)
+        return self._frame(low, role), self._frame(high, role)
+
+    def outcome_interval(self, outcome: str, level: float = 0.95,
+                         method: str = "wilson") -> tuple[pd.DataFrame, pd.DataFrame]:
+        """Return ``(low, high)`` frames of the binomial interval of ``outcome``'s share (row role rows)."""
+        from skyduel.egta.intervals import binomial_interval
+
+        if outcome not in self._scheme.outcomes:
+            raise EmpiricalGameError(f"unknown outcome {outcome!r}; "
+                                     f"known: {', '.join(self._scheme.outcomes)}")
+        counts, episodes = self._sums(outcome)
+        low, high = binomial_interval(counts, episodes, level, method)
+        return self._frame(low, self._roles[0]), self._frame(high, self._roles[0])
+
+    def intervals(self, level: float = 0.95, method: str = "wilson") -> pd.DataFrame:
+        """Return one row per evaluated matchup and quantity: rate with its binomial interval.
+
+        Columns: the two role names, ``episodes``, ``quantity`` (``win_rate.<role>`` for each role with
+        wins, then each outcome name), ``count``, ``rate``, ``low``, ``high``, ``level``, ``method``.
+        """
+        from skyduel.egta.intervals import binomial_interval, check_level
+
+        check_level(level)
+        row_role, col_role = self._roles
+        rows, cols = self._order[row_role], self._order[col_role]
+        quantities: list[tuple[str, np.ndarray]] = []
+        for role in self._roles:
+            wins = self._scheme.wins_for(role)
+            if wins:
+                quantities.append((f"win_rate.{role}", sum(self._sums(name)[0] for name in wins)))
+        quantities += [(name, self._sums(name)[0]) for name in self._scheme.outcomes]
+        if not quantities:
+            raise EmpiricalGameError("this game counts no outcomes (payoff-only scheme): no intervals")
+        episodes = self._sums(None)[1]
+        evaluated = np.argwhere(episodes > 0)
+        frames = []
+        for quantity, counts in quantities:
+            k, n = counts[evaluated[:, 0], evaluated[:, 1]], episodes[evaluated[:, 0], evaluated[:, 1]]
+            low, high = binomial_interval(k, n, level, method)
+            frames.append(pd.DataFrame({
+                row_role: [rows[i] for i in evaluated[:, 0]], col_role: [cols[j] for j in evaluated[:, 1]],
+                "episodes": n.astype(np.int64), "quantity": quantity, "count": k.astype(np.int64),
+                "rate": k / n, "low": low, "high": high}))
+        frame = pd.concat(frames, ignore_index=True)
+        return frame.assign(level=float(level), method=method)
 
     def _frame(self, array: np.ndarray, role: str) -> pd.DataFrame:
         """Label an array oriented for ``role`` (its members as rows)."""
@@ -322,11 +406,11 @@ class EmpiricalGame:
         return int(self._entries[key][0]) if key in self._entries else 0
 
     # ----- persistence -------------------------------------------------------------------------------
-    def save(self, path: str | Path) -> None:
-        """Save to folder ``path`` (parquet entries + JSON manifest), atomically."""
+    def save(self, path: str | Path, interval_level: float = 0.95) -> None:
+        """Save to folder ``path`` (parquet entries, intervals at ``interval_level``, JSON manifest)."""
         from skyduel.egta.persistence import save_game
 
-        save_game(self, path)
+        save_game(self, path, interval_level)
 
     @classmethod
     def load(cls, path: str | Path) -> EmpiricalGame:

@@ -4,6 +4,12 @@ alpha-Rank; plus the metrics that say how good a meta-strategy or a population i
 Plain functions (``hedge(win_rates, gamma, eta)``, ``nash_zero_sum(A)``, ...) sit under one interface,
 ``MetaSolver``: ``solver(game, role)`` returns probabilities over the population opposite to ``role``.
 ``get(name, **params)`` builds one by name. Imports numpy and scipy only.
+
+Uncertainty: ``hedge``, ``nash_zero_sum``, ``nash_conv``, ``relative_population_performance``,
+``balanced_score`` and ``triangularity_index`` take an optional ``samples`` argument (bootstrap draws of
+their table, leading axis = draws); with it one call returns an ``Estimate`` (point value + percentile
+interval). ``Hedge`` and ``Nash`` accept ``samples=`` (an object with ``win_rate_draws(role)`` /
+``payoff_draws(role)``, such as ``skyduel.egta.uncertainty.OutcomeSamples``) the same way.
 """
 
 from skyduel.meta_solvers._validation import MetaSolverError, as_payoff_matrix, check_probabilities
@@ -13,6 +19,7 @@ from skyduel.meta_solvers.alpharank import (
     fixation_probability,
 )
 from skyduel.meta_solvers.basic import hedge, latest, uniform
+from skyduel.meta_solvers.estimate import Estimate, nash_zero_sum_batch
 from skyduel.meta_solvers.learning import projected_replicator_dynamics, regret_matching
 from skyduel.meta_solvers.metrics import (
     balanced_score,
@@ -39,6 +46,7 @@ from skyduel.meta_solvers.solvers import (
 
 __all__ = [
     "AlphaRank",
+    "Estimate",
     "Hedge",
     "Latest",
     "MetaGame",
@@ -63,6 +71,7 @@ __all__ = [
     "names",
     "nash_conv",
     "nash_zero_sum",
+    "nash_zero_sum_batch",
     "projected_replicator_dynamics",
     "regret_matching",
     "relative_population_performance",

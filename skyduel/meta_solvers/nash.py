@@ -34,13 +34,21 @@ def maximin_strategy(payoffs: Any) -> tuple[np.ndarray, float]:
     return strategy, float(result.x[-1])
 
 
-def nash_zero_sum(payoffs: Any) -> tuple[np.ndarray, np.ndarray, float]:
+def nash_zero_sum(payoffs: Any, samples: Any | None = None) -> Any:
     """Return ``(x, y, value)``: a Nash equilibrium of the zero-sum game with row utility ``payoffs``.
 
     ``x`` maximizes the row player's worst case, ``y`` minimizes the row player's best case; ``value`` is
-    ``x @ A @ y`` (the two LP optima agree to solver tolerance).
+    ``x @ A @ y`` (the two LP optima agree to solver tolerance). With ``samples`` (payoff draws shaped
+    ``(draws, n, m)``) each of the three is an ``Estimate``: the LP solution of ``payoffs`` with the 95%
+    percentile interval over the draws, each draw solved by ``nash_zero_sum_batch`` (value within 1e-3).
     """
     A = as_payoff_matrix(payoffs)
     x, _ = maximin_strategy(A)
     y, _ = maximin_strategy(-A.T)
-    return x, y, float(x @ A @ y)
+    value = float(x @ A @ y)
+    if samples is None:
+        return x, y, value
+    from skyduel.meta_solvers.estimate import Estimate, as_draws, nash_zero_sum_batch
+
+    xs, ys, values, _ = nash_zero_sum_batch(as_draws(samples, A.shape, "payoff samples"))
+    return Estimate.from_draws(x, xs), Estimate.from_draws(y, ys), Estimate.from_draws(value, values)

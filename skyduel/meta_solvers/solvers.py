@@ -140,13 +140,18 @@ class Hedge:
         check_in_range("gamma", self.gamma, 0.0, 1.0)
         check_in_range("eta", self.eta, 0.0)
 
-    def __call__(self, game: MetaGame, role: str) -> np.ndarray:
-        """Return eq. (sampling) over the opponents, from the newest ``role`` member's win rates."""
+    def __call__(self, game: MetaGame, role: str, samples: Any | None = None) -> Any:
+        """Return eq. (sampling) over the opponents, from the newest ``role`` member's win rates.
+
+        With ``samples`` (``win_rate_draws(role)`` -> ``(draws, members, opponents)``, e.g.
+        ``skyduel.egta.uncertainty.OutcomeSamples``) return an ``Estimate`` with a 95% interval instead.
+        """
         _other(game, role)
         rates = game.win_rate_array(role)
         if rates.shape[0] == 0:
             raise MetaSolverError(f"hedge: the {role} population is empty")
-        return hedge(rates[-1], self.gamma, self.eta)
+        draws = None if samples is None else samples.win_rate_draws(role)[:, -1]
+        return hedge(rates[-1], self.gamma, self.eta, samples=draws)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -155,10 +160,15 @@ class Nash:
 
     name: ClassVar[str] = "nash"
 
-    def __call__(self, game: MetaGame, role: str) -> np.ndarray:
-        """Return the opponent population's equilibrium strategy."""
+    def __call__(self, game: MetaGame, role: str, samples: Any | None = None) -> Any:
+        """Return the opponent population's equilibrium strategy.
+
+        With ``samples`` (``payoff_draws(role)`` -> ``(draws, members, opponents)``) return an
+        ``Estimate`` of that strategy with a 95% percentile interval per opponent.
+        """
         _other(game, role)
-        _, opponent_strategy, _ = nash_zero_sum(game.payoff_array(role))
+        draws = None if samples is None else samples.payoff_draws(role)
+        _, opponent_strategy, _ = nash_zero_sum(game.payoff_array(role), samples=draws)
         return opponent_strategy
 
 

@@ -52,8 +52,9 @@ def wilson_interval(successes: Any, trials: Any, level: float = 0.95) -> tuple[n
     denominator = 1.0 + z * z / safe
     center = (p + z * z / (2.0 * safe)) / denominator
     half = z * np.sqrt(p * (1.0 - p) / safe + z * z / (4.0 * safe * safe)) / denominator
-    low = np.where(n > 0, np.clip(center - half, 0.0, 1.0), np.nan)
-    high = np.where(n > 0, np.clip(center + half, 0.0, 1.0), np.nan)
+    low = np.where(k > 0, np.clip(center - half, 0.0, 1.0), 0.0)  # exact 0 / 1 at the edges, not 1 - 1e-16
+    high = np.where(k < n, np.clip(center + half, 0.0, 1.0), 1.0)
+    low, high = np.where(n > 0, low, np.nan), np.where(n > 0, high, np.nan)
     return low[()], high[()]
 
 

@@ -18,6 +18,7 @@ __all__ = [
     "PAPER_METRICS",
     "ablation_figure",
     "cross_method_figure",
+    "crosses",
     "heatmap_figure",
     "heatmaps_figure",
     "mixture_figure",
@@ -31,8 +32,9 @@ _OUTCOME_NAMES = {1: "capture", 2: "escape", 3: "pursuer OOB", 4: "evader OOB"}
 _OUTCOME_COLORS = {1: "tab:green", 2: "tab:gray", 3: "tab:orange", 4: "tab:purple"}
 
 
-def _draw_heatmap(ax: Any, matrix: pd.DataFrame, title: str, annotate: bool = True) -> Any:
-    """Draw one win-rate matrix on ``ax`` and return the image."""
+def _draw_heatmap(ax: Any, matrix: pd.DataFrame, title: str, annotate: bool = True,
+                  unresolved: np.ndarray | None = None) -> Any:
+    """Draw one win-rate matrix on ``ax`` and return the image; hatch the ``unresolved`` cells."""
     values = matrix.to_numpy(dtype=np.float64)
     image = ax.imshow(values, vmin=0.0, vmax=1.0, cmap="RdBu_r", origin="upper", aspect="auto")
     ax.set_xticks(range(values.shape[1]), [str(c) for c in matrix.columns], rotation=45)
@@ -40,6 +42,12 @@ def _draw_heatmap(ax: Any, matrix: pd.DataFrame, title: str, annotate: bool = Tr
     ax.set_xlabel("evader generation")
     ax.set_ylabel("pursuer generation")
     ax.set_title(title)
+    if unresolved is not None:
+        from matplotlib.patches import Rectangle
+
+        for row, column in np.argwhere(unresolved):
+            ax.add_patch(Rectangle((column - 0.5, row - 0.5), 1.0, 1.0, fill=False, hatch="///",
+                                   edgecolor="0.35", linewidth=0.0))
     if annotate and values.size <= 225:
         for (row, column), value in np.ndenumerate(values):
             if not np.isnan(value):
@@ -48,32 +56,65 @@ def _draw_heatmap(ax: Any, matrix: pd.DataFrame, title: str, annotate: bool = Tr
     return image
 
 
-def heatmap_figure(matrix: pd.DataFrame, title: str = "Pursuer win rate") -> Figure:
-    """Pursuer win-rate heatmap: cell (i, j) is pursuer generation i vs evader generation j."""
+def crosses(matrix: pd.DataFrame, low: pd.DataFrame | None, high: pd.DataFrame | None,
+            threshold: float = 0.5) -> np.ndarray | None:
+    """Boolean array of the cells whose interval ``[low, high]`` contains ``threshold`` (None: no bounds)."""
+    if low is None or high is None:
+        return None
+    low_values = low.reindex_like(matrix).to_numpy(dtype=np.float64)
+    high_values = high.reindex_like(matrix).to_numpy(dtype=np.float64)
+    return (low_values <= threshold) & (high_values >= threshold)
+
+
+_HATCH_NOTE = "hatched: 95% interval crosses 0.5"
+
+
+def heatmap_figure(matrix: pd.DataFrame, title: str = "Pursuer win rate", low: pd.DataFrame | None = None,
+                   high: pd.DataFrame | None = None) -> Figure:
+    """Pursuer win-rate heatmap: cell (i, j) is pursuer generation i vs evader generation j.
+
+    With interval bounds ``low``/``high`` (same labels), cells whose interval crosses 0.5 are hatched:
+    their winner is not resolved by the episodes played.
+    """
     figure = Figure(figsize=(1.0 + 0.5 * max(matrix.shape[1], 4), 0.8 + 0.45 * max(matrix.shape[0], 4)),
                     layout="constrained")
     ax = figure.add_subplot()
-    image = _draw_heatmap(ax, matrix, title)
+    unresolved = crosses(matrix, low, high)
+    image = _draw_heatmap(ax, matrix, title, unresolved=unresolved)
     figure.colorbar(image, ax=ax, label="pursuer win rate")
+    if unresolved is not None:
+        figure.supxlabel(_HATCH_NOTE, fontsize=7)
     return figure
 
 
-def heatmaps_figure(matrices: Mapping[str, pd.DataFrame]) -> Figure:
-    """Heatmaps of several methods side by side (the paper's Fig. heatmaps, one panel per method)."""
+def heatmaps_figure(matrices: Mapping[str, pd.DataFrame],
+                    intervals: Mapping[str, tuple[pd.DataFrame, pd.DataFrame]] | None = None) -> Figure:
+    """Heatmaps of several methods side by side (the paper's Fig. heatmaps, one panel per method).
+
+    ``intervals`` (name -> (low, high)) hatches each panel's cells whose interval crosses 0.5.
+    """
     count = max(len(matrices), 1)
     size = max((max(m.shape) for m in matrices.values()), default=4)
     figure = Figure(figsize=(count * (1.0 + 0.45 * size), 1.0 + 0.45 * size), layout="constrained")
     axes = figure.subplots(1, count, squeeze=False)[0]
     image = None
+    intervals = intervals or {}
     for ax, (name, matrix) in zip(axes, matrices.items(), strict=False):
-        image = _draw_heatmap(ax, matrix, name)
+        low, high = intervals.get(name, (None, None))
+        image = _draw_heatmap(ax, matrix, name, unresolved=crosses(matrix, low, high))
     if image is not None:
         figure.colorbar(image, ax=list(axes), label="pursuer win rate")
+    if intervals:
+        figure.supxlabel(_HATCH_NOTE, fontsize=7)
     return figure
 
 
 def cross_method_figure(summary: pd.DataFrame, metrics: Sequence[str] | None = None) -> Figure:
-    """Grouped bars of win rate per metric and method (``cross_method_summary`` rows), std as error bars."""
+    """Grouped bars of win rate per metric and method (``cross_method_summary`` rows) with error bars.
+
+    Error bars span the ``low``/``high`` interval (bootstrap over seeds) where the summary has one, else
+    one standard deviation; a dot marks each method's minimum over seeds.
+    """
     present = list(dict.fromkeys(summary["metric"]))
     ordered = [m for m in PAPER_METRICS if m in present] + [m for m in present if m not in PAPER_METRICS]
     metrics = list(metrics or ordered)
@@ -84,8 +125,19 @@ def cross_method_figure(summary: pd.DataFrame, metrics: Sequence[str] | None = N
     for index, method in enumerate(methods):
         rows = summary[summary["method"] == method].set_index("metric").reindex(metrics)
         positions = np.arange(len(metrics)) + (index - (len(methods) - 1) / 2) * width
-        ax.bar(positions, rows["mean"].fillna(0.0), width, yerr=rows["std"].fillna(0.0), label=method,
-               capsize=2)
+        mean = rows["mean"].to_numpy(dtype=np.float64)
+        spread = rows["std"].to_numpy(dtype=np.float64) if "std" in rows else np.zeros(len(metrics))
+        errors = np.vstack([spread, spread])
+        if {"low", "high"} <= set(rows.columns):
+            bootstrap = np.vstack([mean - rows["low"].to_numpy(dtype=np.float64),
+                                   rows["high"].to_numpy(dtype=np.float64) - mean])
+            errors = np.where(np.isfinite(bootstrap), np.clip(bootstrap, 0.0, None), errors)
+        bars = ax.bar(positions, np.nan_to_num(mean), width, yerr=np.nan_to_num(errors), label=method,
+                      capsize=2)
+        if "min" in rows and rows["seeds"].fillna(0).max() > 1:
+            ax.plot(positions, rows["min"].to_numpy(dtype=np.float64), "o", markersize=3,
+                    color=bars.patches[0].get_facecolor() if bars.patches else "black",
+                    markeredgecolor="black", markeredgewidth=0.5)
     ax.set_xticks(range(len(metrics)), metrics, rotation=20)
     ax.set_ylim(0.0, 1.05)
     ax.set_ylabel("win rate")

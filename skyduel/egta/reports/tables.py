@@ -3,6 +3,10 @@
 Every function takes DataFrames in the run-directory formats (``game/outcomes.parquet``: one row per
 pursuer, evader, condition with the counts ``capture, escape, pursuer_oob, evader_oob, episodes``;
 ``mixtures.parquet``: generation, role, opponent, probability, win_rate) and returns a DataFrame.
+
+Uncertainty: win rates carry 95% Wilson intervals from their counts (``win_rate_intervals``,
+``generation_intervals``, the ``low``/``high`` columns of ``baseline_scores``), cross-method summaries
+carry a seeded bootstrap interval over seeds, and ``interval_display`` renders "0.82 [0.77, 0.86]".
 """
 
 from __future__ import annotations
@@ -15,12 +19,17 @@ import pandas as pd
 __all__ = [
     "baseline_scores",
     "cross_method_summary",
+    "format_interval",
+    "generation_intervals",
     "generation_label",
     "generation_matrix",
+    "interval_display",
     "learned_generation",
     "mixture_matrix",
     "pursuer_win_rates",
+    "resolved_summary",
     "triangularity",
+    "win_rate_intervals",
     "win_rate_matrix",
 ]
 
@@ -55,9 +64,26 @@ def win_rate_matrix(outcomes: pd.DataFrame, condition: str = "evaluation") -> pd
         index="pursuer", columns="evader", values="win_rate", aggfunc="mean")
 
 
-def generation_matrix(outcomes: pd.DataFrame, condition: str = "evaluation") -> pd.DataFrame:
-    """Learned pursuer generation i (rows) x learned evader generation j (columns) win rates, labelled."""
-    matrix = win_rate_matrix(outcomes, condition)
+def _pursuer_wins(outcomes: pd.DataFrame) -> pd.Series:
+    """Pursuer wins per row: captures plus evader out-of-bounds."""
+    return outcomes["capture"] + outcomes["evader_oob"]
+
+
+def win_rate_intervals(outcomes: pd.DataFrame, condition: str = "evaluation", level: float = 0.95,
+                       method: str = "wilson") -> tuple[pd.DataFrame, pd.DataFrame]:
+    """``(low, high)`` matrices shaped like ``win_rate_matrix``: binomial intervals of the pooled counts."""
+    from skyduel.egta.intervals import binomial_interval
+
+    frame = outcomes[outcomes["condition"] == condition].assign(wins=lambda f: _pursuer_wins(f))
+    pooled = frame.groupby(["pursuer", "evader"])[["wins", "episodes"]].sum().reset_index()
+    low, high = binomial_interval(pooled["wins"].to_numpy(), pooled["episodes"].to_numpy(), level, method)
+    pooled = pooled.assign(low=low, high=high)
+    return tuple(pooled.pivot_table(index="pursuer", columns="evader", values=column, aggfunc="mean")
+                 for column in ("low", "high"))  # type: ignore[return-value]
+
+
+def _generation_view(matrix: pd.DataFrame) -> pd.DataFrame:
+    """Keep learned members ordered by generation, labelled Pre, #1, ..."""
     rows = sorted((n for n in matrix.index if learned_generation(n) is not None), key=learned_generation)
     columns = sorted((n for n in matrix.columns if learned_generation(n) is not None), key=learned_generation)
     result = matrix.loc[rows, columns]
@@ -65,6 +91,51 @@ def generation_matrix(outcomes: pd.DataFrame, condition: str = "evaluation") -> 
     result.columns = [generation_label(name) for name in columns]
     result.index.name, result.columns.name = "pursuer", "evader"
     return result
+
+
+def generation_matrix(outcomes: pd.DataFrame, condition: str = "evaluation") -> pd.DataFrame:
+    """Learned pursuer generation i (rows) x learned evader generation j (columns) win rates, labelled."""
+    return _generation_view(win_rate_matrix(outcomes, condition))
+
+
+def generation_intervals(outcomes: pd.DataFrame, condition: str = "evaluation",
+                         level: float = 0.95) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """``(low, high)`` Wilson bounds of ``generation_matrix``'s cells, labelled the same way."""
+    low, high = win_rate_intervals(outcomes, condition, level)
+    return _generation_view(low), _generation_view(high)
+
+
+def format_interval(point: float, low: float, high: float, digits: int = 2) -> str:
+    """Return ``"0.82 [0.77, 0.86]"`` (empty for a missing point, the point alone without bounds)."""
+    if point is None or not np.isfinite(point):
+        return ""
+    if low is None or high is None or not (np.isfinite(low) and np.isfinite(high)):
+        return f"{point:.{digits}f}"
+    return f"{point:.{digits}f} [{low:.{digits}f}, {high:.{digits}f}]"
+
+
+def interval_display(points: pd.DataFrame, low: pd.DataFrame, high: pd.DataFrame,
+                     digits: int = 2) -> pd.DataFrame:
+    """Return a frame of ``"0.82 [0.77, 0.86]"`` strings with ``points``' labels (bounds aligned by label)."""
+    low, high = low.reindex_like(points), high.reindex_like(points)
+    cells = [[format_interval(p, lo, hi, digits) for p, lo, hi in zip(*rows, strict=True)]
+             for rows in zip(points.to_numpy(dtype=np.float64), low.to_numpy(dtype=np.float64),
+                             high.to_numpy(dtype=np.float64), strict=True)]
+    return pd.DataFrame(cells, index=points.index, columns=points.columns)
+
+
+def resolved_summary(points: pd.Series, low: pd.Series, high: pd.Series, threshold: float = 0.5) -> str:
+    """One sentence: which entries' intervals lie above / below ``threshold`` and which still cross it."""
+    above = [str(k) for k in points.index if low[k] > threshold]
+    below = [str(k) for k in points.index if high[k] < threshold]
+    open_ = [str(k) for k in points.index if str(k) not in above + below and np.isfinite(points[k])]
+
+    def listed(names: list[str]) -> str:
+        return ", ".join(names) if names else "none"
+
+    return (f"Resolved above {threshold:g} (95% interval entirely above): {listed(above)}. Resolved below: "
+            f"{listed(below)}. Not resolved (interval crosses {threshold:g}; more episodes needed to "
+            f"tell): {listed(open_)}.")
 
 
 def triangularity(matrix: pd.DataFrame) -> float:
@@ -89,50 +160,68 @@ def mixture_matrix(mixtures: pd.DataFrame, role: str) -> pd.DataFrame:
 
 
 def baseline_scores(outcomes: pd.DataFrame, pursuer: str, evader: str,
-                    condition: str = "evaluation") -> pd.DataFrame:
+                    condition: str = "evaluation", level: float = 0.95) -> pd.DataFrame:
     """Win rates of one pursuer and one evader against every handcrafted opponent and each other.
 
-    Rows: ``opponent``, ``role`` (whose win rate), ``win_rate``, ``episodes``. "P vs traj." pools the
-    trajectory evaders (hover, circle, lemniscate, trajectories) by episodes.
+    Rows: ``opponent``, ``role`` (whose win rate), ``win_rate``, ``episodes``, ``low`` and ``high`` (the
+    ``level`` Wilson interval of the win rate from its counts). "P vs traj." pools the trajectory evaders
+    (hover, circle, lemniscate, trajectories) by episodes.
     """
+    from skyduel.egta.intervals import wilson_interval
+
     frame = outcomes[outcomes["condition"] == condition]
     rows = []
+
+    def add(role: str, opponent: str, wins: float, episodes: int) -> None:
+        low, high = wilson_interval(wins, episodes, level)
+        rows.append({"role": role, "opponent": opponent, "win_rate": wins / max(episodes, 1),
+                     "episodes": int(episodes), "low": float(low), "high": float(high)})
+
     versus_evaders = frame[frame["pursuer"] == pursuer]
     for _, row in versus_evaders.iterrows():
         if learned_generation(row["evader"]) is None:
-            rows.append({"role": "pursuer", "opponent": row["evader"],
-                         "win_rate": (row["capture"] + row["evader_oob"]) / max(row["episodes"], 1),
-                         "episodes": int(row["episodes"])})
+            add("pursuer", row["evader"], row["capture"] + row["evader_oob"], row["episodes"])
     trajectories = versus_evaders[versus_evaders["evader"].isin(TRAJECTORY_EVADERS)]
     if not trajectories.empty:
-        wins = (trajectories["capture"] + trajectories["evader_oob"]).sum()
-        episodes = int(trajectories["episodes"].sum())
-        rows.append({"role": "pursuer", "opponent": "traj.", "win_rate": wins / episodes,
-                     "episodes": episodes})
+        add("pursuer", "traj.", (trajectories["capture"] + trajectories["evader_oob"]).sum(),
+            int(trajectories["episodes"].sum()))
     for _, row in frame[frame["evader"] == evader].iterrows():
         if learned_generation(row["pursuer"]) is None:
-            rows.append({"role": "evader", "opponent": row["pursuer"],
-                         "win_rate": (row["escape"] + row["pursuer_oob"]) / max(row["episodes"], 1),
-                         "episodes": int(row["episodes"])})
+            add("evader", row["pursuer"], row["escape"] + row["pursuer_oob"], row["episodes"])
     head = frame[(frame["pursuer"] == pursuer) & (frame["evader"] == evader)]
     if not head.empty:
         row = head.iloc[0]
-        rows.append({"role": "pursuer", "opponent": f"evader {generation_label(evader)}",
-                     "win_rate": (row["capture"] + row["evader_oob"]) / max(row["episodes"], 1),
-                     "episodes": int(row["episodes"])})
-    return pd.DataFrame(rows, columns=["role", "opponent", "win_rate", "episodes"])
+        add("pursuer", f"evader {generation_label(evader)}", row["capture"] + row["evader_oob"],
+            row["episodes"])
+    return pd.DataFrame(rows, columns=["role", "opponent", "win_rate", "episodes", "low", "high"])
 
 
-def cross_method_summary(scores: pd.DataFrame) -> pd.DataFrame:
-    """Mean and standard deviation over seeds of per-seed scores (columns method, seed, metric, value).
+def cross_method_summary(scores: pd.DataFrame, level: float = 0.95, draws: int = 2000,
+                         seed: int = 0) -> pd.DataFrame:
+    """Mean, std, min and a bootstrap interval over seeds of per-seed scores (columns method, seed, metric,
+    value).
 
     Adds the ``balanced`` metric: per seed, the minimum of ``P vs learned`` and ``E vs learned``
-    (the paper's worst-case score of a method). Returns rows method x metric with mean, std, seeds.
+    (the paper's worst-case score of a method). Returns rows method x metric with ``mean``, ``std``,
+    ``min``, ``seeds`` and ``low``/``high``: the ``level`` percentile interval of the mean over ``draws``
+    seeded resamples of the seeds with replacement (NaN with a single seed: no spread to resample).
     """
     scores = scores.loc[:, ["method", "seed", "metric", "value"]]
     wide = scores.pivot_table(index=["method", "seed"], columns="metric", values="value", aggfunc="mean")
     if {"P vs learned", "E vs learned"} <= set(wide.columns):
         wide["balanced"] = wide[["P vs learned", "E vs learned"]].min(axis=1)
     long = wide.reset_index().melt(id_vars=["method", "seed"], var_name="metric", value_name="value")
-    summary = long.dropna().groupby(["method", "metric"], sort=False)["value"].agg(["mean", "std", "count"])
-    return summary.rename(columns={"count": "seeds"}).reset_index()
+    grouped = long.dropna().groupby(["method", "metric"], sort=False)["value"]
+    summary = grouped.agg(["mean", "std", "min", "count"]).rename(columns={"count": "seeds"})
+    rng = np.random.default_rng(seed)
+    bounds = []
+    for _, values in grouped:
+        data = values.to_numpy(dtype=np.float64)
+        if data.size < 2:
+            bounds.append((np.nan, np.nan))
+            continue
+        means = data[rng.integers(0, data.size, size=(draws, data.size))].mean(axis=1)
+        bounds.append(tuple(np.quantile(means, [(1 - level) / 2, (1 + level) / 2])))
+    summary["low"] = [low for low, _ in bounds]
+    summary["high"] = [high for _, high in bounds]
+    return summary.reset_index()

@@ -87,8 +87,9 @@ def write_report(report: Report, folder: Path) -> None:
                 table_index += 1
                 name = item.attrs.get("name", f"table{table_index}")
                 atomic_write_with(folder / "tables" / f"{name}.csv", lambda path, t=item: t.to_csv(path))
-                markdown += [markdown_table(item), ""]
-                body.append(item.to_html(float_format=lambda v: f"{v:.2f}", na_rep="", border=0))
+                shown = item.attrs.get("display", item)  # e.g. "0.82 [0.77, 0.86]" cells; CSV stays numeric
+                markdown += [markdown_table(shown), ""]
+                body.append(shown.to_html(float_format=lambda v: f"{v:.2f}", na_rep="", border=0))
             else:
                 name, figure = item
                 png = _figure_png(figure)
@@ -140,11 +141,18 @@ def build_report(root: str | Path) -> Path:
     matrix = tables.generation_matrix(outcomes, "evaluation")
     if not matrix.empty:
         matrix.attrs["name"] = "generation_win_rates"
+        low, high = tables.generation_intervals(outcomes, "evaluation")
+        matrix.attrs["display"] = tables.interval_display(matrix, low, high)
+        unresolved = int(np.nansum(figures.crosses(matrix, low, high)))
+        cells = int(np.isfinite(matrix.to_numpy(dtype=np.float64)).sum())
         report.section("Pursuer win rate over generations",
                        "Cell (i, j): final-evaluation win rate of pursuer generation i against evader "
                        f"generation j. Triangularity index {tables.triangularity(matrix):.2f} (fraction of "
-                       "off-diagonal cells where the later generation wins; 1 = perfect triangle).",
-                       ("heatmap", figures.heatmap_figure(matrix, f"{method}: pursuer win rate")), matrix)
+                       "off-diagonal cells where the later generation wins; 1 = perfect triangle). "
+                       f"Brackets: 95% Wilson interval; {unresolved} of {cells} "
+                       "cells (hatched) have an interval that crosses 0.5, so their winner is not resolved.",
+                       ("heatmap", figures.heatmap_figure(matrix, f"{method}: pursuer win rate", low, high)),
+                       matrix)
     mixtures_path = root / "mixtures.parquet"
     if mixtures_path.is_file():
         mixtures = pd.read_parquet(mixtures_path)
@@ -198,8 +206,17 @@ def _final_section(report: Report, outcomes: pd.DataFrame) -> None:
         return
     scores = scores.set_index(["role", "opponent"])
     scores.attrs["name"] = "final_scores"
+    display = scores[["episodes"]].copy()
+    display.insert(0, "win rate [95% interval]", [tables.format_interval(p, lo, hi) for p, lo, hi in
+                                                  zip(scores["win_rate"], scores["low"], scores["high"],
+                                                      strict=True)])
+    scores.attrs["display"] = display
+    labels = pd.Index([f"{role} vs {opponent}" for role, opponent in scores.index])
+    resolved = tables.resolved_summary(*(pd.Series(scores[c].to_numpy(), index=labels)
+                                         for c in ("win_rate", "low", "high")))
     report.section("Final evaluation",
                    f"Final pursuer {tables.generation_label(pursuer)} and evader "
                    f"{tables.generation_label(evader)}"
                    " under evaluation conditions (paper's spawn, nominal dynamics, deterministic actors); "
-                   "win rate of the listed role against each opponent.", scores)
+                   "win rate of the listed role against each opponent, with its 95% Wilson interval.",
+                   scores, resolved)

@@ -23,6 +23,7 @@ def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from skyduel.egta.reports import cross_method_summary
+    from skyduel.egta.reports.tables import summary_with_intervals
     from skyduel.errors import ConfigError
     from skyduel.runner import load_run_config
     from skyduel.runner.compare import compare_runs
@@ -36,6 +37,7 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError(f"--episodes: {args.episodes} must be >= 1")
     result = compare_runs(args.directories, args.out, episodes=args.episodes, bar=not args.quiet)
     summary = cross_method_summary(result.scores)
-    print(summary.pivot_table(index="method", columns="metric", values="mean", sort=False).round(3))
+    print(summary_with_intervals(summary).to_string())
+    print("mean over seeds [95% bootstrap interval over seeds; none with one seed]")
     print(f"report: {result.folder / 'report.md'}")
     return 0

@@ -3,7 +3,8 @@
 Produces the paper's cross-method table and bars (Fig. cross-method): per run (method, seed), the final
 pursuer's win rate against the other methods' final evaders (``P vs learned``), the final evader's against
 the other methods' final pursuers (``E vs learned``), their minimum (``balanced``), and the handcrafted
-scores ``P vs traj.``, ``P vs APF``, ``E vs FRPN``.
+scores ``P vs traj.``, ``P vs APF``, ``E vs FRPN``. Several runs of one method (seeds) are aggregated: mean,
+worst seed and a seeded 95% bootstrap interval of the mean over seeds (``cross_method_summary``).
 """
 
 from __future__ import annotations
@@ -143,12 +144,18 @@ def _write_outputs(out: Path, outcomes: pd.DataFrame, scores: pd.DataFrame, runs
         heatmaps_figure,
         write_report,
     )
+    from skyduel.egta.reports.tables import generation_intervals, interval_display
 
     atomic_write_text(out / _MARKER, json.dumps({"runs": runs.to_dict("records")}, indent=2))
     atomic_write_with(out / "outcomes.parquet", lambda path: outcomes.to_parquet(path, index=False))
     summary = cross_method_summary(scores)
     wide = summary.pivot_table(index="method", columns="metric", values="mean", sort=False)
     wide.attrs["name"] = "cross_method"
+    wide.attrs["display"] = interval_display(
+        wide, *(summary.pivot_table(index="method", columns="metric", values=bound, sort=False,
+                                    dropna=False) for bound in ("low", "high")))
+    spread = summary.set_index(["method", "metric"])[["mean", "min", "low", "high", "std", "seeds"]]
+    spread.attrs["name"] = "cross_method_intervals"
     per_run = scores.pivot_table(index="run", columns="metric", values="value", sort=False)
     per_run.attrs["name"] = "cross_method_per_run"
     report = Report("skyduel cross-method comparison")
@@ -156,16 +163,21 @@ def _write_outputs(out: Path, outcomes: pd.DataFrame, scores: pd.DataFrame, runs
     report.section("Cross-method evaluation",
                    "Win rates (higher is better) of the final pursuers and evaders under evaluation "
                    "conditions; learned = the final policies of the other methods; balanced = per-seed "
-                   "minimum of P and E vs learned. Mean over seeds (std as error bars).",
-                   ("cross_method", cross_method_figure(summary)), wide, per_run)
-    matrices = {}
+                   "minimum of P and E vs learned. Mean over seeds with its 95% bootstrap interval over "
+                   "seeds (error bars and brackets; one standard deviation where a method has one seed, "
+                   "dots: the worst seed).",
+                   ("cross_method", cross_method_figure(summary)), wide, spread, per_run)
+    matrices, intervals = {}, {}
     for row in runs.itertuples():
         path = Path(row.folder) / "game" / "outcomes.parquet"
-        matrix = generation_matrix(pd.read_parquet(path)) if path.is_file() else pd.DataFrame()
+        run_outcomes = pd.read_parquet(path) if path.is_file() else None
+        matrix = generation_matrix(run_outcomes) if run_outcomes is not None else pd.DataFrame()
         if not matrix.empty:
             matrices[row.run] = matrix
+            intervals[row.run] = generation_intervals(run_outcomes)
     if matrices:
         report.section("Pursuer win rate over generations, per run",
                        "Each run's own final evaluation: cell (i, j) is pursuer generation i vs evader "
-                       "generation j.", ("heatmaps", heatmaps_figure(matrices)))
+                       "generation j; hatched cells have a 95% Wilson interval that crosses 0.5.",
+                       ("heatmaps", heatmaps_figure(matrices, intervals)))
     write_report(report, out)

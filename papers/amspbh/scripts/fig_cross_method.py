@@ -4,7 +4,9 @@
         runs/full/amsdrl-seed{0,1,2} --out figures/cross_method
 
 Evaluates (1024 episodes per matchup by default, evaluation conditions) with ``skyduel compare`` and
-writes ``cross_method.png``, the tables and a report into ``--out``.
+writes ``cross_method.png``, the tables and a report into ``--out``. Several seeds per method are
+aggregated: bars are the mean over seeds with a 95% bootstrap interval over seeds as error bars (dots: the
+worst seed); ``cross_method_summary.csv`` holds mean, min, low, high, std and seeds per method and metric.
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ from __future__ import annotations
 from _common import parser
 
 from skyduel.egta.reports import cross_method_summary
+from skyduel.egta.reports.tables import summary_with_intervals
 from skyduel.runner.compare import compare_runs
 
 
@@ -24,7 +27,9 @@ def main() -> None:
     options = args.parse_args()
     result = compare_runs(options.runs, options.out, episodes=options.episodes, bar=True)
     summary = cross_method_summary(result.scores)
-    print(summary.pivot_table(index="method", columns="metric", values="mean", sort=False).round(3))
+    summary.to_csv(result.folder / "cross_method_summary.csv", index=False)
+    print(summary_with_intervals(summary).to_string())
+    print("mean over seeds [95% bootstrap interval over seeds]")
     print(f"wrote {result.folder / 'figures' / 'cross_method.png'}")
 
 

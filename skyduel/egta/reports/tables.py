@@ -28,6 +28,7 @@ __all__ = [
     "mixture_matrix",
     "pursuer_win_rates",
     "resolved_summary",
+    "summary_with_intervals",
     "triangularity",
     "win_rate_intervals",
     "win_rate_matrix",
@@ -225,3 +226,10 @@ def cross_method_summary(scores: pd.DataFrame, level: float = 0.95, draws: int =
     summary["low"] = [low for low, _ in bounds]
     summary["high"] = [high for _, high in bounds]
     return summary.reset_index()
+
+
+def summary_with_intervals(summary: pd.DataFrame, digits: int = 3) -> pd.DataFrame:
+    """Method x metric table of ``"mean [low, high]"`` strings from ``cross_method_summary`` rows."""
+    tables = [summary.pivot_table(index="method", columns="metric", values=column, sort=False, dropna=False)
+              for column in ("mean", "low", "high")]
+    return interval_display(*tables, digits=digits)

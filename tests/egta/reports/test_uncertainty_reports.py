@@ -100,3 +100,14 @@ def test_writer_renders_the_display_frame_and_keeps_numbers_in_the_csv(tmp_path)
     assert {"low", "high"} <= set(csv.columns) and (csv["low"] <= csv["win_rate"]).all()
     assert "0.82 [0.73, 0.88]" in (tmp_path / "report.md").read_text()
     assert "0.82 [0.73, 0.88]" in (tmp_path / "report.html").read_text()
+
+
+def test_summary_with_intervals_formats_mean_and_bootstrap_bounds() -> None:
+    """The compare table prints "mean [low, high]", and the mean alone for a single seed."""
+    from skyduel.egta.reports.tables import summary_with_intervals
+
+    scores = pd.DataFrame({"method": ["a", "a", "b"], "seed": [0, 1, 0], "metric": "P vs APF",
+                           "value": [0.5, 0.7, 0.9]})
+    table = summary_with_intervals(cross_method_summary(scores, seed=0))
+    assert table.loc["a", "P vs APF"].startswith("0.600 [0.500, 0.70")
+    assert table.loc["b", "P vs APF"] == "0.900"

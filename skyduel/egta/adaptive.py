@@ -43,6 +43,7 @@ __all__ = [
     "AdaptiveResult",
     "engine_player",
     "evaluate_adaptive",
+    "grouped_player",
     "open_matchups",
     "plan_round",
 ]
@@ -267,6 +268,29 @@ def engine_player(env_factory: Callable[[int], Any], policies: Mapping[str, Any]
         frames = [evaluate_matchups(env_factory, policies, chunk, seed=seed,
                                     initial_conditions=initial_conditions)
                   for chunk in chunk_matchups(list(matchups), max_games)]
+        return pd.concat(frames, ignore_index=True)
+
+    return play
+
+
+def grouped_player(evaluate_pairs: Callable[[list[tuple[str, str]], int, int], pd.DataFrame],
+                   seed: int) -> Player:
+    """Return a ``Player`` over an API that plays one episode count for many pairs with one seed.
+
+    Matchup blocks are grouped by ``(episodes, first_episode)``; each group is one call
+    ``evaluate_pairs(pairs, episodes, block_seed)`` whose seed mixes ``seed`` with ``first_episode`` (so a
+    later round never replays earlier episodes, and a resumed run replays the same ones). The call must
+    return outcome counts with the game's role and outcome columns, one row per pair.
+    """
+
+    def play(matchups: Sequence[Matchup]) -> pd.DataFrame:
+        groups: dict[tuple[int, int], list[tuple[str, str]]] = {}
+        for m in matchups:
+            groups.setdefault((m.episodes, m.first_episode), []).append((m.pursuer, m.evader))
+        frames = []
+        for (episodes, first), pairs in groups.items():
+            block_seed = int(np.random.SeedSequence([int(seed), int(first)]).generate_state(1)[0])
+            frames.append(evaluate_pairs(pairs, episodes, block_seed))
         return pd.concat(frames, ignore_index=True)
 
     return play

@@ -13,6 +13,7 @@ from skyduel.egta.adaptive import (
     AdaptiveEvaluationConfig,
     engine_player,
     evaluate_adaptive,
+    grouped_player,
     plan_round,
 )
 from skyduel.egta.evaluation import Matchup, matchup_rng
@@ -133,3 +134,22 @@ def test_engine_player_runs_the_evaluation_engine() -> None:
     counts = game.episode_counts()
     assert result.episodes == counts.to_numpy().sum() <= 1200
     assert counts.loc["P1", "E1"] >= counts.loc["P1", "E0"]
+
+
+def test_grouped_player_fits_a_one_count_per_call_backend() -> None:
+    """Blocks are grouped by (episodes, first episode); each group gets its own seed, stable on replay."""
+    calls = []
+
+    def evaluate_pairs(pairs: list[tuple[str, str]], episodes: int, seed: int) -> pd.DataFrame:
+        calls.append((tuple(pairs), episodes, seed))
+        return pd.DataFrame({"pursuer": [p for p, _ in pairs], "evader": [e for _, e in pairs],
+                             "episodes": episodes, "capture": episodes, "escape": 0, "pursuer_oob": 0,
+                             "evader_oob": 0})
+
+    play = grouped_player(evaluate_pairs, seed=5)
+    blocks = [Matchup("P0", "E0", 8, 64), Matchup("P1", "E0", 8, 64), Matchup("P0", "E1", 8, 72)]
+    frame = play(blocks)
+    assert len(frame) == 3 and len(calls) == 2
+    assert calls[0][0] == (("P0", "E0"), ("P1", "E0")) and calls[0][2] != calls[1][2]
+    play(blocks)
+    assert calls[2:] == calls[:2]

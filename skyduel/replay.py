@@ -1,0 +1,113 @@
+"""Engagements to replay: one simulated game of two policies, or the engage phase of a hardware trial log.
+
+``simulate_engagement`` plays one game under the evaluation protocol (the spawn, the trajectory evader's
+path and any policy randomness drawn from ``matchup_rng(seed, ...)`` as in the evaluation engine), and
+records both drones' positions every policy step. ``trial_engagement`` reads a trial's parquet log
+(``skyduel.hardware.trial_log``) and keeps its engage-phase ticks. ``skyduel.egta.reports.replay`` draws
+either.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from skyduel.egta.reports.replay import Engagement
+from skyduel.errors import ConfigError
+from skyduel.policy import Policy
+
+__all__ = ["run_game_config", "run_member", "simulate_engagement", "trial_engagement"]
+
+_OUTCOME_CODES = {"CAPTURE": 1, "ESCAPE": 2, "PURSUER_OOB": 3, "EVADER_OOB": 4}
+
+
+def run_game_config(root: str | Path) -> Any:
+    """The ``GameConfig`` of a run directory (its ``config.toml``'s ``[game]`` table over the defaults)."""
+    from skyduel.config import from_dict, read_toml
+    from skyduel.game import GameConfig
+
+    path = Path(root) / "config.toml"
+    if not path.is_file():
+        raise ConfigError(f"{root} is not a run directory (no config.toml)")
+    return from_dict(GameConfig, read_toml(path).get("game", {}), "game")
+
+
+def run_member(root: str | Path, spec: str, role: str) -> str:
+    """Resolve ``spec`` within a run: ``final`` (newest learned member of ``role``), a member name
+    (``P-gen02``: its folder), or anything else unchanged (a handcrafted name or a path)."""
+    from skyduel.runner.members import read_member
+
+    folder = Path(root) / "members" / role
+    if spec == "final":
+        found = (read_member(child) for child in sorted(folder.glob("*")))
+        members = [m for m in found if m is not None and m.learned]
+        if not members:
+            raise ConfigError(f"{root}: no learned {role} member to call 'final'")
+        return str(folder / max(members, key=lambda m: m.generation).name)
+    if (folder / spec / "policy.pt").is_file():
+        return str(folder / spec)
+    return spec
+
+
+def simulate_engagement(pursuer: Policy, evader: Policy, seed: int = 0, config: Any | None = None,
+                        title: str | None = None) -> Engagement:
+    """Play one evaluation-condition game of ``pursuer`` vs ``evader`` (game ``seed``) and record it."""
+    from skyduel.egta.evaluation import Matchup, matchup_rng, pursuit_evasion_setup
+    from skyduel.game import GameConfig
+
+    config = config if config is not None else GameConfig()
+    factory, initial = pursuit_evasion_setup(config, "evaluation")
+    rng = matchup_rng(seed, Matchup(str(pursuer.name), str(evader.name), 1))
+    env = factory(1)
+    obs, _ = env.reset(seed=seed, options=initial([(1, rng)]))
+    for policy in (pursuer, evader):
+        policy.reset(None)
+        policy.reset(np.ones(1, dtype=bool), rng)
+    paths: dict[str, list[np.ndarray]] = {"pursuer": [], "evader": []}
+    outcome = 0
+    for _ in range(config.horizon_steps + 1):
+        # Positions before each step: a finished game is reset inside the step, so the last sample is the
+        # state one policy step before the outcome (as in the report's trajectory rollouts).
+        positions = np.asarray(env.sim.state.to_numpy().pos, dtype=np.float64)
+        paths["pursuer"].append(positions[0])
+        paths["evader"].append(positions[1])
+        actions = {"pursuer": pursuer.act(obs["pursuer"]), "evader": evader.act(obs["evader"])}
+        obs, _, _, _, info = env.step(actions)
+        outcome = int(np.asarray(info["outcome"])[0])
+        if outcome:
+            break
+    env.close()
+    count = len(paths["pursuer"])
+    return Engagement(np.arange(count) * config.dt, np.stack(paths["pursuer"]), np.stack(paths["evader"]),
+                      outcome, title or f"P {pursuer.name} vs E {evader.name} (seed {seed})")
+
+
+def trial_engagement(path: str | Path, trial: int | None = None) -> Engagement:
+    """The engage phase of one trial of a hardware trial log (the first trial unless ``trial`` is given)."""
+    from skyduel.hardware.trial_log import read_trial_log
+
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"{path}: no such trial log")
+    log = read_trial_log(path)
+    trials = sorted(pd.unique(log["trial"]))
+    if not trials:
+        raise ConfigError(f"{path}: the log holds no trial")
+    chosen = trials[0] if trial is None else trial
+    if chosen not in trials:
+        raise ConfigError(f"{path}: no trial {trial}; trials: {', '.join(map(str, trials))}")
+    rows = log[(log["trial"] == chosen) & (log["phase"] == "engage")].sort_values("time")
+    columns = [f"{role}_{axis}" for role in ("pursuer", "evader") for axis in "xyz"]
+    rows = rows.dropna(subset=[c for c in columns if c in rows.columns])
+    if rows.empty or any(c not in rows.columns for c in columns):
+        raise ConfigError(f"{path}: trial {chosen} has no engage-phase positions to replay")
+    final = str(rows["trial_outcome"].iloc[-1]) if "trial_outcome" in rows.columns else ""
+    outcome = _OUTCOME_CODES.get(final.upper(), 0)
+    time = rows["time"].to_numpy(dtype=np.float64)
+    xyz = {role: rows[[f"{role}_{axis}" for axis in "xyz"]].to_numpy(dtype=np.float64)
+           for role in ("pursuer", "evader")}
+    title = f"trial {chosen}: P {rows['pursuer'].iloc[0]} vs E {rows['evader'].iloc[0]} ({final or '?'})"
+    return Engagement(time - time[0], xyz["pursuer"], xyz["evader"], outcome, title)

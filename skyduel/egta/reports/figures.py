@@ -171,21 +171,29 @@ def training_curves_figure(logs: pd.DataFrame, value: str = "win_rate") -> Figur
     return figure
 
 
-def trajectories_figure(rollouts: pd.DataFrame) -> Figure:
-    """Top-view (x, y) trajectories, one panel per engagement, border coloured by the outcome.
+def trajectories_figure(rollouts: pd.DataFrame, arena: Any | None = None) -> Figure:
+    """Top-view (x, y) trajectories inside the arena box, one panel per engagement, border = outcome.
 
-    ``rollouts`` has columns ``engagement``, ``title``, ``step``, ``role``, ``x``, ``y``, ``outcome``.
-    Lighter colours are earlier positions; dots mark starts and crosses ends, as in the paper's figure.
+    ``rollouts`` has columns ``engagement``, ``title``, ``step``, ``role``, ``x``, ``y``, ``outcome``;
+    ``arena`` is a ``replay.Arena`` (default: the paper's 4 x 5 x 2 m box). The limits are the arena's
+    (a little beyond), so a drone leaving it shows. Lighter colours are earlier positions; dots mark
+    starts and crosses ends, as in the paper's figure.
     """
+    from skyduel.egta.reports.replay import Arena, draw_arena
+
+    arena = arena or Arena()
     engagements = list(dict.fromkeys(rollouts["engagement"]))
     count = max(len(engagements), 1)
-    figure = Figure(figsize=(2.8 * count, 3.2), layout="constrained")
+    figure = Figure(figsize=(2.8 * count, 3.4), layout="constrained")
     axes = figure.subplots(1, count, squeeze=False)[0]
-    low = rollouts[["x", "y"]].min().to_numpy() - 0.2
-    high = rollouts[["x", "y"]].max().to_numpy() + 0.2
+    beyond = 0.15  # margin around the box, widened to show a drone that left it
+    if not rollouts.empty:
+        xy = rollouts[["x", "y"]].to_numpy(dtype=np.float64)
+        low, high = np.asarray(arena.low[:2]), np.asarray(arena.high[:2])
+        outside = np.r_[low - xy.min(axis=0), xy.max(axis=0) - high]
+        beyond = max(beyond, float(np.nanmax(outside)) + 0.1)
     for ax, engagement in zip(axes, engagements, strict=False):
-        ax.set_xlim(low[0], high[0])
-        ax.set_ylim(low[1], high[1])
+        draw_arena(ax, arena, (0, 1), margin=beyond)
         frame = rollouts[rollouts["engagement"] == engagement]
         for role, cmap in (("pursuer", "Blues"), ("evader", "Reds")):
             path = frame[frame["role"] == role].sort_values("step")
@@ -201,7 +209,4 @@ def trajectories_figure(rollouts: pd.DataFrame) -> Figure:
             spine.set_edgecolor(_OUTCOME_COLORS.get(outcome, "black"))
             spine.set_linewidth(2.5)
         ax.set_title(f"{frame['title'].iloc[0]}\n{_OUTCOME_NAMES.get(outcome, 'running')}", fontsize=8)
-        ax.set_aspect("equal")
-        ax.set_xlabel("x [m]")
-        ax.set_ylabel("y [m]")
     return figure

@@ -70,9 +70,10 @@ def resolve_policy(spec: str | Path | Policy, role: Role | str | None, num_envs:
         from skyduel.oracles.ppo import load_policy
 
         torch.set_num_threads(1)
-        policy = load_policy(Path(spec), wanted)
-        if Path(spec).is_file() and Path(spec).name == "policy.pt":
-            policy.name = Path(spec).parent.name or policy.name
+        path = Path(spec)
+        policy = load_policy(path, wanted)
+        if path.is_dir() or path.name == "policy.pt":  # a member folder: its name (P-gen02) names it
+            policy.name = (path if path.is_dir() else path.parent).resolve().name or policy.name
     else:
         text = str(spec)
         if any(sep in text for sep in ("/", "\\")) or text.endswith((".pt", ".onnx")):

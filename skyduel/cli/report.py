@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
+from skyduel.errors import ConfigError
+
 __all__ = ["add_parser", "run"]
 
 
@@ -12,6 +14,10 @@ def add_parser(subparsers: Any) -> None:
     """Register the ``report`` verb."""
     parser = subparsers.add_parser("report", help="rebuild the report of a run directory")
     parser.add_argument("directory", metavar="DIR", help="run directory")
+    parser.add_argument("--scorecard", type=int, default=None, metavar="EPISODES",
+                        help="score the final members (`skyduel scorecard`, EPISODES games per opponent, "
+                             "FRPN/MPC reference rows) and cache the result in report/scorecard")
+    parser.add_argument("--no-replays", action="store_true", help="leave the GIF replays out")
     parser.set_defaults(handler=run)
 
 
@@ -19,6 +25,8 @@ def run(args: argparse.Namespace) -> int:
     """Rebuild the report and print its path."""
     from skyduel.egta.reports import build_report
 
-    path = build_report(args.directory)
+    if args.scorecard is not None and args.scorecard < 1:
+        raise ConfigError(f"--scorecard must be at least 1, got {args.scorecard}")
+    path = build_report(args.directory, scorecard_episodes=args.scorecard, replays=not args.no_replays)
     print(f"report: {path} (and {path.with_suffix('.html')})")
     return 0

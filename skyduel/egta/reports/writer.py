@@ -28,7 +28,11 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-__all__ = ["Report", "build_report", "load_training_logs", "markdown_table", "write_report"]
+__all__ = ["Media", "Report", "Verdict", "build_report", "load_training_logs", "markdown_table",
+           "write_report"]
+
+REPLAY_FPS = 10.0
+"""Frame rate of the report's replays (real time; 10 fps keeps four 10 s GIFs at a few MB and ~1 min)."""
 
 
 @dataclass
@@ -41,6 +45,22 @@ class Report:
     def section(self, heading: str, *items: Any) -> None:
         """Add a section; items are str (paragraphs), DataFrame (tables) or (name, Figure) pairs."""
         self.sections.append((heading, list(items)))
+
+
+class Verdict(str):
+    """A verdict sentence: a bullet in report.md, a highlighted paragraph in report.html."""
+
+    __slots__ = ()
+
+
+@dataclass(frozen=True)
+class Media:
+    """A file shown as an image (an animated GIF replay): written to ``folder/name``, embedded in the HTML."""
+
+    name: str  # path under the report folder, e.g. "replays/engagement0.gif"
+    data: bytes
+    caption: str = ""
+    mime: str = "image/gif"
 
 
 def markdown_table(frame: pd.DataFrame, digits: int = 2) -> str:
@@ -80,9 +100,19 @@ def write_report(report: Report, folder: Path) -> None:
         markdown += [f"## {heading}", ""]
         body.append(f"<h2>{html.escape(heading)}</h2>")
         for item in items:
-            if isinstance(item, str):
+            if isinstance(item, Verdict):
+                markdown += [f"- {item}", ""]
+                body.append(f'<p class="verdict">{html.escape(item)}</p>')
+            elif isinstance(item, str):
                 markdown += [item, ""]
                 body.append(f"<p>{html.escape(item)}</p>")
+            elif isinstance(item, Media):
+                atomic_write_bytes(folder / item.name, item.data)
+                markdown += [f"![{item.caption or item.name}]({item.name})", ""]
+                encoded = base64.b64encode(item.data).decode("ascii")
+                body.append(f'<figure class="replay"><img alt="{html.escape(item.caption or item.name)}" '
+                            f'src="data:{item.mime};base64,{encoded}"><figcaption>'
+                            f"{html.escape(item.caption)}</figcaption></figure>")
             elif isinstance(item, pd.DataFrame):
                 table_index += 1
                 name = item.attrs.get("name", f"table{table_index}")
@@ -98,7 +128,9 @@ def write_report(report: Report, folder: Path) -> None:
                 body.append(f'<img alt="{html.escape(name)}" src="data:image/png;base64,{encoded}">')
     atomic_write_text(folder / "report.md", "\n".join(markdown))
     style = ("body{font-family:sans-serif;max-width:1100px;margin:2em auto}img{max-width:100%}"
-             "table{border-collapse:collapse}td,th{padding:2px 8px;border-bottom:1px solid #ddd}")
+             "table{border-collapse:collapse}td,th{padding:2px 8px;border-bottom:1px solid #ddd}"
+             "figure.replay{display:inline-block;margin:4px;width:540px}figcaption{font-size:small}"
+             "p.verdict{background:#f4f6fa;padding:4px 8px;border-left:4px solid #4a6fa5}")
     atomic_write_text(folder / "report.html", f"<!doctype html><html><head><meta charset='utf-8'>"
                       f"<title>{html.escape(report.title)}</title><style>{style}</style></head><body>"
                       + "\n".join(body) + "</body></html>")
@@ -123,8 +155,13 @@ def _final_names(outcomes: pd.DataFrame, role: str) -> str | None:
     return max(names, key=lambda name: tables.learned_generation(str(name))) if names else None
 
 
-def build_report(root: str | Path) -> Path:
-    """Rebuild ``root/report`` from the run directory; return the path of ``report.md``."""
+def build_report(root: str | Path, *, scorecard_episodes: int | None = None, replays: bool = True) -> Path:
+    """Rebuild ``root/report`` from the run directory; return the path of ``report.md``.
+
+    ``scorecard_episodes``: compute the final members' scorecards with that many games per opponent (cached
+    in ``report/scorecard``; without it, cached scorecards are used if present). ``replays``: embed GIF
+    replays of the recorded engagements (cached in ``report/replays``).
+    """
     root = Path(root)
     if not (root / "config.toml").is_file():
         raise ConfigError(f"{root} is not a run directory (no config.toml)")
@@ -135,9 +172,13 @@ def build_report(root: str | Path) -> Path:
         raise ConfigError(f"{root} has no outcomes yet (game/outcomes.parquet); run it first")
     outcomes = pd.read_parquet(outcomes_path)
     report = Report(f"skyduel run report: {method}, seed {config.get('seed', 0)}")
-    report.section("Run", _run_summary(root, config))
-    _final_section(report, outcomes)
+    from skyduel.egta.reports import final
+
+    cards = final.run_scorecards(root, scorecard_episodes, int(config.get("seed", 0)))
     matrix = tables.generation_matrix(outcomes, "evaluation")
+    report.section("Verdict", *map(Verdict, _verdict(outcomes, cards, matrix)))
+    report.section("Run", _run_summary(root, config))
+    _final_section(report, outcomes, cards)
     if not matrix.empty:
         matrix.attrs["name"] = "generation_win_rates"
         report.section("Pursuer win rate over generations",
@@ -166,9 +207,16 @@ def build_report(root: str | Path) -> Path:
     if rollouts_path.is_file():
         rollouts = pd.read_parquet(rollouts_path)
         if not rollouts.empty:
-            report.section("Representative engagements", "Top view; blue pursuer, red evader; lighter is "
-                           "earlier; dots start, crosses end; border colour = outcome.",
-                           ("trajectories", figures.trajectories_figure(rollouts)))
+            items = ["Top view inside the arena box (dashed); blue pursuer, red evader; lighter is earlier; "
+                     "dots start, crosses end; border colour = outcome.",
+                     ("trajectories", figures.trajectories_figure(rollouts, final.run_arena(root)))]
+            if replays:
+                items.append(f"Replays of the same engagements ({REPLAY_FPS:g} frames per second of real "
+                             "time): top and side views, capture sphere around the pursuer, trails of the "
+                             "last 1.5 s. `skyduel replay` renders any other game.")
+                items += [Media(name, data, title) for name, data, title in
+                          final.run_replays(root, rollouts, REPLAY_FPS)]
+            report.section("Representative engagements", *items)
     write_report(report, root / "report")
     return root / "report" / "report.md"
 
@@ -187,19 +235,63 @@ def _run_summary(root: Path, config: dict[str, Any]) -> str:
             f"{seconds / 60:.1f} min.")
 
 
-def _final_section(report: Report, outcomes: pd.DataFrame) -> None:
-    """Final members against the handcrafted opponents and each other."""
+def _merged_scores(scores: pd.DataFrame) -> pd.DataFrame:
+    """The baseline scores with one row for the trajectory evaders: the pooled "traj." row replaces the
+    "trajectories" member's row (which it includes) and is named for what it pools."""
+    opponents = scores["opponent"].astype(str)
+    if (opponents == "traj.").any():
+        pooled = [name for name in tables.TRAJECTORY_EVADERS if name in set(opponents)]
+        scores = scores[~((scores["role"] == "pursuer") & (opponents == "trajectories"))].copy()
+        scores.loc[scores["opponent"] == "traj.", "opponent"] = f"trajectory evaders ({', '.join(pooled)})"
+    return scores
+
+
+def _final_section(report: Report, outcomes: pd.DataFrame, cards: dict[str, Any]) -> None:
+    """Final members against the handcrafted opponents and each other: scorecards, then the run's rows."""
+    from skyduel.egta.reports.final import labelled_table
+
+    items: list[Any] = []
+    if cards:
+        items.append("Scorecards (`skyduel scorecard`): evaluation spawn, nominal dynamics, deterministic "
+                     "actors, the same fixed games for every row; win rate of the row's role against each "
+                     "opponent. Rows after the first are handcrafted references playing the same games.")
+        items += [labelled_table(cards[role]) for role in ("pursuer", "evader") if role in cards]
     pursuer = _final_names(outcomes, "pursuer")
     evader = _final_names(outcomes, "evader")
-    if pursuer is None or evader is None:
-        return
-    scores = tables.baseline_scores(outcomes, pursuer, evader)
-    if scores.empty:
-        return
-    scores = scores.set_index(["role", "opponent"])
-    scores.attrs["name"] = "final_scores"
-    report.section("Final evaluation",
-                   f"Final pursuer {tables.generation_label(pursuer)} and evader "
-                   f"{tables.generation_label(evader)}"
-                   " under evaluation conditions (paper's spawn, nominal dynamics, deterministic actors); "
-                   "win rate of the listed role against each opponent.", scores)
+    scores = tables.baseline_scores(outcomes, pursuer, evader) if pursuer and evader else pd.DataFrame()
+    if not scores.empty:
+        scores = _merged_scores(scores).set_index(["role", "opponent"])
+        scores.attrs["name"] = "final_scores"
+        items += [f"The run's final evaluation: final pursuer {tables.generation_label(pursuer)} and evader "
+                  f"{tables.generation_label(evader)} under evaluation conditions (paper's spawn, nominal "
+                  "dynamics, deterministic actors); win rate of the listed role against each opponent.",
+                  scores]
+    if not cards and not scores.empty:
+        items.append("No handcrafted reference rows yet: `skyduel report DIR --scorecard 256` adds the "
+                     "scorecards (FRPN and MPC on the same games).")
+    if items:
+        report.section("Final evaluation", *items)
+
+
+def _verdict(outcomes: pd.DataFrame, cards: dict[str, Any], matrix: pd.DataFrame) -> list[str]:
+    """The verdict sentences from the scorecards (or the run's own final-evaluation rows) and the matrix."""
+    from skyduel.egta.reports.summary import verdict
+
+    pursuer_name, evader_name = _final_names(outcomes, "pursuer"), _final_names(outcomes, "evader")
+    pursuer_table, evader_rate, evader_refs = None, None, None
+    if "pursuer" in cards:
+        pursuer_table = cards["pursuer"].table()
+    if "evader" in cards and "frpn" in cards["evader"].table().columns:
+        column = cards["evader"].table()["frpn"]
+        evader_rate = float(column.iloc[0])
+        evader_refs = {str(name): float(value) for name, value in column.iloc[1:].items()}
+    elif pursuer_name and evader_name:
+        scores = tables.baseline_scores(outcomes, pursuer_name, evader_name)
+        frpn = scores[(scores["role"] == "evader") & (scores["opponent"] == "frpn")]
+        evader_rate = float(frpn["win_rate"].iloc[0]) if not frpn.empty else None
+    lines = verdict(pursuer_table, tables.generation_label(pursuer_name or "?"), evader_rate,
+                    tables.generation_label(evader_name or "?"), evader_refs, matrix)
+    if pursuer_table is None and pursuer_name:
+        lines.insert(0, "Final pursuer: no handcrafted reference on the same games yet (`skyduel report DIR "
+                        "--scorecard 256` computes it); its own final-evaluation rows are below.")
+    return lines or ["No final members evaluated yet."]

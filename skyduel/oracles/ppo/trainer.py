@@ -119,8 +119,8 @@ class Trainer:
         """A tqdm bar over frames, or None when progress is off."""
         if not self.progress:
             return None
-        from tqdm.auto import tqdm
-        return tqdm(total=total, unit="frame", unit_scale=True, desc=f"ppo {self.role.value}")
+        from skyduel.progress import progress_bar  # a tqdm bar on a terminal, plain lines in a log
+        return progress_bar(total=total, unit="frame", unit_scale=True, desc=f"ppo {self.role.value}")
 
     def _iteration(self) -> dict[str, float]:
         """One rollout and one update; return its log row."""

@@ -259,7 +259,7 @@ class GenerationLoop:
 
     def run(self, report: Callable[[], None] | None = None, bar: bool = False) -> None:
         """Run every remaining step; ``report`` (if given) builds the report as the last step."""
-        from tqdm.auto import tqdm
+        from skyduel.progress import progress_bar as tqdm  # bars on a terminal, lines in a log
 
         generations = range(self.config.generations + 1)
         for generation in tqdm(generations, desc="generations", disable=not bar, unit="gen"):

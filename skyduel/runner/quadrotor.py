@@ -105,9 +105,8 @@ class QuadrotorBackend:
     def evaluate(self, pairs: Sequence[tuple[Member, Member]], episodes: int, condition: str,
                  seed: int) -> pd.DataFrame:
         """Outcome counts of each pair; one vectorized pass per chunk of pairs."""
-        from tqdm.auto import tqdm
-
         from skyduel.egta.evaluation import Matchup, evaluate_matchups, pursuit_evasion_setup
+        from skyduel.progress import progress_bar as tqdm  # bars on a terminal, lines in a log
 
         backend = "numpy" if self.config.device == "cpu" else "torch"
         factory, initial = pursuit_evasion_setup(self.game_config, condition, backend=backend,

@@ -35,7 +35,9 @@ from skyduel.errors import ConfigError
 from skyduel.oracles.base import Arena, HandcraftedPolicy, ObservationView
 from skyduel.policy import Role
 
-__all__ = ["MPCConfig", "MPCPolicy", "build_mpc_solver"]
+__all__ = ["SOLVERS", "MPCConfig", "MPCPolicy", "build_mpc_solver"]
+
+SOLVERS = ("fatrop", "ipopt", "sqpmethod")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -71,13 +73,18 @@ class MPCConfig:
     """Decay length of the wall potential [m]."""
     slack_weight: float = 1e3
     """Exact-penalty weight of the arena slack."""
-    solver: str = "ipopt"
-    """``ipopt`` or ``sqpmethod`` (with ``qrqp``), chosen by measurement (benchmarks/oracles.py, 2 shared
-    cores, closed loop, per game): IPOPT warm-started 10 ms median, p95 16-25 ms for both roles;
+    solver: str = "fatrop"
+    """``fatrop`` (stage-structured interior point, IPOPT for the games it fails), ``ipopt`` or
+    ``sqpmethod`` (with ``qrqp``), chosen by measurement (benchmarks/oracles.py, closed loop, per game;
+    see the README for the numbers). IPOPT warm-started: 10 ms median, p95 16-25 ms for both roles;
     sqpmethod 1.8 ms median for the pursuer but p95 0.3 s (stalls once the speed box and arena rows are
     active), and 0.6 s median for the evader's concave cost."""
     max_iter: int = 30
     """Iteration cap of one solve."""
+    clip_start_speed: bool = True
+    """Plan from the measured velocity clipped to ``max_speed``: the cascade overshoots the box by up to
+    0.3 m/s, and from such a start no plan keeps the box after one step (each such solve failed, ran to
+    ``max_iter`` and fell back to the shifted plan). False: the earlier behaviour (for benchmarks)."""
 
     @classmethod
     def for_role(cls, role: Role | str) -> MPCConfig:
@@ -108,8 +115,8 @@ class MPCConfig:
                 raise ConfigError(f"{name} must be a finite non-negative number, got {getattr(self, name)!r}")
         if not (math.isfinite(self.wall_decay) and self.wall_decay > 0):
             raise ConfigError(f"wall_decay must be a finite positive number, got {self.wall_decay!r}")
-        if self.solver not in ("sqpmethod", "ipopt"):
-            raise ConfigError(f"solver must be 'sqpmethod' or 'ipopt', got {self.solver!r}")
+        if self.solver not in SOLVERS:
+            raise ConfigError(f"solver must be one of {', '.join(SOLVERS)}, got {self.solver!r}")
         if self.max_iter < 1:
             raise ConfigError(f"max_iter must be at least 1, got {self.max_iter!r}")
 
@@ -126,6 +133,34 @@ class _Problem:
     lbg: np.ndarray
     ubg: np.ndarray
     horizon: int
+    solver_index: np.ndarray | None = None
+    """Canonical index of each solver variable (the policy keeps plans as ``(X, U, S)``); None: identity."""
+    canonical: np.ndarray | None = None
+    """Solver position of each canonical variable."""
+    copies: np.ndarray | None = None
+    """Solver variables that repeat a canonical one (the previous acceleration state): no multiplier."""
+    fallback: _Problem | None = None
+    """Problem solved for the games whose solve failed (IPOPT behind fatrop)."""
+
+    @property
+    def plan_size(self) -> int:
+        """Width of a plan in the canonical layout ``(X (6, n+1), U (3, n), S (n))``."""
+        return 6 * (self.horizon + 1) + 4 * self.horizon
+
+    def to_solver(self, canonical: np.ndarray, multipliers: bool = False) -> np.ndarray:
+        """Rows of canonical vectors in the solver's variable order."""
+        if self.solver_index is None:
+            return canonical
+        values = canonical[:, self.solver_index]
+        if multipliers:
+            values[:, self.copies] = 0.0
+        elif self.copies.any():
+            values[:, np.flatnonzero(self.copies)[:3]] = 0.0  # the start's previous acceleration is 0
+        return values
+
+    def from_solver(self, values: np.ndarray) -> np.ndarray:
+        """Rows of solver vectors in the canonical order."""
+        return values if self.canonical is None else values[:, self.canonical]
 
 
 def _potential(position: ca.SX, gap: ca.SX, config: MPCConfig, arena: Arena) -> ca.SX:
@@ -142,7 +177,106 @@ def _potential(position: ca.SX, gap: ca.SX, config: MPCConfig, arena: Arena) -> 
 
 
 def build_mpc_solver(role: Role, config: MPCConfig, arena: Arena, dt: float) -> _Problem:
-    """Build the multiple-shooting NLP of ``role`` once; parameters are (own state, opponent p, v)."""
+    """Build the multiple-shooting NLP of ``role`` once; parameters are (own state, opponent p, v).
+
+    ``fatrop`` gets the same program in stage order (``_build_staged``) with IPOPT behind it."""
+    if config.solver == "fatrop":
+        problem = _build_staged(role, config, arena, dt)
+        problem.fallback = _build_canonical(role, dataclasses.replace(config, solver="ipopt"), arena, dt)
+        return problem
+    return _build_canonical(role, config, arena, dt)
+
+
+def _bounds(config: MPCConfig) -> tuple[list[float], list[float], list[float], list[float]]:
+    """Box bounds of one state (p, v) and one control (a, slack)."""
+    state_low, state_high = [-np.inf] * 3 + [-config.max_speed] * 3, [np.inf] * 3 + [config.max_speed] * 3
+    control_low = [-config.max_accel_xy, -config.max_accel_xy, -config.max_accel_down, 0.0]
+    control_high = [config.max_accel_xy, config.max_accel_xy, config.max_accel_up, np.inf]
+    return state_low, state_high, control_low, control_high
+
+
+def _build_staged(role: Role, config: MPCConfig, arena: Arena, dt: float) -> _Problem:
+    """The same NLP in the stage form fatrop exploits: variables ``x0, u0, x1, u1, ..., xN``, each stage's
+    constraints (gap closing, then the initial state, then the arena rows) depending on its own stage only.
+
+    The arena rows of step k+1 are written through the (linear, exact) step from ``(x_k, u_k)``; with a
+    smoothness term the state carries the previous acceleration, so no cost term spans two stages.
+    Controls are ``(a, slack)``; solutions map to the canonical ``(X, U, S)`` layout of the policy.
+    """
+    n = config.horizon
+    smooth = config.smoothness_weight > 0
+    width = 9 if smooth else 6
+    params = ca.SX.sym("p", 12)
+    start, opponent_p, opponent_v = params[0:6], params[6:9], params[9:12]
+    low = np.asarray(arena.low, dtype=float) + config.wall_margin
+    high = np.asarray(arena.high, dtype=float) - config.wall_margin
+    sign = 1.0 if Role(role) is Role.PURSUER else -1.0
+    lookahead = config.max_speed / (2.0 * config.brake_accel)
+    states = [ca.SX.sym(f"x{k}", width) for k in range(n + 1)]
+    controls = [ca.SX.sym(f"u{k}", 4) for k in range(n)]
+    constraints, lbg, ubg, equality = [], [], [], []
+    cost = 0
+
+    def add(expression: ca.SX, lower: np.ndarray, upper: np.ndarray, equal: bool) -> None:
+        constraints.append(expression)
+        lbg.append(lower)
+        ubg.append(upper)
+        equality.extend([equal] * int(expression.shape[0]))
+
+    for k in range(n):
+        x, u = states[k], controls[k]
+        p, v, a, slack = x[0:3], x[3:6], u[0:3], u[3]
+        p_next, v_next = p + v * dt + 0.5 * dt**2 * a, v + dt * a
+        following = ca.vertcat(p_next, v_next, a) if smooth else ca.vertcat(p_next, v_next)
+        add(states[k + 1] - following, np.zeros(width), np.zeros(width), True)
+        if k == 0:  # the start state (and no previous acceleration: the first step has no smoothness term)
+            add(x - ca.vertcat(start, np.zeros(3)) if smooth else x - start, np.zeros(width), np.zeros(width),
+                True)
+        for point in (p_next, p_next + v_next * lookahead):
+            add(point - slack, np.full(3, -np.inf), high, False)
+            add(point + slack, low, np.full(3, np.inf), False)
+        cost += config.effort_weight * ca.sumsqr(a) + config.slack_weight * slack
+        if smooth and k > 0:
+            cost += config.smoothness_weight * ca.sumsqr(a - x[6:9])
+    for step in range(1, n + 1):
+        position = states[step][0:3]
+        gap = position - (opponent_p + step * dt * opponent_v)
+        cost += sign * config.distance_weight * ca.sumsqr(gap) + _potential(position, gap, config, arena)
+    variables = [item for k in range(n + 1) for item in ((states[k], controls[k]) if k < n else (states[k],))]
+    options = {"expand": True, "print_time": False, "structure_detection": "auto", "equality": equality,
+               "fatrop": {"print_level": 0, "max_iter": config.max_iter, "tol": 1e-4, "mu_init": 1e-2}}
+    solver = ca.nlpsol(f"mpc_{Role(role).value}", "fatrop",
+                       {"x": ca.vertcat(*variables), "p": params, "f": cost, "g": ca.vertcat(*constraints)},
+                       options)
+    state_low, state_high, control_low, control_high = _bounds(config)
+    extra = [-np.inf] * 3 if smooth else []
+    lbx, ubx, index, copies = [], [], [], []
+    u_base, s_base = 6 * (n + 1), 6 * (n + 1) + 3 * n
+    for k in range(n + 1):
+        # The start state is fixed by its equality row: boxing it too makes a drone faster than
+        # ``max_speed`` (the cascade overshoots it by a few cm/s) an infeasible problem.
+        lbx += [-np.inf] * width if k == 0 else state_low + extra
+        ubx += [np.inf] * width if k == 0 else state_high + [-value for value in extra]
+        index += list(range(6 * k, 6 * k + 6))
+        copies += [False] * 6
+        if smooth:  # the previous acceleration: a copy of U[:, k-1] (of U[:, 0] at the start)
+            index += list(range(u_base + 3 * max(k - 1, 0), u_base + 3 * max(k - 1, 0) + 3))
+            copies += [True] * 3
+        if k < n:
+            lbx += control_low
+            ubx += control_high
+            index += [*range(u_base + 3 * k, u_base + 3 * k + 3), s_base + k]
+            copies += [False] * 4
+    solver_index, copy_mask = np.asarray(index), np.asarray(copies)
+    canonical = np.empty(6 * (n + 1) + 4 * n, dtype=np.int64)
+    canonical[solver_index[~copy_mask]] = np.flatnonzero(~copy_mask)
+    g = ca.vertcat(*constraints)
+    return _Problem(solver, len(index), int(g.shape[0]), np.asarray(lbx), np.asarray(ubx),
+                    np.concatenate(lbg), np.concatenate(ubg), n, solver_index, canonical, copy_mask)
+
+
+def _build_canonical(role: Role, config: MPCConfig, arena: Arena, dt: float) -> _Problem:
+    """The NLP with variables ``(X, U, S)`` for IPOPT or sqpmethod."""
     n = config.horizon
     X = ca.SX.sym("x", 6, n + 1)
     U = ca.SX.sym("u", 3, n)
@@ -215,6 +349,8 @@ class MPCPolicy(HandcraftedPolicy):
         self.mpc = mpc or MPCConfig.for_role(self.role)
         self.problem = build_mpc_solver(self.role, self.mpc, self.arena, self.dt)
         self._mapped: dict[int, ca.Function] = {}
+        self._fallback_mapped: dict[int, ca.Function] = {}
+        self.fallback_solves = 0  # games the structured solver failed and IPOPT solved again
         self._size = 0
         self.solve_times: list[float] = []  # wall time per solved game of each batched call [s]
         self._allocate(num_envs or 0)
@@ -222,7 +358,7 @@ class MPCPolicy(HandcraftedPolicy):
     def _allocate(self, size: int) -> None:
         """Resize the warm-start buffers to ``size`` slots, keeping the rows both sizes share (new: cold)."""
         keep = min(self._size, size)
-        shapes = {"_primal": self.problem.num_vars, "_dual_x": self.problem.num_vars,
+        shapes = {"_primal": self.problem.plan_size, "_dual_x": self.problem.plan_size,
                   "_dual_g": self.problem.num_constraints}
         for name, width in shapes.items():
             resized = np.zeros((size, width))
@@ -254,6 +390,29 @@ class MPCPolicy(HandcraftedPolicy):
             self._mapped[count] = self.problem.solver.map(count, "serial")
         return self._mapped[count]
 
+    def _fallback_for(self, count: int) -> ca.Function:
+        """The fallback solver mapped over ``count`` games."""
+        if count not in self._fallback_mapped:
+            self._fallback_mapped[count] = self.problem.fallback.solver.map(count, "serial")
+        return self._fallback_mapped[count]
+
+    @staticmethod
+    def _solve(problem: _Problem, solver: Any, guess: np.ndarray, params: np.ndarray, lam_x: np.ndarray,
+               lam_g: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """One batched solve from canonical guesses: canonical plans and bound multipliers, the solver's
+        constraint multipliers, and which games solved (finite and feasible within 1e-3)."""
+        count = guess.shape[0]
+        result = solver(x0=problem.to_solver(guess).T, p=params.T, lbx=np.tile(problem.lbx, (count, 1)).T,
+                        ubx=np.tile(problem.ubx, (count, 1)).T, lbg=np.tile(problem.lbg, (count, 1)).T,
+                        ubg=np.tile(problem.ubg, (count, 1)).T,
+                        lam_x0=problem.to_solver(lam_x, multipliers=True).T, lam_g0=lam_g.T)
+        primal = problem.from_solver(np.asarray(result["x"]).T.reshape(count, -1))
+        g = np.asarray(result["g"]).T.reshape(count, -1)
+        violation = np.maximum(problem.lbg - g, 0.0) + np.maximum(g - problem.ubg, 0.0)
+        ok = np.isfinite(primal).all(axis=1) & (np.nan_to_num(violation, nan=np.inf).max(axis=1) < 1e-3)
+        dual_x = problem.from_solver(np.asarray(result["lam_x"]).T.reshape(count, -1))
+        return primal, dual_x, np.asarray(result["lam_g"]).T.reshape(count, -1), ok
+
     def _initial_guess(self, rows: np.ndarray, start: np.ndarray) -> np.ndarray:
         """Shifted previous solutions for warm slots, the start state held still for cold ones."""
         n = self.problem.horizon
@@ -275,27 +434,35 @@ class MPCPolicy(HandcraftedPolicy):
         problem = self.problem
         count = rows.size
         start = np.concatenate([view.position, view.velocity], axis=1).astype(np.float64)
+        if self.mpc.clip_start_speed:
+            start[:, 3:] = np.clip(start[:, 3:], -self.mpc.max_speed, self.mpc.max_speed)
         params = np.concatenate([start, view.opponent_position, view.opponent_velocity], axis=1)
         guess = self._initial_guess(rows, start)
         lam_x = np.where(self._warm[rows, None], self._dual_x[rows], 0.0)
         lam_g = np.where(self._warm[rows, None], self._dual_g[rows], 0.0)
-        solver = self._solver_for(count)
         began = time.perf_counter()
-        result = solver(x0=guess.T, p=params.T, lbx=np.tile(problem.lbx, (count, 1)).T,
-                        ubx=np.tile(problem.ubx, (count, 1)).T, lbg=np.tile(problem.lbg, (count, 1)).T,
-                        ubg=np.tile(problem.ubg, (count, 1)).T, lam_x0=lam_x.T, lam_g0=lam_g.T)
+        solver = self._solver_for(count)
+        primal, dual_x, dual_g, ok = self._solve(problem, solver, guess, params, lam_x, lam_g)
+        if problem.fallback is not None and not ok.all():
+            # Guarded fallback: the games the structured solver failed are solved again by IPOPT from the
+            # same guess (its multipliers have another layout: those slots restart their duals at zero).
+            retry = np.flatnonzero(~ok)
+            self.fallback_solves += retry.size
+            fallback = problem.fallback
+            again, again_x, _, again_ok = self._solve(
+                fallback, self._fallback_for(retry.size), guess[retry], params[retry],
+                np.zeros((retry.size, problem.plan_size)), np.zeros((retry.size, fallback.num_constraints)))
+            solved = retry[again_ok]
+            primal[solved], dual_x[solved], dual_g[solved] = again[again_ok], again_x[again_ok], 0.0
+            ok[solved] = True
         self.solve_times.append((time.perf_counter() - began) / max(count, 1))
-        primal = np.asarray(result["x"]).T.reshape(count, -1)
-        g = np.asarray(result["g"]).T.reshape(count, -1)
-        violation = np.maximum(problem.lbg - g, 0.0) + np.maximum(g - problem.ubg, 0.0)
-        ok = np.isfinite(primal).all(axis=1) & (np.nan_to_num(violation, nan=np.inf).max(axis=1) < 1e-3)
         # Failed solves keep the shifted previous plan (the warm-start guess) when there is one.
-        fallback = ~ok & self._warm[rows]
-        primal[fallback] = guess[fallback]
-        accepted = ok | fallback
+        fallback_plan = ~ok & self._warm[rows]
+        primal[fallback_plan] = guess[fallback_plan]
+        accepted = ok | fallback_plan
         self._primal[rows[accepted]] = primal[accepted]
-        self._dual_x[rows[ok]] = np.asarray(result["lam_x"]).T.reshape(count, -1)[ok]
-        self._dual_g[rows[ok]] = np.asarray(result["lam_g"]).T.reshape(count, -1)[ok]
+        self._dual_x[rows[ok]] = dual_x[ok]
+        self._dual_g[rows[ok]] = dual_g[ok]
         self._warm[rows] = accepted
         n = problem.horizon
         velocity_next = primal[:, 6 + 3: 6 + 6]

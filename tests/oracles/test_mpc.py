@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import dataclasses
+from typing import Any
+
 import numpy as np
 import pytest
 
@@ -62,18 +65,23 @@ def test_evader_plan_keeps_out_of_the_corner_away_from_a_distant_pursuer() -> No
     assert np.linalg.norm(states[-1, :3] - corner) > np.linalg.norm(states[0, :3] - corner)
 
 
+def _failing(real: Any) -> Any:
+    """A mapped solver whose every output is NaN (a failed solve)."""
+    def failing(**kwargs: np.ndarray) -> dict[str, np.ndarray]:
+        result = real(**kwargs)
+        return {key: np.full(np.asarray(value).shape, np.nan) for key, value in result.items()}
+
+    return failing
+
+
 def test_failed_solve_falls_back_to_the_shifted_previous_plan() -> None:
     policy = MPCPolicy(2, role="pursuer")
     obs = _observations(2)
     policy.act(obs)
     previous = policy._primal.copy()
-    real = policy._solver_for(2)
-
-    def failing(**kwargs: np.ndarray) -> dict[str, np.ndarray]:
-        result = real(**kwargs)
-        return {key: np.full(np.asarray(value).shape, np.nan) for key, value in result.items()}
-
-    policy._mapped[2] = failing
+    policy._mapped[2] = _failing(policy._solver_for(2))
+    if policy.problem.fallback is not None:  # fatrop's IPOPT fallback fails too
+        policy._fallback_mapped[2] = _failing(policy._fallback_for(2))
     actions = policy.act(obs)
     assert np.isfinite(actions).all()
     horizon = policy.mpc.horizon
@@ -81,6 +89,31 @@ def test_failed_solve_falls_back_to_the_shifted_previous_plan() -> None:
     np.testing.assert_allclose(policy._primal[:, : 6 * horizon], shifted)
     policy.reset(np.array([True, False]))
     assert not policy._warm[0] and policy._warm[1]
+
+
+def test_games_fatrop_fails_are_solved_again_by_ipopt() -> None:
+    policy = MPCPolicy(2, role="pursuer")
+    assert policy.mpc.solver == "fatrop" and policy.problem.fallback is not None
+    obs = _observations(2)
+    policy._mapped[2] = _failing(policy._solver_for(2))
+    reference = MPCPolicy(2, role="pursuer", mpc=dataclasses.replace(policy.mpc, solver="ipopt"))
+    reference.act(obs)
+    policy.act(obs)
+    assert policy.fallback_solves == 2 and policy._warm.all()
+    np.testing.assert_allclose(policy._primal, reference._primal, atol=1e-6)
+
+
+def test_fatrop_and_ipopt_plan_the_same_first_step() -> None:
+    # The stage-ordered program is the same program: from the same start both solvers plan alike.
+    for role, opponent in (("pursuer", (0.3, 1.5, 1.2)), ("evader", (0.3, 0.0, 1.2))):
+        obs = _observations(3, opponent_at=opponent)
+        plans = {}
+        for solver in ("fatrop", "ipopt"):
+            policy = MPCPolicy(3, role=role, mpc=dataclasses.replace(MPCConfig.for_role(role), solver=solver))
+            policy.act(obs)
+            plans[solver] = policy._primal
+        states = 6 * (MPCConfig().horizon + 1)
+        np.testing.assert_allclose(plans["fatrop"][:, :states], plans["ipopt"][:, :states], atol=2e-3)
 
 
 def test_act_on_a_subset_of_slots_grows_and_addresses_state() -> None:

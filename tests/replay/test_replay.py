@@ -19,6 +19,7 @@ from skyduel.egta.reports.replay import (
 )
 from skyduel.errors import ConfigError
 from skyduel.oracles import make_policy
+from skyduel.policy import Role
 from skyduel.replay import simulate_engagement, trial_engagement
 
 
@@ -98,3 +99,22 @@ def test_cli_replays_handcrafted_policies(tmp_path, capsys) -> None:
     assert out.stat().st_size > 1000 and "capture" in capsys.readouterr().out
     assert main(["replay", ".", "--pursuer", "hover", "--evader", "frpn", "--out", str(out)]) == 2
     assert "plays the evader" in capsys.readouterr().err
+
+
+def test_run_members_resolve_by_name_and_final(tmp_path) -> None:
+    import shutil as copier
+
+    from skyduel.replay import run_member
+    from skyduel.runner.members import Member, write_member_json
+
+    for generation in (0, 2):
+        folder = tmp_path / "members" / "pursuer" / f"P-gen0{generation}"
+        folder.mkdir(parents=True)
+        copier.copy("tests/hardware/data/quick_pursuer.pt", folder / "policy.pt")
+        write_member_json(folder, Member(role=Role.PURSUER, name=folder.name, kind="learned",
+                                         generation=generation))
+    assert run_member(tmp_path, "final", "pursuer") == str(tmp_path / "members" / "pursuer" / "P-gen02")
+    assert run_member(tmp_path, "P-gen00", "pursuer").endswith("P-gen00")
+    assert run_member(tmp_path, "frpn", "pursuer") == "frpn"
+    with pytest.raises(ConfigError, match="no learned evader"):
+        run_member(tmp_path, "final", "evader")

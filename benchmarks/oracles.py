@@ -8,8 +8,8 @@ A policy's step is one ``act`` on a batch of observations taken from a live game
 advanced by FRPN vs circle so the observations are realistic). The MPC policies are timed in closed loop
 (MPC pursuer vs hover, MPC evader vs a 1 m/s pure-pursuit pursuer) and report the wall time of each solve
 per game, median and 95th percentile, for each MPC setup: "before" (IPOPT, start velocity unclipped: the
-MPC as it was), "after" (the default: fatrop with IPOPT for the games it fails, start velocity clipped),
-and any ``--solvers``. Before and after alternate in the same process (``--rounds`` times), so their
+default), "after" (fatrop with IPOPT for the games it fails, start velocity clipped: the candidate), and
+any ``--solvers``. Before and after alternate in the same process (``--rounds`` times), so their
 ratio holds under load. ``--closed-loop-games N`` also plays N evaluation games of each MPC matchup
 (pursuer vs hover and APF, evader vs FRPN and 1 m/s pure pursuit) per setup and prints the outcomes.
 """
@@ -55,12 +55,13 @@ def time_policy(name: str, obs: np.ndarray, repeats: int) -> float:
 
 
 def mpc_setups(role: str, solvers: list[str]) -> dict[str, object]:
-    """The MPC configs compared: before (IPOPT, unclipped start), after (the default), extra solvers."""
+    """The MPC configs compared: before (IPOPT, the default), after (fatrop, clipped start), extra solvers."""
     from skyduel.oracles.mpc import MPCConfig
 
     default = MPCConfig.for_role(role)
     before = dataclasses.replace(default, solver="ipopt", clip_start_speed=False)
-    setups = {"before": before, "after": default}
+    after = dataclasses.replace(default, solver="fatrop", clip_start_speed=True)
+    setups = {"before": before, "after": after}
     for solver in solvers:
         setups[solver] = dataclasses.replace(default, solver=solver)
     return setups

@@ -73,18 +73,20 @@ class MPCConfig:
     """Decay length of the wall potential [m]."""
     slack_weight: float = 1e3
     """Exact-penalty weight of the arena slack."""
-    solver: str = "fatrop"
-    """``fatrop`` (stage-structured interior point, IPOPT for the games it fails), ``ipopt`` or
-    ``sqpmethod`` (with ``qrqp``), chosen by measurement (benchmarks/oracles.py, closed loop, per game;
-    see the README for the numbers). IPOPT warm-started: 10 ms median, p95 16-25 ms for both roles;
-    sqpmethod 1.8 ms median for the pursuer but p95 0.3 s (stalls once the speed box and arena rows are
-    active), and 0.6 s median for the evader's concave cost."""
+    solver: str = "ipopt"
+    """``ipopt``, ``fatrop`` (the same program in stage order, IPOPT again for the games it fails) or
+    ``sqpmethod`` (with ``qrqp``), by measurement (benchmarks/oracles.py, closed loop, per game, 2 shared
+    cores under heavy load): IPOPT warm-started 10 ms median, p95 16-25 ms for both roles; fatrop with
+    ``clip_start_speed`` 0.32x IPOPT's median and 0.22x its p95 for the pursuer, about equal for the
+    evader, but the MPC pursuer then captured APF evaders far less often (1 of 16 against 13 of 16), so
+    IPOPT stays the default; sqpmethod 1.8 ms median for the pursuer but p95 0.3 s (stalls once the speed
+    box and arena rows are active), and 0.6 s median for the evader's concave cost."""
     max_iter: int = 30
     """Iteration cap of one solve."""
-    clip_start_speed: bool = True
+    clip_start_speed: bool = False
     """Plan from the measured velocity clipped to ``max_speed``: the cascade overshoots the box by up to
-    0.3 m/s, and from such a start no plan keeps the box after one step (each such solve failed, ran to
-    ``max_iter`` and fell back to the shifted plan). False: the earlier behaviour (for benchmarks)."""
+    0.3 m/s, and from such a start no plan keeps the box after one step (the solve fails and the shifted
+    plan is flown). Off by default: with it (and fatrop) the closed-loop results changed (see ``solver``)."""
 
     @classmethod
     def for_role(cls, role: Role | str) -> MPCConfig:

@@ -92,11 +92,11 @@ def test_failed_solve_falls_back_to_the_shifted_previous_plan() -> None:
 
 
 def test_games_fatrop_fails_are_solved_again_by_ipopt() -> None:
-    policy = MPCPolicy(2, role="pursuer")
-    assert policy.mpc.solver == "fatrop" and policy.problem.fallback is not None
+    policy = MPCPolicy(2, role="pursuer", mpc=MPCConfig(solver="fatrop"))
+    assert policy.problem.fallback is not None
     obs = _observations(2)
     policy._mapped[2] = _failing(policy._solver_for(2))
-    reference = MPCPolicy(2, role="pursuer", mpc=dataclasses.replace(policy.mpc, solver="ipopt"))
+    reference = MPCPolicy(2, role="pursuer", mpc=MPCConfig(solver="ipopt"))
     reference.act(obs)
     policy.act(obs)
     assert policy.fallback_solves == 2 and policy._warm.all()

@@ -280,7 +280,9 @@ def _verdict(outcomes: pd.DataFrame, cards: dict[str, Any], matrix: pd.DataFrame
     pursuer_name, evader_name = _final_names(outcomes, "pursuer"), _final_names(outcomes, "evader")
     pursuer_table, evader_rate, evader_refs = None, None, None
     if "pursuer" in cards:
-        pursuer_table = cards["pursuer"].table()
+        from skyduel.egta.reports.final import labelled_table
+
+        pursuer_table = labelled_table(cards["pursuer"])
     if "evader" in cards and "frpn" in cards["evader"].table().columns:
         column = cards["evader"].table()["frpn"]
         evader_rate = float(column.iloc[0])

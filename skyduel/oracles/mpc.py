@@ -78,9 +78,10 @@ class MPCConfig:
     ``sqpmethod`` (with ``qrqp``), by measurement (benchmarks/oracles.py, closed loop, per game, 2 shared
     cores under heavy load): IPOPT warm-started 10 ms median, p95 16-25 ms for both roles; fatrop with
     ``clip_start_speed`` 0.32x IPOPT's median and 0.22x its p95 for the pursuer, about equal for the
-    evader, but the MPC pursuer then captured APF evaders far less often (1 of 16 against 13 of 16), so
-    IPOPT stays the default; sqpmethod 1.8 ms median for the pursuer but p95 0.3 s (stalls once the speed
-    box and arena rows are active), and 0.6 s median for the evader's concave cost."""
+    evader, but the MPC pursuer then captured far fewer APF evaders (2 of 16 evaluation games, seed 0,
+    against IPOPT's 13 of 16; hover: 16 of 16 both), so IPOPT stays the default; sqpmethod 1.8 ms
+    median for the pursuer but p95 0.3 s (stalls once the speed box and arena rows are active), and
+    0.6 s median for the evader's concave cost."""
     max_iter: int = 30
     """Iteration cap of one solve."""
     clip_start_speed: bool = False

@@ -3,13 +3,17 @@
 Agents ``["pursuer", "evader"]``; observation spaces ``Box(-inf, inf, (24,), float32)`` (eq. (obs)), action
 spaces ``Box(-1, 1, (4,), float32)``. Both agents leave together when the game ends: the last step returns
 the final observations, and ``infos[agent]`` then holds ``"outcome"`` (an ``Outcome``) and ``"episode"``
-(the statistics of ``PursuitEvasionEnv``, as Python scalars). Call ``reset`` to play again. ``reset``
-passes the ``"states"`` and ``"multipliers"`` options on and ignores other keys, as PettingZoo expects.
+(the statistics of ``PursuitEvasionEnv``, as Python scalars; a statistic that is undefined for this game,
+such as ``capture_closing_speed`` without a capture, is ``None`` rather than NaN, so that two identically
+seeded games compare equal as PettingZoo's ``parallel_seed_test`` requires). Call ``reset`` to play again.
+``reset`` passes the ``"states"`` and ``"multipliers"`` options on and ignores other keys, as PettingZoo
+expects.
 This module imports pettingzoo and gymnasium; ``skyduel.game`` loads it only on first use.
 """
 
 from __future__ import annotations
 
+import math
 from typing import Any, ClassVar
 
 import numpy as np
@@ -23,6 +27,14 @@ from skyduel.game.outcome import Outcome
 from skyduel.game.spawn import Condition
 
 __all__ = ["PursuitEvasionParallelEnv"]
+
+
+def _python_scalar(value: Any) -> Any:
+    """The first element of a batched statistic as a Python scalar; NaN (undefined) becomes None."""
+    scalar = np.asarray(value).reshape(-1)[0].item()
+    if isinstance(scalar, float) and math.isnan(scalar):
+        return None
+    return scalar
 
 
 class PursuitEvasionParallelEnv(ParallelEnv):
@@ -82,7 +94,7 @@ class PursuitEvasionParallelEnv(ParallelEnv):
         truncations = {agent: bool(truncated[0]) for agent in self.agents}
         infos: dict[str, dict[str, Any]] = {agent: {} for agent in self.agents}
         if outcome is not Outcome.RUNNING:
-            episode = {key: np.asarray(value).reshape(-1)[0].item() for key, value in info["episode"].items()}
+            episode = {key: _python_scalar(value) for key, value in info["episode"].items()}
             infos = {agent: {"outcome": outcome, "episode": episode} for agent in self.agents}
             self.agents = []
         return obs, reward, terminations, truncations, infos

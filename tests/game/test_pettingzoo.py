@@ -1,4 +1,11 @@
-"""The PettingZoo adapter passes parallel_api_test; the core imports without pettingzoo."""
+"""The PettingZoo adapter passes PettingZoo's own tests that apply to a parallel env; the core imports without
+pettingzoo.
+
+Of ``pettingzoo.test``: ``parallel_api_test`` and ``parallel_seed_test`` directly, and ``api_test`` and
+``seed_test`` through PettingZoo's ``parallel_to_aec`` conversion. Not applicable: ``render_test`` (no
+render modes), ``max_cycles_test`` (no ``max_cycles`` argument: the game has a fixed horizon), ``state_test``
+(no global ``state()``), and the AEC-only ``performance_benchmark``/``save_obs`` (no image observations).
+"""
 
 from __future__ import annotations
 
@@ -22,6 +29,24 @@ def test_parallel_api_test_passes() -> None:
     parallel_api_test(PursuitEvasionParallelEnv(seed=0), num_cycles=600)
 
 
+def test_parallel_seed_test_passes() -> None:
+    from pettingzoo.test import parallel_seed_test
+
+    from skyduel.game import PursuitEvasionParallelEnv
+
+    parallel_seed_test(lambda: PursuitEvasionParallelEnv(seed=0), num_cycles=600)
+
+
+def test_the_aec_conversion_passes_api_and_seed_tests() -> None:
+    from pettingzoo.test import api_test, seed_test
+    from pettingzoo.utils.conversions import parallel_to_aec
+
+    from skyduel.game import PursuitEvasionParallelEnv
+
+    api_test(parallel_to_aec(PursuitEvasionParallelEnv(seed=0)), num_cycles=600)
+    seed_test(lambda: parallel_to_aec(PursuitEvasionParallelEnv(seed=0)), num_cycles=600)
+
+
 def test_a_game_ends_with_its_outcome_and_statistics() -> None:
     from skyduel.game import PursuitEvasionParallelEnv
 
@@ -39,6 +64,7 @@ def test_a_game_ends_with_its_outcome_and_statistics() -> None:
     assert obs["pursuer"][17] < 0.0  # the final observation: below the floor
     assert rewards["pursuer"] < -9.0 and rewards["evader"] > 0.0
     assert infos["evader"]["episode"]["length"] > 5
+    assert infos["evader"]["episode"]["capture_closing_speed"] is None  # no capture: undefined, not NaN
     with pytest.raises(RuntimeError, match="reset"):
         env.step(actions)
 

@@ -1,7 +1,8 @@
 """The run directory (see DESIGN.md): config, empirical game, members, mixtures, report, progress.
 
 A run directory is created once for one config; it is never silently overwritten, and opening it with a
-different config is refused with the differing keys named.
+different config is refused with the differing keys named. Opening one only reads it (``compare`` opens
+directories of runs in progress); the writers (``skyduel.runner.api``) hold its lock first.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ from skyduel.errors import ConfigError
 from skyduel.io import atomic_write_text
 from skyduel.policy import Role
 from skyduel.runner.config import RunConfig, load_run_config
+from skyduel.runner.lock import LOCK_NAME
 from skyduel.runner.members import Member, read_member
 from skyduel.runner.progress import Progress
 from skyduel.runner.store import MixtureTable, OutcomeStore
@@ -44,6 +46,11 @@ def config_differences(stored: RunConfig, given: RunConfig) -> list[str]:
             for key in sorted(set(left) | set(right)) if left.get(key) != right.get(key)]
 
 
+def _is_lock_file(path: Path) -> bool:
+    """True for the lock file (and its temporary files) that a writer puts in a run directory first."""
+    return path.name.startswith(LOCK_NAME)
+
+
 class RunDirectory:
     """Paths and persistent state of one run."""
 
@@ -59,7 +66,7 @@ class RunDirectory:
     def create(cls, root: str | Path, config: RunConfig) -> RunDirectory:
         """Start a new run in ``root`` (which must be absent or empty) and write the resolved config."""
         root = Path(root)
-        if root.exists() and (not root.is_dir() or any(root.iterdir())):
+        if root.exists() and (not root.is_dir() or any(not _is_lock_file(path) for path in root.iterdir())):
             if (root / "config.toml").is_file():
                 stored = load_run_config(root / "config.toml")
                 differences = config_differences(stored, config)
@@ -76,7 +83,7 @@ class RunDirectory:
 
     @classmethod
     def open(cls, root: str | Path, config: RunConfig | None = None) -> RunDirectory:
-        """Open an existing run; ``config``, if given, must equal the stored one."""
+        """Open an existing run for reading; ``config``, if given, must equal the stored one."""
         root = Path(root)
         if not (root / "config.toml").is_file():
             raise ConfigError(f"{root} is not a run directory (no config.toml)")
@@ -85,9 +92,7 @@ class RunDirectory:
             differences = config_differences(stored, config)
             if differences:
                 raise ConfigError(f"{root} belongs to another config ({'; '.join(differences)})")
-        directory = cls(root, stored)
-        directory.clear_staging()
-        return directory
+        return cls(root, stored)
 
     def member_folder(self, role: Role, name: str) -> Path:
         """Folder of one member's checkpoint, export and training log."""
@@ -108,8 +113,8 @@ class RunDirectory:
     def learned_members(self, role: Role) -> list[Member]:
         """Complete learned members of ``role``, by generation."""
         folder = self.root / "members" / Role(role).value
-        members = [read_member(path) for path in sorted(folder.iterdir()) if path.is_dir()] \
-            if folder.is_dir() else []
+        members = [read_member(path) for path in sorted(folder.iterdir())
+                   if path.is_dir() and not path.name.startswith(".")] if folder.is_dir() else []
         return sorted((member for member in members if member is not None), key=lambda m: m.generation)
 
     @property

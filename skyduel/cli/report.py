@@ -16,9 +16,14 @@ def add_parser(subparsers: Any) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Rebuild the report and print its path."""
+    """Rebuild the report (holding the run's lock; damaged inputs named) and print its path."""
     from skyduel.egta.reports import build_report
+    from skyduel.runner.lock import run_lock
+    from skyduel.runner.rundir import RunDirectory
 
-    path = build_report(args.directory)
-    print(f"report: {path} (and {path.with_suffix('.html')})")
+    directory = RunDirectory.open(args.directory)  # reads progress and outcomes: damage is named here
+    with run_lock(directory.root, "skyduel report"):
+        path = build_report(directory.root)
+    partial = "finished" if directory.progress.done("final/evaluate") else "PARTIAL (run not finished)"
+    print(f"report: {path} (and {path.with_suffix('.html')}), {partial}")
     return 0

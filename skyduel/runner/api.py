@@ -1,14 +1,25 @@
-"""Starting and resuming runs: the functions behind ``skyduel run``."""
+"""Starting and resuming runs: the functions behind ``skyduel run``.
+
+Both hold the run directory's write lock (``skyduel.runner.lock``) for the whole run, so a second writer
+is refused with the holder named. ``start_run`` checks everything the run needs first
+(``skyduel.runner.preflight``) and builds the backend before anything of the run is written: a run that
+cannot start leaves nothing behind. ``resume_run`` checks every file the remaining steps need
+(``skyduel.runner.integrity``) before it writes anything.
+"""
 
 from __future__ import annotations
 
+import shutil
 from collections.abc import Callable
 from pathlib import Path
 
 from skyduel.io import atomic_write_with
 from skyduel.runner.backend import Backend, make_backend
 from skyduel.runner.config import RunConfig
+from skyduel.runner.integrity import check_run_files
+from skyduel.runner.lock import RunLock
 from skyduel.runner.loop import GenerationLoop
+from skyduel.runner.preflight import check_run
 from skyduel.runner.rollouts import representative_rollouts
 from skyduel.runner.rundir import RunDirectory
 
@@ -20,10 +31,9 @@ def default_run_name(config: RunConfig) -> Path:
     return Path("runs") / f"{config.method.name}-seed{config.seed}"
 
 
-def _execute(directory: RunDirectory, backend: Backend | None, report: bool, bar: bool,
+def _execute(directory: RunDirectory, backend: Backend, report: bool, bar: bool,
              log: Callable[[str], None] | None) -> RunDirectory:
     """Run the remaining steps of ``directory``."""
-    backend = backend or make_backend(directory.config, directory.root / "members", progress=bar)
     loop = GenerationLoop(directory, backend, log=log)
 
     def build_report() -> None:
@@ -38,16 +48,63 @@ def _execute(directory: RunDirectory, backend: Backend | None, report: bool, bar
     return directory
 
 
+def _missing_folders(path: Path) -> list[Path]:
+    """The folders of ``path`` (itself included) that do not exist yet, innermost first."""
+    missing = []
+    while not path.exists() and path.parent != path:
+        missing.append(path)
+        path = path.parent
+    return missing
+
+
+def _remove_created(created: list[Path]) -> None:
+    """Remove the folders a failed start made (``created[0]`` is the run directory, the rest its parents)."""
+    for index, folder in enumerate(created):
+        if index == 0:
+            shutil.rmtree(folder, ignore_errors=True)  # only this call wrote there (it held the lock)
+        elif folder.is_dir() and not any(folder.iterdir()):
+            folder.rmdir()
+
+
 def start_run(config: RunConfig, out: str | Path, *, backend: Backend | None = None, report: bool = True,
               bar: bool = False, log: Callable[[str], None] | None = None) -> RunDirectory:
-    """Create the run directory ``out`` for ``config`` (refusing an existing run) and run it to the end."""
-    directory = RunDirectory.create(out, config)
-    return _execute(directory, backend, report, bar, log)
+    """Create the run directory ``out`` for ``config`` (refusing an existing run) and run it to the end.
+
+    Everything the run needs is checked first (``check_run``); if the run cannot start, the folders this
+    call created are removed again. Once the first step runs, the directory stays (``resume_run``).
+    """
+    out = Path(out)
+    check_run(config, out)
+    created = _missing_folders(out)
+    lock = RunLock(out, "skyduel run")
+    try:
+        lock.acquire()
+        backend = backend or make_backend(config, out / "members", progress=bar)
+        directory = RunDirectory.create(out, config)
+    except BaseException:
+        if lock.info is not None:  # only a start that holds the lock removes what it created
+            lock.release()
+            _remove_created(created)
+        raise
+    try:
+        return _execute(directory, backend, report, bar, log)
+    finally:
+        lock.release()
 
 
 def resume_run(out: str | Path, config: RunConfig | None = None, *, backend: Backend | None = None,
                report: bool = True, bar: bool = False,
                log: Callable[[str], None] | None = None) -> RunDirectory:
-    """Continue the run in ``out`` from its last completed step (``config`` must match if given)."""
+    """Continue the run in ``out`` from its last completed step (``config`` must match if given).
+
+    Refused while another process writes ``out``; every file the resume depends on is checked before
+    anything is written, and a broken one is named with what to do.
+    """
     directory = RunDirectory.open(out, config)
-    return _execute(directory, backend, report, bar, log)
+    check_run(directory.config, out, new=False)
+    with RunLock(out, "skyduel run --resume"):
+        directory = RunDirectory.open(out, config)  # read again under the lock
+        check_run_files(directory)
+        directory.clear_staging()
+        backend = backend or make_backend(directory.config, directory.root / "members", progress=bar)
+        return _execute(directory, backend, report, bar, log)

@@ -3,6 +3,9 @@
 A step is recorded only after everything it wrote is in place (each write atomic), so a run killed at any
 moment restarts at the first unrecorded step; steps are idempotent, so one interrupted after its writes but
 before its record simply finds its results and records itself.
+
+A damaged ``progress.json`` (truncated, garbage, a foreign JSON document) raises ``DamagedFileError``:
+deleting it is always safe, since the resume then checks every step again and reuses what is on disk.
 """
 
 from __future__ import annotations
@@ -12,12 +15,13 @@ import time
 from pathlib import Path
 from typing import Any
 
-from skyduel.errors import ConfigError
-from skyduel.io import atomic_write_text
+from skyduel.io import DamagedFileError, atomic_write_text
 
-__all__ = ["Progress"]
+__all__ = ["PROGRESS_FIX", "Progress"]
 
 _VERSION = 1
+PROGRESS_FIX = ("restore it from a copy, or delete it and resume: every step is then checked again, and "
+                "the results already on disk (members, outcomes) are reused")
 
 
 class Progress:
@@ -29,14 +33,7 @@ class Progress:
         self.completed: list[str] = []
         self.times: dict[str, float] = {}
         if self.path.is_file():
-            try:
-                data = json.loads(self.path.read_text(encoding="utf-8"))
-            except json.JSONDecodeError as error:
-                raise ConfigError(f"{self.path} is not valid JSON: {error}") from error
-            if data.get("version") != _VERSION:
-                raise ConfigError(f"{self.path}: unsupported progress version {data.get('version')!r}")
-            self.completed = list(data.get("completed", []))
-            self.times = dict(data.get("times", {}))
+            self.completed, self.times = _read(self.path)
 
     def done(self, step: str) -> bool:
         """True when ``step`` has completed."""
@@ -62,3 +59,21 @@ class Progress:
                                 "times": self.times, "updated": time.strftime("%Y-%m-%dT%H:%M:%SZ",
                                                                               time.gmtime())}
         atomic_write_text(self.path, json.dumps(data, indent=2))
+
+
+def _read(path: Path) -> tuple[list[str], dict[str, float]]:
+    """The completed steps and their times in ``path`` (``DamagedFileError`` if it is no progress file)."""
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise DamagedFileError(path, f"not valid JSON: {error}", PROGRESS_FIX) from error
+    if not isinstance(data, dict):
+        raise DamagedFileError(path, f"a JSON {type(data).__name__}, not a progress record", PROGRESS_FIX)
+    if data.get("version") != _VERSION:
+        raise DamagedFileError(path, f"unsupported progress version {data.get('version')!r}", PROGRESS_FIX)
+    completed, times = data.get("completed", []), data.get("times", {})
+    if not (isinstance(completed, list) and all(isinstance(step, str) for step in completed)):
+        raise DamagedFileError(path, "'completed' is not a list of step names", PROGRESS_FIX)
+    if not (isinstance(times, dict) and all(isinstance(value, int | float) for value in times.values())):
+        raise DamagedFileError(path, "'times' is not a table of seconds", PROGRESS_FIX)
+    return list(completed), {str(key): float(value) for key, value in times.items()}

@@ -2,7 +2,8 @@
 
 ``game/outcomes.parquet`` holds one row per (pursuer, evader, condition) with the counts of each episode
 outcome; ``game/members.parquet`` lists the members of both populations. ``mixtures.parquet`` holds the
-mixture each role trained against at each generation. Every write is atomic. ``game/training/`` and
+mixture each role trained against at each generation. Every write is atomic. A file that cannot be read
+back (truncated, garbage, missing columns) raises ``DamagedFileError`` with what to do. ``game/training/`` and
 ``game/evaluation/`` hold the same counts as ``skyduel.egta.EmpiricalGame`` folders for the egta tools.
 """
 
@@ -13,15 +14,32 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from skyduel.io import atomic_write_with
+from skyduel.io import DamagedFileError, atomic_write_with
 
-__all__ = ["COUNT_COLUMNS", "MIXTURE_COLUMNS", "OUTCOME_COLUMNS", "MixtureTable", "OutcomeStore",
+__all__ = ["COUNT_COLUMNS", "EVALUATIONS_FIX", "MIXTURE_COLUMNS", "OUTCOME_COLUMNS", "MixtureTable",
+           "OutcomeStore",
            "export_empirical_games", "pursuer_win_rate"]
 
 COUNT_COLUMNS = ("capture", "escape", "pursuer_oob", "evader_oob")
 """Outcome counts per matchup (``skyduel.game.Outcome`` 1..4, in that order)."""
 OUTCOME_COLUMNS = ("pursuer", "evader", "condition", *COUNT_COLUMNS, "episodes")
 MIXTURE_COLUMNS = ("generation", "role", "opponent", "probability", "win_rate", "episodes")
+
+
+EVALUATIONS_FIX = ("restore it from a copy, or delete it together with progress.json and resume: every "
+                   "matchup is evaluated again (same seeds, same counts) and the trained members are reused")
+
+
+def _read_parquet(path: Path, columns: tuple[str, ...]) -> pd.DataFrame:
+    """Read a run table, raising ``DamagedFileError`` if it is unreadable or lacks ``columns``."""
+    try:
+        frame = pd.read_parquet(path)
+    except Exception as error:  # pyarrow raises several types (ArrowInvalid, OSError, ...) for bad files
+        raise DamagedFileError(path, f"{type(error).__name__}: {error}", EVALUATIONS_FIX) from error
+    missing = [column for column in columns if column not in frame.columns]
+    if missing:
+        raise DamagedFileError(path, f"columns {missing} are missing", EVALUATIONS_FIX)
+    return frame
 
 
 def _write_parquet(frame: pd.DataFrame, path: Path) -> None:
@@ -41,7 +59,7 @@ class OutcomeStore:
         """Load ``path`` (parquet) if it exists."""
         self.path = Path(path)
         if self.path.is_file():
-            self.frame = pd.read_parquet(self.path)
+            self.frame = _read_parquet(self.path, OUTCOME_COLUMNS)
         else:
             self.frame = pd.DataFrame({column: pd.Series(dtype="int64" if column in COUNT_COLUMNS
                                                           or column == "episodes" else "object")
@@ -90,7 +108,7 @@ class MixtureTable:
         """Load ``path`` if it exists."""
         self.path = Path(path)
         if self.path.is_file():
-            self.frame = pd.read_parquet(self.path)
+            self.frame = _read_parquet(self.path, MIXTURE_COLUMNS)
         else:
             self.frame = pd.DataFrame({"generation": pd.Series(dtype="int64"),
                                        "role": pd.Series(dtype="object"),

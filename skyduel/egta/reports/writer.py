@@ -2,7 +2,9 @@
 
 Reads only files of the run-directory layout (``config.toml``, ``game/outcomes.parquet``,
 ``mixtures.parquet``, ``members/<role>/<member>/train_log.csv``, ``report/tables/rollouts.parquet``), so
-``skyduel report DIR`` can rebuild it at any time without the simulator.
+``skyduel report DIR`` can rebuild it at any time without the simulator. A run whose final evaluation is
+not recorded in ``progress.json`` yet gets a *partial* report: its title says so and its first section
+names the last completed step.
 """
 
 from __future__ import annotations
@@ -134,7 +136,11 @@ def build_report(root: str | Path) -> Path:
     if not outcomes_path.is_file():
         raise ConfigError(f"{root} has no outcomes yet (game/outcomes.parquet); run it first")
     outcomes = pd.read_parquet(outcomes_path)
-    report = Report(f"skyduel run report: {method}, seed {config.get('seed', 0)}")
+    notice = _partial_notice(root)
+    report = Report(f"skyduel run report: {method}, seed {config.get('seed', 0)}"
+                    + (" (PARTIAL: run not finished)" if notice else ""))
+    if notice:
+        report.section("Partial report", notice)
     report.section("Run", _run_summary(root, config))
     _final_section(report, outcomes)
     matrix = tables.generation_matrix(outcomes, "evaluation")
@@ -171,6 +177,20 @@ def build_report(root: str | Path) -> Path:
                            ("trajectories", figures.trajectories_figure(rollouts)))
     write_report(report, root / "report")
     return root / "report" / "report.md"
+
+
+def _partial_notice(root: Path) -> str | None:
+    """A paragraph saying the run is unfinished (None once its final evaluation is recorded)."""
+    progress_path = root / "progress.json"
+    completed: list[str] = []
+    if progress_path.is_file():
+        completed = list(json.loads(progress_path.read_text(encoding="utf-8")).get("completed", []))
+    if "final/evaluate" in completed:
+        return None
+    last = completed[-1] if completed else "none"
+    return (f"This run is not finished: {len(completed)} steps are recorded (last: {last}), and the final "
+            "evaluation has not run. The tables and figures below show only what was evaluated so far; "
+            f"continue the run with `skyduel run --resume {root}`, which rebuilds this report at its end.")
 
 
 def _run_summary(root: Path, config: dict[str, Any]) -> str:

@@ -38,6 +38,10 @@ class DamagedFileError(ConfigError):
         self.path = Path(path)
 
 
+_replace = os.replace
+"""The rename of every atomic write (a seam where tests inject faults such as ``ENOSPC``)."""
+
+
 def _write_failed(target: Path, error: OSError) -> AtomicWriteError:
     """The ``AtomicWriteError`` for a failed write of ``target``."""
     reason = os.strerror(error.errno) if error.errno else str(error)
@@ -65,7 +69,7 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
             yield temporary_path
             with open(temporary_path, "rb+") as stream:
                 os.fsync(stream.fileno())
-            os.replace(temporary_path, target)
+            _replace(temporary_path, target)
         except AtomicWriteError:
             raise
         except OSError as error:

@@ -57,12 +57,17 @@ def _missing_folders(path: Path) -> list[Path]:
     return missing
 
 
-def _remove_created(created: list[Path]) -> None:
-    """Remove the folders a failed start made (``created[0]`` is the run directory, the rest its parents)."""
-    for index, folder in enumerate(created):
-        if index == 0:
-            shutil.rmtree(folder, ignore_errors=True)  # only this call wrote there (it held the lock)
-        elif folder.is_dir() and not any(folder.iterdir()):
+def _remove_created(root: Path, created: list[Path], before: set[Path]) -> None:
+    """Undo a failed start: remove what it wrote in ``root`` (absent from ``before``) and the folders it made
+    (``created``, innermost first, ``root`` itself first when it did not exist)."""
+    if root.is_dir():
+        for path in set(root.iterdir()) - before:  # only this call wrote there (it held the lock)
+            if path.is_dir():
+                shutil.rmtree(path, ignore_errors=True)
+            else:
+                path.unlink(missing_ok=True)
+    for folder in created:
+        if folder.is_dir() and not any(folder.iterdir()):
             folder.rmdir()
 
 
@@ -76,6 +81,7 @@ def start_run(config: RunConfig, out: str | Path, *, backend: Backend | None = N
     out = Path(out)
     check_run(config, out)
     created = _missing_folders(out)
+    before = set(out.iterdir()) if out.is_dir() else set()
     lock = RunLock(out, "skyduel run")
     try:
         lock.acquire()
@@ -84,7 +90,7 @@ def start_run(config: RunConfig, out: str | Path, *, backend: Backend | None = N
     except BaseException:
         if lock.info is not None:  # only a start that holds the lock removes what it created
             lock.release()
-            _remove_created(created)
+            _remove_created(out, created, before)
         raise
     try:
         return _execute(directory, backend, report, bar, log)

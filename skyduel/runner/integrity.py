@@ -10,8 +10,9 @@ resume again. What is checked, and the fix each message gives:
 - every member folder has a readable ``member.json`` naming itself and a readable checkpoint
   (``policy.pt``: a skyduel PPO checkpoint; ``policy.json``: the toy backend's parameters).
 
-A member folder that is missing or broken is re-trained after deleting it and ``progress.json``: the
-resume re-checks every step, reuses every intact result and trains only what is absent.
+A member folder that is missing or broken is re-trained after deleting it, ``progress.json`` and
+``game/outcomes.parquet``: the resume re-checks every step, trains only the absent member, reuses the
+others, and evaluates every matchup again (the lost member's stored counts would not describe the new one).
 """
 
 from __future__ import annotations
@@ -30,8 +31,10 @@ __all__ = ["check_member_folder", "check_run_files"]
 
 def _member_fix(folder: Path, root: Path) -> str:
     """What to do about a broken member folder."""
-    return (f"restore the folder {folder} from a copy, or delete it and {root / 'progress.json'} and resume "
-            "to train that member again (everything else on disk is reused)")
+    return (f"restore the folder {folder} from a copy, or delete it, {root / 'progress.json'} and "
+            f"{root / 'game' / 'outcomes.parquet'} and resume: that member is trained again, every "
+            "matchup is "
+            "evaluated again (the old member's counts would be stale), the other members are reused")
 
 
 def check_member_folder(folder: Path, root: Path) -> None:

@@ -38,6 +38,9 @@ def test_numpy_and_torch_agree_to_1e5_over_500_steps() -> None:
     a, b = sims[0].state, sims[1].state.to_numpy()
     assert isinstance(sims[1].state.pos, torch.Tensor)
     assert sims[1].state.pos.dtype == torch.float32
+    # float32 rounding differs between numpy's and torch's kernels (libm, SIMD); the scaled difference
+    # measured here stays below 1e-6 (about 8 float32 ulps) over the 500 steps and does not grow, so 1e-5
+    # leaves a factor of ten for other CPUs and BLAS builds while a real kernel mismatch is orders larger.
     for name in QuadrotorState.FIELDS:
         reference = getattr(a, name)
         scale = max(1.0, float(np.abs(reference).max()))

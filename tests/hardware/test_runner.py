@@ -21,7 +21,11 @@ from skyduel.hardware.trial_log import read_trial_log
 # One policy step is 20 ms. Even with ideal sensing the hardware path acts on a filtered estimate between
 # 100 Hz frames, and FRPN's strongly oscillating attitude loop (it oscillates in the pure simulator too)
 # amplifies small differences; with realistic sensing (5 ms motion-capture and 4 ms radio latency,
-# 1 mm / 0.5 deg noise, drops) the capture time spreads further.
+# 1 mm / 0.5 deg noise, drops) the capture time spreads further. These handcrafted and untrained
+# policies do not amplify rounding the way a trained network does: over 6 (ideal) and 12 (realistic)
+# sensing seeds the largest difference measured here was 7 and 22 steps, the untrained PPO actor's 0, so
+# the tolerances keep a factor of two for other machines. A trained pursuer's capture time is chaotic and
+# is not compared (see TRAINED_CAPTURES_NEEDED).
 IDEAL_STEP_TOLERANCE = 15  # policy steps (0.3 s)
 STEP_TOLERANCE = 50  # policy steps (1.0 s)
 
@@ -83,6 +87,16 @@ def test_learned_policy_vs_trajectory_evader_matches_the_pure_simulator(session_
 
 
 TRAINED_PURSUER = str(Path(__file__).parent / "data" / "quick_pursuer.pt")
+TRAINED_TRIALS = 3
+# Captures needed in TRAINED_TRIALS trials, in each path. A trained network's trajectory is chaotic: float
+# rounding that differs between machines (BLAS, CPU) changes capture times by 100+ steps (measured here
+# over 12 sensing seeds: hover 85-168 steps, circle 87-355), so only outcomes are compared. Its capture
+# rates in the pure simulator are 100% (hover) and 82% (circle) over 256 evaluation games
+# (tests/hardware/data/README.md); the hardware path captured 12/12 hover and 11/12 circle evaders here
+# (the 12th aborted by the safety layer's look-ahead). With per-trial capture probability p, P(fewer than
+# 2 of 3) is 0.03% for hover (p >= 0.99) and P(none of 3) is 0.6% at circle's worst-case p = 0.82 (0.05%
+# at the p = 0.92 measured here), while a broken path (no captures) fails both.
+TRAINED_CAPTURES_NEEDED = {"hover": 2, "circle": 1}
 
 
 @pytest.mark.parametrize("evader", ["hover", "circle"])
@@ -91,14 +105,14 @@ def test_trained_pursuer_captures_through_the_hardware_path_as_in_the_pure_simul
     pytest.importorskip("torch")
     session = session_factory(seed=3)
     pairs = _compare_with_pure_simulator(session, lambda: resolve_policy(TRAINED_PURSUER, "pursuer"),
-                                         lambda: resolve_policy(evader, "evader", game, seed=1), 2, game)
-    compared = [(r, o, s) for r, o, s in pairs if o is not None]
-    assert len(compared) == 2, [r.events for r, _, _ in pairs]
-    for result, outcome, steps in compared:
-        assert outcome is Outcome.CAPTURE, (evader, outcome, steps)
-        assert result.outcome == outcome.name, (result.outcome, result.steps, outcome, steps)
-        if evader == "hover":  # against a moving evader the capture time spreads by more than a second
-            assert abs(result.steps - steps) <= STEP_TOLERANCE
+                                         lambda: resolve_policy(evader, "evader", game, seed=1),
+                                         TRAINED_TRIALS, game)
+    hardware = sum(result.outcome == Outcome.CAPTURE.name for result, _, _ in pairs)  # aborts count as misses
+    simulator = sum(outcome is Outcome.CAPTURE for _, outcome, _ in pairs)
+    details = [(result.outcome, result.steps, outcome, steps) for result, outcome, steps in pairs]
+    needed = TRAINED_CAPTURES_NEEDED[evader]
+    assert hardware >= needed and simulator >= needed, (evader, details)
+    assert hardware >= simulator - 1, (evader, details)  # the hardware path loses at most one trial
 
 
 def test_trial_log_has_the_documented_columns_and_phases(session_factory, game):

@@ -228,6 +228,8 @@ class RunConfig:
             raise ConfigError(f"frames_per_oracle: {self.frames_per_oracle} must be >= 1")
         if self.num_envs < 1:
             raise ConfigError(f"num_envs: {self.num_envs} must be >= 1")
+        if self.seed < 0:
+            raise ConfigError(f"seed: {self.seed} must be >= 0")
         if self.backend not in ("quadrotor", "toy"):
             raise UnknownNameError(f"backend: unknown backend {self.backend!r}; known: quadrotor, toy")
         if self.ppo_preset not in ("paper", "cpu"):

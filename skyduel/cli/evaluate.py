@@ -98,6 +98,8 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError(f"--episodes must be at least 1, got {args.episodes}")
     if args.batch_size < 1:
         raise ConfigError(f"--batch-size must be at least 1, got {args.batch_size}")
+    if args.seed < 0:
+        raise ConfigError(f"--seed must be >= 0, got {args.seed}")
     executor_name(args)  # a contradictory --executor/--ray-address fails before any policy is loaded
     config = load_toml(GameConfig, args.config) if args.config is not None else GameConfig()
     num_envs = min(args.episodes, args.batch_size)

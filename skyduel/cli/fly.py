@@ -46,6 +46,8 @@ def _check_arguments(args: argparse.Namespace) -> None:
     """Reject incomplete hardware arguments with a message naming what is missing."""
     if args.trials < 1:
         raise ConfigError(f"--trials must be >= 1, got {args.trials}")
+    if args.seed < 0:
+        raise ConfigError(f"--seed must be >= 0, got {args.seed}")
     if not args.sim:
         missing = [flag for flag, value in (("--uri-evader", args.uri_evader), ("--mocap", args.mocap),
                                             ("--mocap-host", args.mocap_host)) if not value]

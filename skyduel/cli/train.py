@@ -53,6 +53,9 @@ def _read_overrides(path: Path | None) -> dict[str, Any]:
     unknown = sorted(set(data) - {"ppo", "game", "train"})
     if unknown:
         raise ConfigError(f"--config: unknown tables {', '.join(unknown)}; known: ppo, game, train (ignored)")
+    for table, value in data.items():
+        if not isinstance(value, dict):
+            raise ConfigError(f"--config: {table} must be a table ([{table}]), got {type(value).__name__}")
     return data
 
 
@@ -96,6 +99,8 @@ def build_opponents(against: str, role: Role, num_envs: int, game_config: Any, s
 
 def run(args: argparse.Namespace) -> int:
     """Train and write the outputs; print a one-line summary."""
+    if args.seed < 0:
+        raise ConfigError(f"--seed must be >= 0, got {args.seed}")
     import torch
 
     from skyduel.oracles.ppo import PPOOracle

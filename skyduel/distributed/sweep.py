@@ -12,6 +12,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import itertools
+import math
 import shutil
 import sys
 import time
@@ -106,7 +107,12 @@ def load_sweep(path: str | Path, out: str | Path | None = None) -> Sweep:
     unknown = set(data) - {"sweep", "grid", "base"}
     if unknown:
         raise ConfigError(f"{path}: unknown tables {', '.join(sorted(unknown))} (known: sweep, grid, base)")
+    for table in ("sweep", "grid", "base"):
+        if not isinstance(data.get(table, {}), dict):
+            raise ConfigError(f"{path}: {table} must be a table ([{table}]), got "
+                              f"{type(data[table]).__name__}")
     header = dict(data.get("sweep", {}))
+    _check_header(path, header)
     extra = set(header) - _SWEEP_KEYS
     if extra:
         raise ConfigError(f"{path}: unknown sweep keys {', '.join(sorted(extra))}; "
@@ -141,6 +147,27 @@ def load_sweep(path: str | Path, out: str | Path | None = None) -> Sweep:
     if num_cpus < 0 or num_gpus < 0 or max_retries < -1:
         raise ConfigError(f"{path}: sweep.num_cpus/num_gpus must be >= 0 and max_retries >= -1")
     return Sweep(name, root, tuple(points.values()), num_cpus, num_gpus, max_retries)
+
+
+_HEADER_TYPES = {"name": str, "out": str, "base": str, "report": bool, "num_cpus": float, "num_gpus": float,
+                 "max_retries": int}
+
+
+def _check_header(path: Path, header: dict[str, Any]) -> None:
+    """Raise ``ConfigError`` naming a ``[sweep]`` key whose value has the wrong type or is not finite."""
+    for key, kind in _HEADER_TYPES.items():
+        if key not in header:
+            continue
+        value = header[key]
+        if kind is float:
+            ok = isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+        elif kind is int:
+            ok = isinstance(value, int) and not isinstance(value, bool)
+        else:
+            ok = isinstance(value, kind)
+        if not ok:
+            expected = {str: "a string", bool: "true or false", float: "a finite number", int: "an integer"}
+            raise ConfigError(f"{path}: sweep.{key} must be {expected[kind]}, got {value!r}")
 
 
 def _merge(base: dict[str, Any], overrides: dict[str, Any]) -> dict[str, Any]:

@@ -22,6 +22,7 @@ from filterpy.kalman import KalmanFilter
 
 from skyduel.dynamics.params import GRAVITY
 from skyduel.dynamics.state import QuadrotorState
+from skyduel.errors import ConfigError
 from skyduel.hardware.mocap import PoseSample
 from skyduel.hardware.rotations import quat_conjugate, quat_exp, quat_log, quat_multiply, quat_to_matrix
 
@@ -60,8 +61,8 @@ class EstimatorConfig:
         """Check ranges."""
         for name in ("position_noise", "attitude_noise", "jerk_density", "angular_jerk_density",
                      "max_prediction", "rate_time_constant", "motor_time_constant"):
-            if not getattr(self, name) > 0:
-                raise ValueError(f"EstimatorConfig.{name} must be positive")
+            if not (math.isfinite(getattr(self, name)) and getattr(self, name) > 0):
+                raise ConfigError(f"EstimatorConfig.{name} must be positive, got {getattr(self, name)!r}")
 
 
 def _transition(dt: float) -> np.ndarray:

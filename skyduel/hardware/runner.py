@@ -20,6 +20,7 @@ import numpy as np
 import pandas as pd
 
 from skyduel.dynamics import QuadrotorParams, action_to_command
+from skyduel.errors import ConfigError
 from skyduel.game import GameConfig, Outcome, closing_speed, observe, sample_spawn
 from skyduel.hardware.clock import Clock
 from skyduel.hardware.estimation import DroneEstimator, EstimatorConfig, estimates_to_state
@@ -63,7 +64,7 @@ class TrialConfig:
         for field in dataclasses.fields(self):
             value = getattr(self, field.name)
             if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"TrialConfig.{field.name} must be positive, got {value!r}")
+                raise ConfigError(f"TrialConfig.{field.name} must be positive, got {value!r}")
 
 
 @dataclasses.dataclass

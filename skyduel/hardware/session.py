@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -50,6 +51,16 @@ class MocapNoise:
     latency: float = 0.005
     jitter: float = 0.002
     drop_probability: float = 0.02
+
+    def __post_init__(self) -> None:
+        """Check the rate (> 0), the noise and latencies (>= 0) and the drop probability ([0, 1))."""
+        for field in dataclasses.fields(self):
+            value = getattr(self, field.name)
+            if not (math.isfinite(value) and value >= 0):
+                raise ConfigError(f"MocapNoise.{field.name} must be a finite number >= 0, got {value!r}")
+        if self.rate_hz <= 0 or self.drop_probability >= 1:
+            raise ConfigError(f"MocapNoise: rate_hz must be > 0 (got {self.rate_hz!r}) and drop_probability "
+                              f"< 1 (got {self.drop_probability!r})")
 
 
 @dataclasses.dataclass

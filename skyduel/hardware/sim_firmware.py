@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 
+from skyduel.errors import ConfigError
 from skyduel.hardware.link import FlightPhase
 
 __all__ = ["FirmwareConfig", "FirmwareState", "MinimumJerkPlan"]
@@ -39,6 +40,20 @@ class FirmwareConfig:
     """Voltage sag at full thrust [V] (internal resistance)."""
     level_out_gain: float = 8.0
     """Attitude gain used while levelling out [rad/s per rad]."""
+
+    def __post_init__(self) -> None:
+        """Check that times, rates and voltages are finite and non-negative, and the loss a probability."""
+        for field in dataclasses.fields(self):
+            value = getattr(self, field.name)
+            if isinstance(value, bool):
+                continue
+            if not (math.isfinite(value) and value >= 0):
+                raise ConfigError(f"FirmwareConfig.{field.name} must be a finite number >= 0, got {value!r}")
+        if not self.packet_loss < 1:
+            raise ConfigError(f"FirmwareConfig.packet_loss must be in [0, 1), got {self.packet_loss!r}")
+        if self.motors_off_after < self.level_out_after:
+            raise ConfigError(f"FirmwareConfig.motors_off_after ({self.motors_off_after}) must be >= "
+                              f"level_out_after ({self.level_out_after})")
 
 
 @dataclasses.dataclass

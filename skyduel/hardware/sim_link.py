@@ -15,7 +15,8 @@ vectorized over drones) and emulates, per drone, what the firmware does with the
 The radio can be degraded: every packet is delayed by ``latency`` and lost with ``packet_loss``;
 ``cut_link(time)`` loses everything from ``time`` on. The simulated onboard estimator is perfect (it reads
 the true state), so ``send_extpose`` is only counted. The battery is a coarse model: it drains with the
-thrust and sags under load; ``set_battery`` injects a voltage.
+thrust and sags under load; ``set_battery`` injects a voltage. ``receive_packet`` takes the raw CRTP
+packets cflib would send (decoded by ``skyduel.hardware.crtp``; a malformed one is refused unapplied).
 """
 
 from __future__ import annotations
@@ -33,9 +34,11 @@ from skyduel.dynamics import QuadrotorParams, QuadrotorState
 from skyduel.dynamics.actions import command_to_action
 from skyduel.dynamics.cascade import CascadeController, rotation_from_quaternion
 from skyduel.hardware.clock import SimulatedClock
+from skyduel.hardware.crtp import Command, PacketError, decode_packet
 from skyduel.hardware.link import FlightPhase, LinkError, Telemetry
 from skyduel.hardware.rotations import quat_exp, yaw_of
 from skyduel.hardware.sim_firmware import FirmwareConfig, FirmwareState, MinimumJerkPlan
+from skyduel.hardware.thrust import Platform
 
 __all__ = ["FirmwareConfig", "SimulatedCrazyflie", "SimulatedFleet"]
 
@@ -325,6 +328,10 @@ class SimulatedFleet:
         return self.config.battery_full - drained - firmware.battery_offset
 
 
+_PACKET_METHODS = frozenset({"arm", "takeoff", "go_to", "land", "stop_motors", "send_rate_thrust",
+                             "send_velocity_world", "send_extpose", "notify_setpoint_stop", "emergency_stop"})
+
+
 class SimulatedCrazyflie:
     """The ``CrazyflieLink`` of one drone of a ``SimulatedFleet``."""
 
@@ -335,6 +342,7 @@ class SimulatedCrazyflie:
         self.name = fleet.names[index]
         self.connected = False
         self._streaming = False
+        self.platform = Platform.CF21_BRUSHLESS  # the simulated airframe (thrust mapping of its packets)
 
     @property
     def firmware(self) -> Any:
@@ -406,6 +414,19 @@ class SimulatedCrazyflie:
     def emergency_stop(self) -> None:
         """Motors off, locked."""
         self.fleet.send(self.index, "emergency_stop")
+
+    def receive_packet(self, port: int, channel: int, data: bytes) -> Command:
+        """Act on one CRTP packet as cflib sends it (``skyduel.hardware.crtp``); return what it decoded to.
+
+        A malformed packet, or one this simulated firmware does not implement (the legacy RPYT setpoint, the
+        generic stop setpoint), raises ``PacketError`` before anything happens to the drone.
+        """
+        command = decode_packet(port, channel, data, self.platform)
+        if command.method not in _PACKET_METHODS:
+            raise PacketError(f"{self.name}: {command.method} packets are not implemented by the simulated "
+                              "firmware")
+        getattr(self, command.method)(*command.args)
+        return command
 
     def telemetry(self) -> Telemetry:
         """Battery, phase, arming and link state (a cut link reads as lost)."""

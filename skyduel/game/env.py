@@ -58,6 +58,26 @@ def _finite_sum(array: Any) -> bool:
     return bool(_arrays.namespace(array).isfinite(array.sum()))
 
 
+def _check_real_dtype(role: str, value: Any) -> None:
+    """Raise ``ValueError`` unless ``value`` holds real numbers (not complex, bool, strings or objects)."""
+    dtype = getattr(value, "dtype", None)
+    if dtype is None:
+        dtype = np.asarray(value).dtype
+    if hasattr(dtype, "is_complex"):  # a torch dtype
+        real = (dtype.is_floating_point or not (dtype.is_complex or dtype == _torch_bool()))
+    else:
+        real = np.issubdtype(dtype, np.integer) or np.issubdtype(dtype, np.floating)
+    if not real:
+        raise ValueError(f"actions['{role}'] must hold real numbers (float or int), got dtype {dtype}")
+
+
+def _torch_bool() -> Any:
+    """``torch.bool`` (torch is imported only when a tensor was given)."""
+    import torch
+
+    return torch.bool
+
+
 class PursuitEvasionEnv:
     """N parallel pursuit-evasion games; numpy arrays or torch tensors; games restart in the step they end."""
 
@@ -283,6 +303,7 @@ class PursuitEvasionEnv:
             shape = tuple(getattr(value, "shape", np.shape(value)))
             if shape != (n, ACTION_DIM):
                 raise ValueError(f"actions['{role}'] must have shape ({n}, {ACTION_DIM}), got {shape}")
+            _check_real_dtype(role, value)
             array = self._ops.asarray(value)
             if not _finite_sum(array) and not self._ops.all_finite(array):
                 raise ValueError(f"actions['{role}'] (shape {shape}) contains NaN or inf")

@@ -24,7 +24,7 @@ from skyduel.errors import ConfigError
 from skyduel.game import GameConfig, Outcome, closing_speed, observe, sample_spawn
 from skyduel.hardware.clock import Clock
 from skyduel.hardware.estimation import DroneEstimator, EstimatorConfig, estimates_to_state
-from skyduel.hardware.link import CrazyflieLink
+from skyduel.hardware.link import CrazyflieLink, FlightPhase
 from skyduel.hardware.mocap import PoseSample, PoseSource
 from skyduel.hardware.rotations import yaw_of
 from skyduel.hardware.safety import SafetyAction, SafetyConfig, SafetyEvent, SafetyMonitor
@@ -33,6 +33,10 @@ from skyduel.policy import ROLES, Policy
 
 __all__ = ["ABORTED", "REFUSED", "TrialConfig", "TrialResult", "TrialRunner", "classify_outcome"]
 
+LAND_ATTEMPTS = 5
+"""How often ``land`` and ``stop_motors`` are sent at most (packets can be lost)."""
+LANDED_HEIGHT = 0.1
+"""A drone whose estimated height is below this [m] has landed."""
 ABORTED = "ABORTED"  # a safety action ended the trial before the game did
 REFUSED = "REFUSED"  # a pre-flight check failed: nothing flew
 _ROLES = tuple(str(role) for role in ROLES)
@@ -244,7 +248,12 @@ class TrialRunner:
             self._control_period(airborne=True)
 
     def _land(self, phase: str, roles: tuple[str, ...] | None = None) -> None:
-        """Hover in place, then land and stop the motors of ``roles`` (default: every drone still flying)."""
+        """Hover in place, then land and stop the motors of ``roles`` (default: every drone still flying).
+
+        Radio packets can be lost, so the landing is closed-loop: ``land`` is sent again (up to
+        ``LAND_ATTEMPTS`` times) while motion capture still sees a drone above ``LANDED_HEIGHT``, and
+        ``stop_motors`` again while the link still reports the drone under a commander.
+        """
         for estimator in self.estimators.values():
             estimator.set_command(None)  # the onboard controller flies now: commands unknown
         roles = tuple(r for r in (roles or _ROLES) if r not in self._stopped and r not in self._lost)
@@ -252,13 +261,33 @@ class TrialRunner:
             target = self._hold_point(role)
             self.links[role].go_to(target, self._yaw(role), self.config.hold_duration)
         self._hold(phase, self.config.hold_duration, landing=True)
+        pending = list(roles)
+        for _ in range(LAND_ATTEMPTS):
+            for role in pending:
+                self.links[role].land(0.0, self.config.land_duration)
+            self._hold(phase, self.config.land_duration + 0.5, landing=True)
+            pending = [role for role in pending if role not in self._stopped and role not in self._lost
+                       and self._airborne(role)]
+            if not pending:
+                break
         for role in roles:
-            self.links[role].land(0.0, self.config.land_duration)
-        self._hold(phase, self.config.land_duration + 0.5, landing=True)
-        for role in roles:
-            stop = getattr(self.links[role], "stop_motors", None)
-            if stop is not None:
-                stop()
+            self._stop_motors(role)
+
+    def _airborne(self, role: str) -> bool:
+        """True while motion capture (the estimate) puts ``role`` above ``LANDED_HEIGHT``."""
+        height = float(self._estimated_states()[role].pos[0, 2])
+        return not np.isfinite(height) or height > LANDED_HEIGHT
+
+    def _stop_motors(self, role: str) -> None:
+        """Send the high-level stop until the link reports the motors idle (or locked)."""
+        stop = getattr(self.links[role], "stop_motors", None)
+        if stop is None:
+            return
+        for _ in range(LAND_ATTEMPTS):
+            stop()
+            self._sleep_ticks(2)
+            if self.links[role].telemetry().phase in (FlightPhase.IDLE, FlightPhase.LOCKED):
+                return
 
     def _safe_end(self, events: list[SafetyEvent]) -> None:
         """Apply emergency stops, then hover and land whatever still flies."""

@@ -68,16 +68,18 @@ def test_tracking_loss_aborts_after_150_ms_and_stops_after_half_a_second(session
     _assert_landed_softly(session, 0)
 
 
-def test_short_tracking_gap_is_bridged_and_the_runner_never_waits_in_real_time(session_factory):
+def test_short_tracking_gap_is_bridged_and_the_runner_never_waits_in_real_time(session_factory, monkeypatch):
     import time
+
+    def no_sleep(seconds):  # a wall-clock bound would depend on the machine's load: forbid sleeping instead
+        raise AssertionError(f"time.sleep({seconds}) called on a simulated clock")
 
     session = session_factory()
     session.poses.blackout("cf1", 4.0, 4.1)
-    start = time.monotonic()
+    monkeypatch.setattr(time, "sleep", no_sleep)
     result = session.runner.run_trial(*HOLD, 0)
     assert result.outcome == "ESCAPE" and not _events(result)
     assert result.steps == 500 and session.clock.now() > 10.0
-    assert time.monotonic() - start < 10 * session.clock.now()  # sanity bound only: no wall-clock sleep
 
 
 def test_link_loss_lands_the_other_drone_and_the_watchdog_stops_the_lost_one(session_factory):

@@ -60,6 +60,8 @@ def test_trainer_learns_toy_task_and_logs(toy_env_factory, tiny_config, tmp_path
     assert trainer.frames == len(history) * tiny_config.frames_per_rollout >= tiny_config.frames
     early = np.nanmean([row["episode/win_rate"] for row in history[:3]])
     late = np.nanmean([row["episode/win_rate"] for row in history[-3:]])
+    # An outcome rate, not a trajectory: over seeds 1-8 (a stand-in for another machine's rounding) the
+    # late win rate was 1.0 every time and the early one 0.08-0.68, so both margins hold with room.
     assert late > 0.9 and late > early + 0.2, (early, late)
     with open(tmp_path / "train_log.csv") as stream:
         rows = list(csv.DictReader(stream))

@@ -296,12 +296,19 @@ class TrialRunner:
                 self._emergency_stop(event.drone)
             if event.kind == "link_lost":
                 self._lost.add(event.drone)
-        try:
-            self._land("abort")
-        except _AbortError as again:  # worse while landing: stop those drones, keep landing the rest
-            for event in again.events:
-                self._emergency_stop(event.drone)
-            self._land("abort")
+        for _ in range(len(_ROLES) + 1):
+            try:
+                self._land("abort")
+                return
+            except _AbortError as again:  # worse while landing: stop those drones, keep landing the rest
+                for event in again.events:
+                    if event.drone in self.links:
+                        self._emergency_stop(event.drone)
+                    else:  # an event about both drones
+                        for role in _ROLES:
+                            self._emergency_stop(role)
+        for role in _ROLES:  # still aborting after every drone had its turn: cut whatever still flies
+            self._emergency_stop(role)
 
     def _emergency_stop(self, role: str) -> None:
         """Cut the motors of ``role``."""

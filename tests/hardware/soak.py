@@ -126,6 +126,8 @@ def soak_trial(index: int, seed: int) -> SoakTrial:
             raise
         log = session.runner.log.finish(ABORTED)
         outcome = ABORTED
+    except Exception as error:  # the runner must never fail a trial: count it as unsafe, with the reason
+        return SoakTrial(index, fault, latency, loss, "EXCEPTION", False, f"{type(error).__name__}: {error}")
     events = [text for text in log["event"] if text] if log is not None and "event" in log else []
     problem = _check_safe(session, events, outcome, log)
     limitation = (fault == "link_lost" and problem.endswith("still high_level")

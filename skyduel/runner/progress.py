@@ -3,6 +3,9 @@
 A step is recorded only after everything it wrote is in place (each write atomic), so a run killed at any
 moment restarts at the first unrecorded step; steps are idempotent, so one interrupted after its writes but
 before its record simply finds its results and records itself.
+
+A damaged ``progress.json`` (truncated, garbage, a foreign JSON document) raises ``DamagedFileError``:
+deleting it is always safe, since the resume then checks every step again and reuses what is on disk.
 """
 
 from __future__ import annotations
@@ -12,12 +15,13 @@ import time
 from pathlib import Path
 from typing import Any
 
-from skyduel.errors import ConfigError
-from skyduel.io import atomic_write_text
+from skyduel.io import DamagedFileError, atomic_write_text
 
-__all__ = ["Progress"]
+__all__ = ["PROGRESS_FIX", "Progress"]
 
 _VERSION = 1
+PROGRESS_FIX = ("restore it from a copy, or delete it and resume: every step is then checked again, and "
+                "the results already on disk (members, outcomes) are reused")
 
 
 class Progress:
@@ -32,15 +36,7 @@ class Progress:
         """Wall-clock time of the run so far, summed over its sessions (steps that ran in parallel count
         once, unlike the sum of ``times``)."""
         if self.path.is_file():
-            try:
-                data = json.loads(self.path.read_text(encoding="utf-8"))
-            except json.JSONDecodeError as error:
-                raise ConfigError(f"{self.path} is not valid JSON: {error}") from error
-            if data.get("version") != _VERSION:
-                raise ConfigError(f"{self.path}: unsupported progress version {data.get('version')!r}")
-            self.completed = list(data.get("completed", []))
-            self.times = dict(data.get("times", {}))
-            self.wall_seconds = float(data.get("wall_seconds", 0.0))
+            self.completed, self.times, self.wall_seconds = _read(self.path)
 
     def done(self, step: str) -> bool:
         """True when ``step`` has completed."""
@@ -68,3 +64,25 @@ class Progress:
         data: dict[str, Any] = {"version": _VERSION, "last_completed": self.last, "completed": self.completed,
                                 "times": self.times, "wall_seconds": self.wall_seconds, "updated": updated}
         atomic_write_text(self.path, json.dumps(data, indent=2))
+
+
+def _read(path: Path) -> tuple[list[str], dict[str, float], float]:
+    """The completed steps, their times and the run's wall time in ``path`` (``DamagedFileError`` if it
+    is no progress file)."""
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise DamagedFileError(path, f"not valid JSON: {error}", PROGRESS_FIX) from error
+    if not isinstance(data, dict):
+        raise DamagedFileError(path, f"a JSON {type(data).__name__}, not a progress record", PROGRESS_FIX)
+    if data.get("version") != _VERSION:
+        raise DamagedFileError(path, f"unsupported progress version {data.get('version')!r}", PROGRESS_FIX)
+    completed, times = data.get("completed", []), data.get("times", {})
+    if not (isinstance(completed, list) and all(isinstance(step, str) for step in completed)):
+        raise DamagedFileError(path, "'completed' is not a list of step names", PROGRESS_FIX)
+    if not (isinstance(times, dict) and all(isinstance(value, int | float) for value in times.values())):
+        raise DamagedFileError(path, "'times' is not a table of seconds", PROGRESS_FIX)
+    wall = data.get("wall_seconds", 0.0)
+    if isinstance(wall, bool) or not isinstance(wall, int | float):
+        raise DamagedFileError(path, "'wall_seconds' is not a number of seconds", PROGRESS_FIX)
+    return list(completed), {str(key): float(value) for key, value in times.items()}, float(wall)

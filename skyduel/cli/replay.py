@@ -18,11 +18,19 @@ from skyduel.errors import ConfigError
 
 __all__ = ["add_parser", "run"]
 
+EXAMPLE = "  skyduel replay runs/quick --pursuer final --evader hover --out replay.gif"
+
+
+def _plain(text: str) -> str:
+    """The module docstring as user-facing help: without the reStructuredText code markup."""
+    return text.replace("``", "")
+
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Register the ``replay`` verb."""
     parser = subparsers.add_parser("replay", help="render one engagement (simulated or logged) as a GIF/MP4",
-                                   description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+                                   description=_plain(__doc__), epilog=f"example:\n{EXAMPLE}",
+                                   formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("source", metavar="RUN_OR_LOG", help="run directory, '.', or a trial log .parquet")
     parser.add_argument("--pursuer", default=None, help="pursuer: member name, final, policy name or path")
     parser.add_argument("--evader", default=None, help="evader: member name, final, policy name or path")

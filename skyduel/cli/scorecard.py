@@ -20,11 +20,19 @@ from skyduel.errors import ConfigError
 
 __all__ = ["add_parser", "run"]
 
+EXAMPLE = "  skyduel scorecard runs/quick/members/pursuer/P-gen02 --episodes 256 --csv scorecard.csv"
+
+
+def _plain(text: str) -> str:
+    """The module docstring as user-facing help: without the reStructuredText code markup."""
+    return text.replace("``", "")
+
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Register the ``scorecard`` verb."""
     parser = subparsers.add_parser("scorecard", help="score one policy against the standard opponents",
-                                   description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+                                   description=_plain(__doc__), epilog=f"example:\n{EXAMPLE}",
+                                   formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("policy", metavar="POLICY", help="policy.pt, member folder or handcrafted name")
     parser.add_argument("--role", choices=("pursuer", "evader"), default=None,
                         help="role of POLICY (default: read from the checkpoint or the registry)")

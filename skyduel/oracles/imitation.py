@@ -154,32 +154,29 @@ class ImitationOracle:
     def _fit_actor(self, agent: PPO, optimizer: torch.optim.Optimizer, obs: np.ndarray,
                    actions: np.ndarray, generator: torch.Generator) -> float:
         """Regress the actor mean on the teacher actions; return the last epoch's mean loss."""
-        obs_tensor, action_tensor = torch.from_numpy(obs), torch.from_numpy(actions)
-        loss_sum = 0.0
-        for _ in range(self.config.epochs):
-            loss_sum, batches = 0.0, 0
-            for index in _batches(len(obs), self.config.batch_size, generator):
-                prediction = agent.model.action_mean(obs_tensor[index])
-                loss = (prediction - action_tensor[index]).square().mean()
-                optimizer.zero_grad(set_to_none=True)
-                loss.backward()
-                optimizer.step()
-                loss_sum, batches = loss_sum + float(loss.detach()), batches + 1
-            loss_sum /= max(batches, 1)
-        return loss_sum
+        inputs, targets = torch.from_numpy(obs), torch.from_numpy(actions)
+        return self._regress(agent.model.action_mean, inputs, targets, optimizer, self.config.epochs,
+                             generator)
 
     def _fit_critic(self, agent: PPO, optimizer: torch.optim.Optimizer, batch: dict[str, Any],
                     generator: torch.Generator) -> float:
         """Regress the critic on the last round's discounted returns; return the final mean loss."""
         returns = _discounted_returns(batch["rewards"], batch["dones"], self.ppo_config.gamma)
         usable = self.config.steps_per_round - self.config.value_tail
-        obs = torch.from_numpy(batch["obs"][:usable].reshape(-1, OBS_SIZE))
+        inputs = torch.from_numpy(batch["obs"][:usable].reshape(-1, OBS_SIZE))
         targets = torch.from_numpy(returns[:usable].reshape(-1))
+        return self._regress(agent.model.value, inputs, targets, optimizer, self.config.value_epochs,
+                             generator)
+
+    def _regress(self, model: Any, inputs: torch.Tensor, targets: torch.Tensor,
+                 optimizer: torch.optim.Optimizer, epochs: int, generator: torch.Generator) -> float:
+        """Mean-squared-error regression of ``model(inputs)`` on ``targets`` in shuffled mini-batches;
+        return the last epoch's mean loss."""
         loss_sum = 0.0
-        for _ in range(self.config.value_epochs):
+        for _ in range(epochs):
             loss_sum, batches = 0.0, 0
-            for index in _batches(len(obs), self.config.batch_size, generator):
-                loss = (agent.model.value(obs[index]) - targets[index]).square().mean()
+            for index in _batches(len(inputs), self.config.batch_size, generator):
+                loss = (model(inputs[index]) - targets[index]).square().mean()
                 optimizer.zero_grad(set_to_none=True)
                 loss.backward()
                 optimizer.step()

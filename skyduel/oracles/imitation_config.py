@@ -53,9 +53,8 @@ class ImitationConfig:
             raise ConfigError(f"imitation.teacher_decay: must be in [0, 1], got {self.teacher_decay!r}")
         if self.kickstart_steps < 0:
             raise ConfigError(f"imitation.kickstart_steps: must be >= 0, got {self.kickstart_steps!r}")
-        if not (self.learning_rate > 0 and self.init_std > 0 and self.kickstart_learning_rate > 0):
-            raise ConfigError("imitation.learning_rate, init_std and kickstart_learning_rate must be > 0, "
-                              f"got {self.learning_rate!r}, {self.init_std!r}, "
-                              f"{self.kickstart_learning_rate!r}")
+        for name in ("learning_rate", "init_std", "kickstart_learning_rate"):
+            if not getattr(self, name) > 0:
+                raise ConfigError(f"imitation.{name}: must be > 0, got {getattr(self, name)!r}")
         if not 0 <= self.value_tail < self.steps_per_round:
             raise ConfigError(f"imitation.value_tail: must be in [0, steps_per_round), got {self.value_tail}")

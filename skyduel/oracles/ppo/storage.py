@@ -2,7 +2,7 @@
 
 Paper, "Termination and truncation": capture is terminal (bootstrap value 0); out-of-bounds and timeout
 are truncations bootstrapped with the critic on the pre-reset observation, V(o_{t+1}) from
-``info["final_obs"]`` (rsl_rl instead uses V(o_t), see FACTS.md).
+``info["final_obs"]`` (rsl_rl instead uses V(o_t), see its GitHub issue #151).
 """
 
 from __future__ import annotations

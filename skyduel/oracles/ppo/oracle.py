@@ -33,7 +33,7 @@ __all__ = ["ACTION_SIZE", "OBS_SIZE", "PPOOracle", "WarmStart"]
 OBS_SIZE = 24  # paper eq. (obs): o_t in R^24
 ACTION_SIZE = 4  # A = [-1, 1]^4: three body rates and collective thrust
 
-# Two spinning OpenMP threads on 2 shared cores collapse 4x (measured here, README "Threads on CPU"); set before OpenMP starts.
+# Two spinning OpenMP threads on 2 shared cores collapse 4x (README "Threads on CPU"); set before OpenMP.
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 WarmStart = str | Path | NeuralPolicy | dict | None

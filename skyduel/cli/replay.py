@@ -14,6 +14,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from skyduel.cli._help import plain
 from skyduel.errors import ConfigError
 
 __all__ = ["add_parser", "run"]
@@ -21,15 +22,10 @@ __all__ = ["add_parser", "run"]
 EXAMPLE = "  skyduel replay runs/quick --pursuer final --evader hover --out replay.gif"
 
 
-def _plain(text: str) -> str:
-    """The module docstring as user-facing help: without the reStructuredText code markup."""
-    return text.replace("``", "")
-
-
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Register the ``replay`` verb."""
     parser = subparsers.add_parser("replay", help="render one engagement (simulated or logged) as a GIF/MP4",
-                                   description=_plain(__doc__), epilog=f"example:\n{EXAMPLE}",
+                                   description=plain(__doc__), epilog=f"example:\n{EXAMPLE}",
                                    formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("source", metavar="RUN_OR_LOG", help="run directory, '.', or a trial log .parquet")
     parser.add_argument("--pursuer", default=None, help="pursuer: member name, final, policy name or path")

@@ -16,6 +16,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from skyduel.cli._help import plain
 from skyduel.errors import ConfigError
 
 __all__ = ["add_parser", "run"]
@@ -23,15 +24,10 @@ __all__ = ["add_parser", "run"]
 EXAMPLE = "  skyduel scorecard runs/quick/members/pursuer/P-gen02 --episodes 256 --csv scorecard.csv"
 
 
-def _plain(text: str) -> str:
-    """The module docstring as user-facing help: without the reStructuredText code markup."""
-    return text.replace("``", "")
-
-
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Register the ``scorecard`` verb."""
     parser = subparsers.add_parser("scorecard", help="score one policy against the standard opponents",
-                                   description=_plain(__doc__), epilog=f"example:\n{EXAMPLE}",
+                                   description=plain(__doc__), epilog=f"example:\n{EXAMPLE}",
                                    formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("policy", metavar="POLICY", help="policy.pt, member folder or handcrafted name")
     parser.add_argument("--role", choices=("pursuer", "evader"), default=None,

@@ -120,14 +120,15 @@ class ImitationOracle:
     def _collect(self, env: Any, teacher: Policy, agent: PPO, obs: np.ndarray, beta: float,
                  rng: np.random.Generator, record_rewards: bool) -> tuple[np.ndarray, dict[str, Any]]:
         """Play one round; return the next observation and the round's arrays (steps, games, ...)."""
+        from skyduel.game.outcome import wins
+
         config = self.config
         steps, games = config.steps_per_round, config.num_envs
         observations = np.empty((steps, games, OBS_SIZE), dtype=np.float32)
         labels = np.empty((steps, games, ACTION_SIZE), dtype=np.float32)
         rewards = np.zeros((steps, games), dtype=np.float32)
         dones = np.zeros((steps, games), dtype=bool)
-        wins = ended = 0
-        winning = (1, 4) if env.role is Role.PURSUER else (2, 3)  # paper's win rule by outcome code
+        won = ended = 0
         for step in range(steps):
             observations[step] = obs
             expert = np.clip(np.asarray(teacher.act(obs), dtype=np.float32), -1.0, 1.0)
@@ -143,10 +144,10 @@ class ImitationOracle:
             dones[step] = done
             if done.any():
                 outcome = np.asarray(info["outcome"])[done]
-                wins += int(np.isin(outcome, winning).sum())
+                won += int(wins(outcome, env.role).sum())
                 ended += int(done.sum())
                 teacher.reset(done, rng)
-        batch = {"obs": observations, "teacher": labels, "win_rate": wins / ended if ended else float("nan")}
+        batch = {"obs": observations, "teacher": labels, "win_rate": won / ended if ended else float("nan")}
         if record_rewards:
             batch["rewards"], batch["dones"] = rewards, dones
         return obs, batch

@@ -25,8 +25,6 @@ from skyduel.policy import Policy, Role
 
 __all__ = ["Candidate", "mixture_win_rate"]
 
-WINNING_OUTCOMES = {Role.PURSUER: (1, 4), Role.EVADER: (2, 3)}  # paper's win rule by outcome code
-
 
 @dataclasses.dataclass
 class Candidate:
@@ -49,6 +47,7 @@ def mixture_win_rate(policy: Policy, role: Role | str, opponents: Sequence[Polic
     """Win rate of ``policy`` over the first episode of ``games`` games under ``condition`` against
     opponents drawn from the mixture (the same games for the same ``seed``)."""
     from skyduel.game import OpponentMixtureEnv, PursuitEvasionEnv
+    from skyduel.game.outcome import wins
 
     role = Role(role)
     game = PursuitEvasionEnv(games, game_config, seed, condition=condition)
@@ -62,4 +61,4 @@ def mixture_win_rate(policy: Policy, role: Role | str, opponents: Sequence[Polic
         if (outcome != 0).all():
             break
     env.close()
-    return float(np.isin(outcome, WINNING_OUTCOMES[role]).mean())
+    return float(wins(outcome, role).mean())

@@ -183,9 +183,9 @@ class Trainer:
             self._episode_return += reward
             self._episode_length += 1
             done = terminated | truncated
-            if self._kick is not None and bool(done.any()):
-                self._kick.episodes_ended(done)
             if bool(done.any()):
+                if self._kick is not None:
+                    self._kick.episodes_ended(done)
                 outcome = to_tensor(info["outcome"], self.device, torch.long)[done]
                 counts += torch.bincount(outcome.clamp(0, 4), minlength=5).to(counts.dtype)
                 wins += float(win_mask(self.role, outcome).sum())

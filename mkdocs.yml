@@ -64,6 +64,7 @@ nav:
       - Train, score and export a pursuer: tutorials/train-and-export.md
       - A simulated hardware trial: tutorials/hardware-trial.md
       - Your own meta-solver: tutorials/custom-meta-solver.md
+      - Your own oracle: tutorials/custom-oracle.md
   - How-to guides:
       - Resume a run: how-to/resume.md
       - Sweeps on Ray: how-to/ray-sweeps.md

@@ -12,7 +12,7 @@ from __future__ import annotations
 import enum
 from typing import Any, Protocol, runtime_checkable
 
-__all__ = ["ROLES", "Policy", "Role", "opposite"]
+__all__ = ["ROLES", "Policy", "Role", "as_policy", "opposite"]
 
 
 class Role(str, enum.Enum):
@@ -57,3 +57,10 @@ class Policy(Protocol):
         evader's sampled path, so that callers can make results independent of batch layout.
         """
         ...
+
+
+def as_policy(member: Any, num_envs: int | None, seed: int | None) -> Policy:
+    """A fresh policy of a population member for ``num_envs`` game slots: ``member.policy(num_envs, seed)``
+    for a member that builds its policy (``skyduel.oracles.StoredMember``); a plain ``Policy`` as is."""
+    build = getattr(member, "policy", None)
+    return build(num_envs, seed) if callable(build) else member

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -103,11 +104,12 @@ class MatrixBestResponse:
         """Answer best responses in ``game``."""
         self.game = game
 
-    def best_response(self, role: str, opponents: Sequence[PureStrategy], probabilities: np.ndarray, *,
-                      generation: int, previous: Any | None = None) -> PureStrategy:
+    def best_response(self, role: str, opponents: Sequence[Any], mixture: np.ndarray, *,
+                      budget: int | None = None, warm_start: Any | None = None, seed: int = 0,
+                      folder: Path | None = None, generation: int = 0) -> PureStrategy:
         """Return the pure strategy of ``role`` with the highest expected utility against the mixture."""
         other = self.game.roles[1] if str(role) == self.game.roles[0] else self.game.roles[0]
-        opponent_mix = self.game.mixed_strategy(other, opponents, probabilities)
+        opponent_mix = self.game.mixed_strategy(other, opponents, mixture)
         values = self.game.utility(role) @ opponent_mix
         best = int(np.flatnonzero(values >= values.max() - 1e-12)[0])
         return self.game.strategy(role, best, generation)

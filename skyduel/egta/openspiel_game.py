@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -135,15 +136,16 @@ class OpenSpielBestResponse:
         """Answer best responses in ``game``."""
         self.game = game
 
-    def best_response(self, role: str, opponents: Sequence[OpenSpielPolicy], probabilities: np.ndarray, *,
-                      generation: int, previous: Any | None = None) -> OpenSpielPolicy:
+    def best_response(self, role: str, opponents: Sequence[Any], mixture: np.ndarray, *,
+                      budget: int | None = None, warm_start: Any | None = None, seed: int = 0,
+                      folder: Path | None = None, generation: int = 0) -> OpenSpielPolicy:
         """Return ``role``'s exact best response to the opponents' mixture, as a tabular policy."""
         from open_spiel.python import policy as policy_lib
         from open_spiel.python.algorithms import best_response
 
         player = self.game.player(role)
         other = self.game.roles[1 - player]
-        opponent_policy = self.game.aggregate(other, opponents, probabilities)
+        opponent_policy = self.game.aggregate(other, opponents, mixture)
         response = best_response.BestResponsePolicy(self.game.game, player, opponent_policy)
         tabular = policy_lib.tabular_policy_from_callable(self.game.game, response, players=[player])
         return OpenSpielPolicy(f"{role}:br@{generation}", player, tabular)

@@ -1,14 +1,26 @@
-"""A generic PSRO loop (OpenSpiel psro_v2's shape): evaluate, solve, train best responses, grow.
+"""The PSRO loop (OpenSpiel psro_v2's shape): evaluate, solve, train best responses, grow; resumable.
 
-``PSRO`` talks to its game through ``PSROGame`` (measure the missing entries of an ``EmpiricalGame``) and
-to one ``Oracle`` per role (return a best response to a mixture of opponents), so the same loop runs a
-matrix game, an OpenSpiel game and the quadrotor game. Both roles' oracles train against the populations
-of the previous generation (the paper's rule: neither sees a same-generation opponent).
+``PSRO`` talks to its game through ``PSROGame`` (measure matchups into an ``EmpiricalGame``), to one
+``Oracle`` per role, to a registered meta-solver, to a ``PopulationStore`` (members and mixtures) and to a
+``Journal`` (completed steps). The same loop runs a matrix game, an OpenSpiel game and the quadrotor
+population run (``skyduel.runner``), whose AMSPBH / AMSPB / AMSDRL methods are configurations of it:
+
+- ``opponents``: ``POPULATION`` trains both roles of generation k against the populations after k-1
+  (jobs of one batch, parallel where the executor or oracle allows); ``LATEST_SEQUENTIAL`` (AMSDRL) trains
+  the row role against the newest opponent, then the column role against that new member.
+- ``pretrain``: the first generation trains against the initial (handcrafted) opponents uniformly.
+- ``evaluation``: ``"full"`` measures every matchup each iteration (psro_v2); ``"needed"`` measures only
+  what the meta-solver reads (the newest member's row for Hedge, uniform and latest: the paper's cost).
+
+Every step has a stable id (``gen03/pursuer/mixture``, ``gen03/pursuer/train``) and is recorded in the
+journal only after its results are in the store, so a loop killed at any moment resumes at its first
+unrecorded step with the same seeds (``step_seed``).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import time
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any, Protocol, runtime_checkable
 
@@ -17,24 +29,31 @@ import numpy as np
 from skyduel.egta.empirical_game import EmpiricalGame
 from skyduel.egta.executor import Executor, LocalExecutor
 from skyduel.egta.members import EmpiricalGameError, Member
+from skyduel.egta.oracle import (
+    BestResponseRequest,
+    Journal,
+    MemoryJournal,
+    MemoryStore,
+    OpponentMode,
+    Oracle,
+    PopulationStore,
+    step_seed,
+)
 from skyduel.meta_solvers import MetaSolver, check_probabilities, nash_conv
 
-__all__ = ["PSRO", "Oracle", "PSROGame", "PSROIteration"]
+__all__ = ["PSRO", "OpponentMode", "Oracle", "PSROGame", "PSROIteration", "step_seed"]
 
-
-@runtime_checkable
-class Oracle(Protocol):
-    """Returns a new policy for ``role`` that (approximately) best responds to the opponent mixture."""
-
-    def best_response(self, role: str, opponents: Sequence[Any], probabilities: np.ndarray, *,
-                      generation: int, previous: Any | None = None) -> Any:
-        """Return a policy with a unique ``name``; ``previous`` is ``role``'s newest policy (warm start)."""
-        ...
+EVALUATION_MODES = ("full", "needed")
 
 
 @runtime_checkable
 class PSROGame(Protocol):
-    """A two-player game the PSRO loop can measure."""
+    """A two-player game the PSRO loop can measure.
+
+    ``evaluate`` fills every matchup of ``empirical`` without episodes. A game may also offer
+    ``evaluate_pairs(empirical, pairs, seed)`` to measure only the given (row member, column member)
+    pairs; the loop uses it in ``"needed"`` evaluation mode.
+    """
 
     @property
     def roles(self) -> tuple[str, str]:
@@ -46,7 +65,7 @@ class PSROGame(Protocol):
         ...
 
     def evaluate(self, empirical: EmpiricalGame, policies: Mapping[str, Any], executor: Executor) -> None:
-        """Measure every entry of ``empirical`` that has no episodes yet; ``policies`` maps name -> policy."""
+        """Measure every entry of ``empirical`` that has no episodes yet; ``policies`` maps name -> member."""
         ...
 
 
@@ -55,66 +74,191 @@ class PSROIteration:
     """What one PSRO iteration did."""
 
     generation: int  # generation of the members it added
-    mixtures: dict[str, np.ndarray]  # role -> probabilities over the opposite population it trained against
+    mixtures: dict[str, np.ndarray]  # role -> probabilities over the opponents it trained against
     added: dict[str, str]  # role -> name of the new member
-    empirical_nash_conv: float  # NashConv of the meta-strategy profile inside the empirical game
+    empirical_nash_conv: float  # NashConv of the meta-strategy profile (NaN: not measured)
 
 
-def _oracle_job(job: tuple[Oracle, str, list[Any], np.ndarray, int, Any]) -> Any:
-    """Run one oracle call (module-level so process executors can pickle it)."""
-    oracle, role, opponents, probabilities, generation, previous = job
-    return oracle.best_response(role, opponents, probabilities, generation=generation, previous=previous)
+def _role_name(role: Any) -> str:
+    """A role as a plain string (``Role`` enums included)."""
+    return str(getattr(role, "value", role))
+
+
+class _SubGame:
+    """The ``MetaGame`` of some trainee members (rows of ``role``) against some opponents."""
+
+    def __init__(self, empirical: EmpiricalGame, role: str, trainees: Sequence[str],
+                 opponents: Sequence[str]) -> None:
+        self._roles = (role, empirical.other(role))
+        own = {name: index for index, name in enumerate(empirical.names(role))}
+        theirs = {name: index for index, name in enumerate(empirical.names(self._roles[1]))}
+        rows, cols = [own[name] for name in trainees], [theirs[name] for name in opponents]
+        self._win = empirical.win_rate_array(role)[np.ix_(rows, cols)]
+        self._payoff = empirical.payoff_array(role)[np.ix_(rows, cols)]
+
+    @property
+    def roles(self) -> tuple[str, str]:
+        return self._roles
+
+    def population_size(self, role: str) -> int:
+        return self._win.shape[0] if role == self._roles[0] else self._win.shape[1]
+
+    def win_rate_array(self, role: str) -> np.ndarray:
+        return self._win if role == self._roles[0] else 1.0 - self._win.T
+
+    def payoff_array(self, role: str) -> np.ndarray:
+        return self._payoff if role == self._roles[0] else -self._payoff.T
+
+
+def reads_newest_row(meta_solver: MetaSolver) -> bool:
+    """True when ``meta_solver`` reads only the newest member's row (Hedge, uniform, latest)."""
+    return bool(getattr(meta_solver, "reads_newest_row", False))
 
 
 class PSRO:
-    """Policy-Space Response Oracles over a ``PSROGame`` with one oracle per role and a meta-solver."""
+    """Policy-Space Response Oracles: one oracle per role, a meta-solver, a store and a journal."""
 
     def __init__(self, game: PSROGame, oracles: Mapping[str, Oracle], meta_solver: MetaSolver,
-                 initial_policies: Mapping[str, Sequence[Any]], *, method: str = "psro",
+                 initial_policies: Mapping[str, Sequence[Any]] | None = None, *, method: str = "psro",
                  executor: Executor | None = None, empirical: EmpiricalGame | None = None,
-                 initial_kind: str = "learned") -> None:
-        """Seed each role's population with ``initial_policies`` (generation 0) and evaluate nothing yet."""
+                 initial_kind: str = "learned", opponents: OpponentMode = OpponentMode.POPULATION,
+                 pretrain: bool = False, evaluation: str = "full",
+                 budgets: Callable[[str, int], int | None] | None = None, seed: int = 0,
+                 store: PopulationStore | None = None, journal: Journal | None = None,
+                 first_generation: int | None = None) -> None:
+        """Bind the parts; ``initial_policies`` seed a ``MemoryStore`` when no ``store`` is given.
+
+        The first trained generation is 0 with ``pretrain`` (the initial members are opponents only) and
+        1 otherwise (the initial members are generation 0), unless ``first_generation`` says otherwise.
+        """
         self.game = game
-        self.roles = tuple(str(role) for role in game.roles)
-        missing = [role for role in self.roles if role not in oracles or role not in initial_policies]
+        self.roles = tuple(_role_name(role) for role in game.roles)
+        if evaluation not in EVALUATION_MODES:
+            raise EmpiricalGameError(f"evaluation must be one of {', '.join(EVALUATION_MODES)}, "
+                                     f"got {evaluation!r}")
+        if store is None:
+            if initial_policies is None:
+                raise EmpiricalGameError("PSRO needs initial policies or a store")
+            missing = [role for role in self.roles if role not in initial_policies]
+            if missing:
+                raise EmpiricalGameError(f"PSRO needs initial policies for every role; missing for "
+                                         f"{', '.join(missing)}")
+            store = MemoryStore({role: initial_policies[role] for role in self.roles})
+        missing = [role for role in self.roles if role not in oracles]
         if missing:
-            raise EmpiricalGameError(f"PSRO needs an oracle and initial policies for every role; "
-                                     f"missing for {', '.join(missing)}")
+            raise EmpiricalGameError(f"PSRO needs an oracle for every role; missing for {', '.join(missing)}")
         self.oracles = {role: oracles[role] for role in self.roles}
         self.meta_solver = meta_solver
         self.method = method
         self.executor = executor if executor is not None else LocalExecutor()
+        self.store = store
+        self.journal = journal if journal is not None else MemoryJournal()
+        self.opponent_mode = OpponentMode(opponents)
+        self.pretrain = pretrain
+        self.evaluation = evaluation
+        self.budgets = budgets
+        self.seed = int(seed)
+        self.initial_kind = initial_kind
+        self.first_generation = (0 if pretrain else 1) if first_generation is None else first_generation
         self.empirical = empirical if empirical is not None else game.new_empirical_game()
-        self.policies: dict[str, Any] = {}
         self.history: list[PSROIteration] = []
         self._mixture_cache: tuple[int, dict[str, np.ndarray]] | None = None
-        self.generation = 0
+        self._synced: set[tuple[str, int]] = set()
         for role in self.roles:
-            if not initial_policies[role]:
+            if not self.store.population(role, self.first_generation - 1):
                 raise EmpiricalGameError(f"the initial {role} population is empty")
-            for policy in initial_policies[role]:
-                self._add(role, policy, generation=0, kind=initial_kind)
+        self._sync_members(10**9)
+        self.generation = self._last_trained()
 
-    def _add(self, role: str, policy: Any, *, generation: int, kind: str = "learned") -> str:
-        """Add ``policy`` to ``role``'s population under its name."""
-        name = getattr(policy, "name", None)
-        if not isinstance(name, str) or not name:
-            raise EmpiricalGameError(f"a {role} policy needs a non-empty string 'name', got {policy!r}")
-        self.empirical.add_member(Member(name=name, role=role, generation=generation, method=self.method,
-                                         kind=kind))
-        self.policies[name] = policy
-        return name
+    # ----- populations ---------------------------------------------------------------------------
 
-    def population(self, role: str) -> list[Any]:
-        """Return ``role``'s policies in population order."""
-        return [self.policies[name] for name in self.empirical.names(role)]
+    def _sync_members(self, generation: int) -> None:
+        """Add the store's members up to ``generation`` that the empirical game does not hold yet."""
+        initial = self.first_generation - 1
+        for role in self.roles:
+            entries = [(0, member, None) for member in self.store.population(role, initial)]
+            number = self.first_generation
+            while number <= generation and (member := self.store.produced(role, number)) is not None:
+                entries.append((max(number, 0), member, "learned"))
+                number += 1
+            for index, (produced, member, kind) in enumerate(entries):
+                if (role, index) in self._synced:
+                    continue
+                name = getattr(member, "name", None)
+                if not isinstance(name, str) or not name:
+                    raise EmpiricalGameError(f"a {role} policy needs a non-empty string 'name', "
+                                             f"got {member!r}")
+                if kind is None:
+                    kind = getattr(member, "kind", None)
+                    kind = kind if kind in ("learned", "handcrafted") else self.initial_kind
+                self.empirical.add_member(Member(name=name, role=role, generation=produced,
+                                                 method=self.method if kind == "learned" else "", kind=kind))
+                self._synced.add((role, index))
+
+    def _last_trained(self) -> int:
+        """The newest generation whose members are all in the store (``first_generation - 1``: none)."""
+        generation = self.first_generation - 1
+        while all(self.store.produced(role, generation + 1) is not None for role in self.roles):
+            generation += 1
+        return generation
+
+    def population(self, role: str, generation: int | None = None) -> list[Any]:
+        """``role``'s members after ``generation`` (default: all so far), in population order."""
+        return self.store.population(role, self.generation if generation is None else generation)
+
+    @property
+    def policies(self) -> dict[str, Any]:
+        """Every member of both populations by name."""
+        return {member.name: member for role in self.roles for member in self.population(role)}
+
+    def opponents(self, generation: int, role: str) -> list[Any]:
+        """The opponents ``role``'s oracle trains against at ``generation``."""
+        other = self.empirical.other(role)
+        if generation == self.first_generation or self.opponent_mode is OpponentMode.POPULATION:
+            return self.store.population(other, generation - 1)
+        newest = generation if role == self.roles[1] else generation - 1  # column role meets the new row
+        return [self.store.produced(other, newest)]
+
+    # ----- evaluation and mixtures ----------------------------------------------------------------
 
     def update_empirical_game(self) -> None:
         """Evaluate every matchup that has no episodes yet."""
         self.game.evaluate(self.empirical, self.policies, self.executor)
 
+    def _evaluate(self, pairs: list[tuple[Any, Any]], seed: int) -> None:
+        """Measure ``pairs`` (row member, column member): only them when the game can, else all missing."""
+        evaluate_pairs = getattr(self.game, "evaluate_pairs", None)
+        if self.evaluation == "needed" and callable(evaluate_pairs):
+            evaluate_pairs(self.empirical, pairs, seed)
+        else:
+            self.update_empirical_game()
+
+    def _solve(self, generation: int, role: str, opponents: list[Any]) -> None:
+        """Measure what the meta-solver reads and store the mixture ``role`` trains against."""
+        step = f"gen{generation:02d}/{role}"
+        count = len(opponents)
+        if generation == self.first_generation and self.pretrain:
+            self.store.set_mixture(generation, role, opponents, np.full(count, 1.0 / count),
+                                   np.full(count, np.nan), np.zeros(count, dtype=np.int64))
+            return
+        trainees = self.store.population(role, generation - 1)
+        if reads_newest_row(self.meta_solver):
+            trainees = trainees[-1:]
+        pairs = [(t, o) if role == self.roles[0] else (o, t) for t in trainees for o in opponents]
+        self._evaluate(pairs, step_seed(self.seed, f"{step}/evaluate"))
+        table = _SubGame(self.empirical, role, [t.name for t in trainees], [o.name for o in opponents])
+        probabilities = check_probabilities(self.meta_solver(table, role), count,
+                                            f"{self.meta_solver.name} mixture for {role}")
+        probabilities = np.clip(np.asarray(probabilities, dtype=np.float64), 0.0, None)
+        probabilities /= probabilities.sum()
+        episodes = np.array([self.empirical.episodes_of(*((trainees[-1].name, o.name) if role == self.roles[0]
+                                                          else (o.name, trainees[-1].name)))
+                             for o in opponents], dtype=np.int64)
+        self.store.set_mixture(generation, role, opponents, probabilities, table.win_rate_array(role)[-1],
+                               episodes)
+
     def update_meta_strategies(self) -> dict[str, np.ndarray]:
-        """Return, per role, the probabilities over the opposite population its oracle trains against."""
+        """Return, per role, the meta-solver's probabilities over the whole opposite population."""
         if self._mixture_cache is not None and self._mixture_cache[0] == self.empirical.revision:
             return dict(self._mixture_cache[1])
         mixtures = {}
@@ -138,35 +282,100 @@ class PSRO:
         row, col = self.roles
         return nash_conv(self.empirical.payoff_array(row), profile[row], profile[col])
 
-    def update_agents(self, mixtures: Mapping[str, np.ndarray]) -> dict[str, str]:
-        """Train one best response per role against the previous populations and add them."""
-        generation = self.generation + 1
-        jobs = []
+    # ----- training --------------------------------------------------------------------------------
+
+    def _request(self, generation: int, role: str) -> BestResponseRequest | None:
+        """The oracle call of ``role`` at ``generation`` (None: its member is already in the store)."""
+        if self.store.produced(role, generation) is not None:
+            return None  # installed before a kill, not yet recorded
+        opponents = self.opponents(generation, role)
+        stored = self.store.mixture(generation, role)
+        if stored is None or list(stored[0]) != [member.name for member in opponents]:
+            raise EmpiricalGameError(f"gen{generation:02d}/{role}/train: the stored mixture does not match "
+                                     "the opponents")
+        budget = self.budgets(role, generation) if self.budgets is not None else None
+        warm_start = self.store.produced(role, generation - 1) if generation > self.first_generation else None
+        return BestResponseRequest(role, tuple(opponents), np.asarray(stored[1], dtype=np.float64), budget,
+                                   warm_start, step_seed(self.seed, f"gen{generation:02d}/{role}/train"),
+                                   self.store.folder(role, generation), generation)
+
+    def _respond(self, requests: list[BestResponseRequest]) -> list[Any]:
+        """Run the oracle calls: in one ``best_responses`` call per oracle that batches, else as jobs."""
+        results: list[Any] = [None] * len(requests)
+        groups: dict[int, list[int]] = {}
+        for index, request in enumerate(requests):
+            groups.setdefault(id(self.oracles[request.role]), []).append(index)
+        for indices in groups.values():
+            oracle = self.oracles[requests[indices[0]].role]
+            batch = getattr(oracle, "best_responses", None)
+            if callable(batch):
+                answers = batch([requests[i] for i in indices])
+            else:
+                answers = self.executor.map(_oracle_job, [(oracle, requests[i]) for i in indices])
+            for index, answer in zip(indices, answers, strict=True):
+                results[index] = answer
+        return results
+
+    def _train(self, generation: int, roles: list[str]) -> dict[str, str]:
+        """Train the unrecorded ``roles`` of ``generation`` together, install and record them."""
+        steps = {role: f"gen{generation:02d}/{role}/train" for role in roles}
+        todo = [role for role in roles if not self.journal.done(steps[role])]
+        start = time.perf_counter()
+        requests = [request for role in todo if (request := self._request(generation, role)) is not None]
+        own: dict[str, float | None] = {}
+        for request, result in zip(requests, self._respond(requests), strict=True):
+            _, own[request.role] = self.store.install(request, result)
+        self._sync_members(generation)
+        elapsed = time.perf_counter() - start
+        for role in todo:
+            self.journal.complete(steps[role], own.get(role) or elapsed)
+        return {role: self.store.produced(role, generation).name for role in roles}
+
+    # ----- the loop ----------------------------------------------------------------------------------
+
+    def _step(self, step: str, action: Callable[[], None]) -> None:
+        """Run ``action`` unless ``step`` is recorded, then record it."""
+        if self.journal.done(step):
+            return
+        start = time.perf_counter()
+        action()
+        self.journal.complete(step, time.perf_counter() - start)
+
+    def generation_steps(self, generation: int) -> dict[str, str]:
+        """Run (or finish) the steps of one generation; return role -> the new member's name."""
+        parallel = self.opponent_mode is OpponentMode.POPULATION
+        added: dict[str, str] = {}
         for role in self.roles:
-            opponents = self.population(self.empirical.other(role))
-            previous = self.policies[self.empirical.latest(role).name]
-            probabilities = np.asarray(mixtures[role])
-            jobs.append((self.oracles[role], role, opponents, probabilities, generation, previous))
-        responses = self.executor.map(_oracle_job, jobs)
-        added = {role: self._add(role, policy, generation=generation)
-                 for role, policy in zip(self.roles, responses, strict=True)}
+            prefix = f"gen{generation:02d}/{role}"
+            opponents = self.opponents(generation, role)
+            self._step(f"{prefix}/mixture", lambda role=role, opponents=opponents:
+                       self._solve(generation, role, opponents))
+            if not parallel:
+                added.update(self._train(generation, [role]))
+        if parallel:
+            added.update(self._train(generation, list(self.roles)))
         self.generation = generation
         return added
 
     def iteration(self) -> PSROIteration:
-        """Run one PSRO iteration: evaluate, solve, train, grow (then evaluate the new entries)."""
-        self.update_empirical_game()
-        mixtures = self.update_meta_strategies()
-        empirical_conv = self.empirical_nash_conv(mixtures)
-        added = self.update_agents(mixtures)
-        self.update_empirical_game()
-        record = PSROIteration(self.generation, dict(mixtures), added, empirical_conv)
+        """Run one PSRO iteration: evaluate, solve, train, grow (then, in ``full`` mode, evaluate again)."""
+        generation = self.generation + 1
+        conv = float("nan")
+        if self.evaluation == "full":
+            self.update_empirical_game()
+            conv = self.empirical_nash_conv()
+        added = self.generation_steps(generation)
+        if self.evaluation == "full":
+            self.update_empirical_game()
+        mixtures = {role: stored[1] for role in self.roles
+                    if (stored := self.store.mixture(generation, role)) is not None}
+        record = PSROIteration(generation, mixtures, added, conv)
         self.history.append(record)
         return record
 
     def run(self, iterations: int, callback: Callable[[PSRO, PSROIteration], None] | None = None,
             ) -> list[PSROIteration]:
-        """Run ``iterations`` iterations, calling ``callback(psro, record)`` after each."""
+        """Run ``iterations`` more iterations, calling ``callback(psro, record)`` after each."""
         if isinstance(iterations, bool) or not isinstance(iterations, int) or iterations < 0:
             raise EmpiricalGameError(f"iterations must be a non-negative integer, got {iterations!r}")
         records = []
@@ -176,3 +385,14 @@ class PSRO:
             if callback is not None:
                 callback(self, record)
         return records
+
+    def run_until(self, generation: int) -> None:
+        """Run (or resume) every step up to and including ``generation``."""
+        for number in range(self.first_generation, generation + 1):
+            self.generation_steps(number)
+
+
+def _oracle_job(job: tuple[Oracle, BestResponseRequest]) -> Any:
+    """Run one oracle call (module-level so process executors can pickle it)."""
+    oracle, request = job
+    return request.call(oracle)

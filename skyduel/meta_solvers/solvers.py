@@ -110,6 +110,7 @@ class Uniform:
     """Uniform over the opponent population (AMSPB, fictitious-play style)."""
 
     name: ClassVar[str] = "uniform"
+    reads_newest_row: ClassVar[bool] = True  # only the newest member's row matters
 
     def __call__(self, game: MetaGame, role: str) -> np.ndarray:
         """Return uniform probabilities over the opponents of ``role``."""
@@ -121,6 +122,7 @@ class Latest:
     """All mass on the newest opponent (AMSDRL)."""
 
     name: ClassVar[str] = "latest"
+    reads_newest_row: ClassVar[bool] = True  # only the newest member's row matters
 
     def __call__(self, game: MetaGame, role: str) -> np.ndarray:
         """Return a one-hot vector on the last member of the opposite population."""
@@ -134,6 +136,7 @@ class Hedge:
     gamma: float = 0.7  # paper: nominal AMSPBH gamma_h = 0.7
     eta: float = 2.0  # paper: nominal AMSPBH eta_h = 2
     name: ClassVar[str] = "hedge"
+    reads_newest_row: ClassVar[bool] = True  # only the newest member's row matters
 
     def __post_init__(self) -> None:
         """Validate gamma in [0, 1] and eta >= 0."""

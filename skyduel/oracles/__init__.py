@@ -1,7 +1,9 @@
 """Policy producers: the PPO learner (``skyduel.oracles.ppo``) and the handcrafted pursuers and evaders.
 
 Handcrafted policies (FRPN, trajectory evaders, APF, MPC) are built by name with ``make_policy`` and
-wrapped as fixed oracles with ``FixedOracle``. Neither torch nor the PPO subpackage is imported here.
+wrapped as fixed oracles with ``FixedOracle``. Oracles are built by name with ``make_oracle`` (``ppo``,
+``imitation:<teacher>``, ``frozen:<policy>``, or one registered with ``register_oracle``). Neither torch
+nor the PPO subpackage is imported here.
 """
 
 from skyduel.oracles import catalog as _catalog  # noqa: F401  (registers the built-in policies)
@@ -9,8 +11,19 @@ from skyduel.oracles.apf import APFEvader
 from skyduel.oracles.base import Arena, HandcraftedPolicy, ObservationView, decode_observation
 from skyduel.oracles.fixed import FixedOracle, fixed_oracle
 from skyduel.oracles.frpn import FRPNPursuer, PurePursuit, frpn_velocity
-from skyduel.oracles.registry import make_policy, policy_entry, policy_names, register_policy
+from skyduel.oracles.registry import (
+    OracleContext,
+    make_oracle,
+    make_policy,
+    oracle_entry,
+    oracle_names,
+    policy_entry,
+    policy_names,
+    register_oracle,
+    register_policy,
+)
 from skyduel.oracles.rollout import MatchupResult, play_matchup
+from skyduel.oracles.stored import StoredMember
 from skyduel.oracles.trajectories import PathKind, TrajectoryEvader
 
 _LAZY = {"MPCConfig": "skyduel.oracles.mpc", "MPCPolicy": "skyduel.oracles.mpc"}  # CasADi loads on use
@@ -34,15 +47,21 @@ __all__ = [
     "MPCPolicy",
     "MatchupResult",
     "ObservationView",
+    "OracleContext",
     "PathKind",
     "PurePursuit",
+    "StoredMember",
     "TrajectoryEvader",
     "decode_observation",
     "fixed_oracle",
     "frpn_velocity",
+    "make_oracle",
     "make_policy",
+    "oracle_entry",
+    "oracle_names",
     "play_matchup",
     "policy_entry",
     "policy_names",
+    "register_oracle",
     "register_policy",
 ]

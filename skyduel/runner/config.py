@@ -14,11 +14,11 @@ torch nor the simulator. Methods are presets over one runner (paper, Sec. "Popul
 from __future__ import annotations
 
 import dataclasses
-import enum
 from pathlib import Path
 from typing import Any
 
 from skyduel import config as config_io
+from skyduel.egta.oracle import OpponentMode
 from skyduel.errors import ConfigError, UnknownNameError
 from skyduel.oracles.imitation_config import ImitationConfig
 
@@ -27,6 +27,7 @@ __all__ = [
     "EvaluationConfig",
     "MethodConfig",
     "OpponentMode",
+    "OracleConfig",
     "PretrainConfig",
     "RunConfig",
     "known_meta_solvers",
@@ -43,13 +44,6 @@ _SPECIFIED_META_SOLVERS = ("uniform", "latest", "hedge", "nash", "prd", "rm", "a
 # Handcrafted policy names of the oracles registry (issue: make_policy), used as a fallback list.
 _SPECIFIED_POLICIES = ("frpn", "hover", "circle", "lemniscate", "trajectories", "apf",
                        "mpc_pursuer", "mpc_evader")
-
-
-class OpponentMode(str, enum.Enum):
-    """Which opponents a role trains against at generation k."""
-
-    POPULATION = "population"  # every frozen member of the opposite population after generation k-1
-    LATEST_SEQUENTIAL = "latest_sequential"  # AMSDRL: only the newest opponent, same generation included
 
 
 def known_meta_solvers() -> tuple[str, ...]:
@@ -147,23 +141,9 @@ class PretrainConfig:
     """Handcrafted pursuers the generation-0 evader trains against (and that stay pursuer members)."""
     frames: int = 0
     """Frames of pretraining per role; 0 means the same budget as one generation (``frames_per_oracle``)."""
-    pursuer_oracle: str = "ppo"
-    """How the generation-0 pursuer is made: ``ppo`` (the paper) or ``imitation:<teacher>`` (DAgger of a
-    handcrafted pursuer such as ``imitation:frpn``, then ``frames`` of PPO fine-tuning from it)."""
-    evader_oracle: str = "ppo"
-    """How the generation-0 evader is made: ``ppo`` or ``imitation:<teacher>`` (a handcrafted evader)."""
-    imitation: ImitationConfig = dataclasses.field(default_factory=ImitationConfig)
-    """Settings of the DAgger warm start (the teacher is named by ``*_oracle``)."""
-
-    def oracle(self, role: str) -> str:
-        """The generation-0 oracle name of ``role`` (``pursuer`` or ``evader``)."""
-        return self.pursuer_oracle if str(role) == "pursuer" else self.evader_oracle
-
     def __post_init__(self) -> None:
         """Check that each role has opponents and that every name is a known policy."""
         known = known_policies()
-        for field, role in (("pursuer_oracle", "pursuer"), ("evader_oracle", "evader")):
-            _check_pretrain_oracle(field, getattr(self, field), role)
         for field in ("pursuer_opponents", "evader_opponents"):
             names = getattr(self, field)
             if not names:
@@ -176,27 +156,67 @@ class PretrainConfig:
             raise ConfigError(f"pretrain.frames: {self.frames} must be >= 0")
 
 
-PRETRAIN_ORACLES = ("ppo", "imitation:<teacher>")
+@dataclasses.dataclass(frozen=True)
+class OracleConfig:
+    """Which registered oracle makes each role's members (``skyduel.oracles.make_oracle``), every generation.
+
+    ``ppo`` (the paper), ``imitation:<teacher>`` (a DAgger clone of a handcrafted ``teacher`` for the first
+    member, then PPO kickstarted by it), ``frozen:<policy>`` (a handcrafted policy as a fixed member), or any
+    oracle registered with ``skyduel.oracles.register_oracle``.
+    """
+
+    pursuer: str = "ppo"
+    """The pursuer's oracle."""
+    evader: str = "ppo"
+    """The evader's oracle."""
+    imitation: ImitationConfig = dataclasses.field(default_factory=ImitationConfig)
+    """Settings of the ``imitation`` oracle (DAgger rounds, kickstarting)."""
+
+    def of(self, role: str) -> str:
+        """The oracle spec of ``role`` (``pursuer`` or ``evader``)."""
+        return self.pursuer if str(role) == "pursuer" else self.evader
+
+    def __post_init__(self) -> None:
+        """Refuse unknown oracles and teachers or fixed policies of the other role."""
+        for role in ("pursuer", "evader"):
+            _check_oracle(f"oracles.{role}", getattr(self, role), role)
 
 
-def _check_pretrain_oracle(field: str, value: str, role: str) -> None:
-    """Refuse an oracle name other than ``ppo`` / ``imitation:<handcrafted policy of role>``."""
-    if value == "ppo":
-        return
-    kind, _, teacher = str(value).partition(":")
-    if kind != "imitation" or not teacher:
-        raise UnknownNameError(f"pretrain.{field}: unknown oracle {value!r}; "
-                               f"known: {', '.join(PRETRAIN_ORACLES)}")
-    known = known_policies()
-    if teacher not in known:
-        raise UnknownNameError(f"pretrain.{field}: unknown teacher policy {teacher!r}; "
-                               f"known: {', '.join(known)}")
-    from skyduel.oracles import policy_entry
+def _check_oracle(field: str, spec: str, role: str) -> None:
+    """Refuse an unregistered oracle, or a handcrafted argument that plays the other role."""
+    from skyduel.oracles import oracle_entry, policy_entry
 
-    teacher_role = policy_entry(teacher).role.value
-    if teacher_role != role:
-        raise ConfigError(f"pretrain.{field}: teacher {teacher!r} is a {teacher_role} policy, this oracle "
-                          f"trains the {role}")
+    try:
+        entry, argument = oracle_entry(spec)
+    except UnknownNameError as error:
+        raise UnknownNameError(f"{field}: {error}") from None
+    if entry.argument in ("teacher", "policy") and argument is not None:
+        try:
+            policy_role = policy_entry(argument).role.value
+        except UnknownNameError as error:
+            raise UnknownNameError(f"{field}: {error}") from None
+        if policy_role != role:
+            raise ConfigError(f"{field}: {entry.argument} {argument!r} is a {policy_role} policy, this "
+                              f"oracle makes the {role}")
+
+
+_MOVED_KEYS = {"pursuer_oracle": "pursuer", "evader_oracle": "evader", "imitation": "imitation"}
+
+
+def _move_oracle_keys(data: dict[str, Any]) -> dict[str, Any]:
+    """Read configs written before ``[oracles]``: ``pretrain.pursuer_oracle``, ``pretrain.evader_oracle``
+    and ``pretrain.imitation`` become ``oracles.pursuer``, ``oracles.evader`` and ``oracles.imitation``."""
+    pretrain = data.get("pretrain")
+    if not isinstance(pretrain, dict) or not set(pretrain) & set(_MOVED_KEYS):
+        return data
+    pretrain, oracles = dict(pretrain), dict(data.get("oracles") or {})
+    for old, new in _MOVED_KEYS.items():
+        if old in pretrain:
+            value = pretrain.pop(old)
+            if new in oracles and oracles[new] != value:
+                raise ConfigError(f"pretrain.{old} and oracles.{new} disagree; keep only oracles.{new}")
+            oracles[new] = value
+    return {**data, "pretrain": pretrain, "oracles": oracles}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -248,6 +268,8 @@ class RunConfig:
     """Torch device of training and evaluation (``cpu``, ``cuda``)."""
     pretrain: PretrainConfig = dataclasses.field(default_factory=PretrainConfig)
     """Generation-0 seeding."""
+    oracles: OracleConfig = dataclasses.field(default_factory=OracleConfig)
+    """Each role's oracle (by registered name)."""
     evaluation: EvaluationConfig = dataclasses.field(default_factory=EvaluationConfig)
     """Evaluation budgets."""
     ppo_preset: str = "paper"
@@ -285,7 +307,7 @@ class RunConfig:
     @classmethod
     def from_mapping(cls, data: dict[str, Any]) -> RunConfig:
         """Build a run config from a TOML-like mapping; a method given as a string expands to its preset."""
-        data = dict(data)
+        data = _move_oracle_keys(dict(data))
         method = data.get("method")
         if isinstance(method, str):
             data["method"] = config_io.to_dict(method_preset(method))
@@ -326,9 +348,8 @@ def quick_default(method: str = "amspbh", seed: int = 0) -> RunConfig:
         frames_per_oracle=4_000_000,
         num_envs=512,
         seed=seed,
-        pretrain=PretrainConfig(pursuer_opponents=("trajectories", "apf"), frames=5_000_000,
-                                pursuer_oracle="imitation:frpn",
-                                imitation=ImitationConfig(kickstart_steps=8)),
+        pretrain=PretrainConfig(pursuer_opponents=("trajectories", "apf"), frames=5_000_000),
+        oracles=OracleConfig(pursuer="imitation:frpn", imitation=ImitationConfig(kickstart_steps=8)),
         evaluation=EvaluationConfig(training_episodes=128, final_episodes=256, num_envs=4096),
         ppo_preset="cpu",
         ppo={"selection_points": 4, "selection_games": 128,

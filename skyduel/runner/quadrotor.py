@@ -18,7 +18,8 @@ import pandas as pd
 
 from skyduel import config as config_io
 from skyduel.errors import ConfigError
-from skyduel.io import atomic_write_with
+from skyduel.oracles.registry import OracleContext, make_oracle
+from skyduel.oracles.stored import StoredMember, save_member_policy
 from skyduel.policy import Policy, Role
 from skyduel.runner.backend import Rollout
 from skyduel.runner.config import RunConfig
@@ -66,80 +67,38 @@ class QuadrotorBackend:
 
     # ----- policies ------------------------------------------------------------------------------
 
+    def stored(self, member: Member) -> StoredMember:
+        """``member`` as an oracle's opponent or warm start: it builds fresh policy instances on demand."""
+        folder = self.members_root / member.role.value / member.name if member.learned else None
+        return StoredMember(member.name, member.role, member.kind, folder, self.game_config,
+                            self.config.device)
+
     def policy(self, member: Member, num_envs: int, seed: int) -> Policy:
         """Build the policy of ``member`` for ``num_envs`` game slots."""
-        if member.learned:
-            from skyduel.oracles.ppo import load_policy
-
-            folder = self.members_root / member.role.value / member.name
-            return load_policy(folder, member.role, device=self.config.device, name=member.name)
-        from skyduel.oracles import make_policy
-
-        return make_policy(member.name, num_envs, self.game_config, seed)
+        return self.stored(member).policy(num_envs, seed)
 
     # ----- training ------------------------------------------------------------------------------
 
+    def oracle_context(self) -> OracleContext:
+        """What the registered oracles get from this run: game, PPO and imitation settings, device."""
+        return OracleContext(self.game_config, self.ppo_config, self.config.oracles.imitation,
+                             self.config.device, self.progress)
+
     def train(self, role: Role, opponents: Sequence[Member], probabilities: np.ndarray, frames: int,
               warm_start: Member | None, seed: int, folder: Path, oracle: str = "ppo") -> pd.DataFrame:
-        """PPO best response against the mixture, warm-started from the previous generation's full agent.
+        """Run the registered ``oracle`` against the mixture into ``folder``; return its training log.
 
-        ``oracle = "imitation:<teacher>"`` first clones the teacher by DAgger against the same mixture
-        (``imitation_log.csv``) and fine-tunes that actor-critic with ``frames`` of PPO (fresh optimizer).
+        The oracle gets the opponents and the warm start as ``StoredMember`` objects; what it returns is
+        stored in ``folder`` unless it wrote its own member files there (``skyduel.oracles.stored``).
         """
-        from skyduel.oracles.ppo import PPOOracle
-
-        learner = PPOOracle(self.ppo_config, self.game_config, progress=self.progress, tensorboard=False)
-        mixture = [float(p) for p in probabilities]
-        start: Any = None
-        mode = None
-        if oracle.startswith("imitation:"):
-            start = self._imitate(oracle.partition(":")[2], role, opponents, mixture, seed, folder)
-            mode = "policy"
-        elif oracle != "ppo":
-            raise ConfigError(f"unknown oracle {oracle!r}; known: ppo, imitation:<teacher>")
-        elif warm_start is not None:
-            start = self.members_root / warm_start.role.value / warm_start.name / "policy.pt"
-        policies = [self.policy(member, self.ppo_config.num_envs, seed + index)
-                    for index, member in enumerate(opponents)]
-        judges = None
-        if self.ppo_config.selection_points > 0:  # separate instances: stateful opponents keep per-slot state
-            judges = [self.policy(member, self.ppo_config.selection_games, seed + index)
-                      for index, member in enumerate(opponents)]
-        learner.best_response(role, policies, mixture, frames=frames, warm_start=start, seed=seed,
-                              log_dir=folder, name=folder.name, warm_start_mode=mode,
-                              selection_opponents=judges, select_start=oracle != "ppo",
-                              kickstart=self._kickstart(role, seed))
-        history = learner.last_trainer.history if learner.last_trainer is not None else []
-        return pd.DataFrame(history)
-
-    def _kickstart(self, role: Role, seed: int) -> Any:
-        """The teacher distillation of ``role``'s PPO runs: its generation-0 imitation teacher, when
-        ``pretrain.imitation.kickstart_steps`` > 0 (None otherwise)."""
-        from skyduel.oracles.ppo.kickstart import Kickstart
-
-        oracle = self.config.pretrain.oracle(role.value)
-        imitation = self.config.pretrain.imitation
-        if not oracle.startswith("imitation:") or imitation.kickstart_steps == 0:
-            return None
-        from skyduel.oracles import make_policy
-
-        teacher = make_policy(oracle.partition(":")[2], self.ppo_config.num_envs, self.game_config, seed)
-        return Kickstart(teacher, imitation.kickstart_steps, learning_rate=imitation.kickstart_learning_rate)
-
-    def _imitate(self, teacher: str, role: Role, opponents: Sequence[Member], mixture: list[float], seed: int,
-                 folder: Path) -> dict[str, Any]:
-        """DAgger of ``teacher`` against the mixture; return the checkpoint PPO starts from."""
-        from skyduel.oracles.imitation import ImitationOracle
-
-        imitation = self.config.pretrain.imitation
-        policies = [self.policy(member, imitation.num_envs, seed + index)
-                    for index, member in enumerate(opponents)]
-        oracle = ImitationOracle(teacher, imitation, self.ppo_config, self.game_config)
-        _, payload = oracle.best_response(role, policies, mixture, seed=seed, name=folder.name)
-        frame = pd.DataFrame(oracle.history)
-        folder.mkdir(parents=True, exist_ok=True)
-        atomic_write_with(folder / "imitation_log.csv", lambda path: frame.to_csv(path, index=False))
-        return payload
+        learner = make_oracle(oracle, self.oracle_context())
+        result = learner.best_response(role.value, [self.stored(member) for member in opponents],
+                                       np.asarray(probabilities, dtype=np.float64), budget=frames,
+                                       warm_start=self.stored(warm_start) if warm_start is not None else None,
+                                       seed=seed, folder=folder)
+        save_member_policy(folder, result)
+        log = getattr(learner, "log", None)
+        return pd.DataFrame(log) if log else pd.DataFrame(columns=["frames"])
 
     # ----- evaluation ----------------------------------------------------------------------------
 

@@ -65,7 +65,9 @@ def _run_page(blocks: list[CodeBlock], path: Path, monkeypatch: pytest.MonkeyPat
         plt.close("all")
 
 
-_PAGES = [page for page in pages() if _python_blocks(page)]
+# Pages run as one script in a subprocess by their own test instead (test_custom_oracle.py).
+_AS_SCRIPT = {DOCS / "tutorials" / "custom-oracle.md"}
+_PAGES = [page for page in pages() if _python_blocks(page) and page not in _AS_SCRIPT]
 _IDS = [str(page.relative_to(DOCS)) for page in _PAGES]
 
 

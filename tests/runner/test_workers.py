@@ -15,6 +15,7 @@ from skyduel.distributed.backend import ExecutorBackend
 from skyduel.egta.executor import ProcessExecutor
 from skyduel.oracles.imitation_config import ImitationConfig
 from skyduel.runner import EvaluationConfig, PretrainConfig, RunConfig, method_preset, start_run
+from skyduel.runner.config import OracleConfig
 
 
 def _tiny_config() -> RunConfig:
@@ -22,8 +23,8 @@ def _tiny_config() -> RunConfig:
     imitation = ImitationConfig(num_envs=32, rounds=2, steps_per_round=40, epochs=1, value_tail=10)
     return RunConfig(method=method_preset("amspbh"), generations=1, frames_per_oracle=512, num_envs=32,
                      seed=5,
-                     pretrain=PretrainConfig(pursuer_opponents=("trajectories", "apf"), frames=512,
-                                             pursuer_oracle="imitation:frpn", imitation=imitation),
+                     pretrain=PretrainConfig(pursuer_opponents=("trajectories", "apf"), frames=512),
+                     oracles=OracleConfig(pursuer="imitation:frpn", imitation=imitation),
                      evaluation=EvaluationConfig(training_episodes=6, final_episodes=6, num_envs=64,
                                                  trajectory_plots=0, final_opponents=("hover", "frpn")),
                      ppo_preset="cpu", ppo={"actor_hidden": [16], "critic_hidden": [16], "rollout_steps": 8,

@@ -209,7 +209,7 @@ class PSRO:
     @property
     def policies(self) -> dict[str, Any]:
         """Every member of both populations by name."""
-        return {member.name: member for role in self.roles for member in self.population(role)}
+        return {member.name: member for role in self.roles for member in self.store.population(role, 10**9)}
 
     def opponents(self, generation: int, role: str) -> list[Any]:
         """The opponents ``role``'s oracle trains against at ``generation``."""

@@ -196,8 +196,8 @@ def _check_oracle(field: str, spec: str, role: str) -> None:
         except UnknownNameError as error:
             raise UnknownNameError(f"{field}: {error}") from None
         if policy_role != role:
-            raise ConfigError(f"{field}: {entry.argument} {argument!r} is a {policy_role} policy, this "
-                              f"oracle makes the {role}")
+            raise ConfigError(f"{field}: the {entry.argument} {argument!r} plays the {policy_role}, but this "
+                              f"oracle makes {role} members")
 
 
 _MOVED_KEYS = {"pursuer_oracle": "pursuer", "evader_oracle": "evader", "imitation": "imitation"}

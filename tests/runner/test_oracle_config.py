@@ -1,0 +1,54 @@
+"""Each role's oracle in the run config: ``[oracles]``, the keys it replaced, and bad names."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from skyduel.errors import ConfigError, UnknownNameError
+from skyduel.runner import RunConfig, load_run_config, quick_default
+
+
+def _write(tmp_path: Path, text: str) -> Path:
+    path = tmp_path / "run.toml"
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def test_quick_default_clones_frpn_into_the_pursuer() -> None:
+    config = quick_default()
+    assert (config.oracles.pursuer, config.oracles.evader) == ("imitation:frpn", "ppo")
+    assert config.oracles.imitation.kickstart_steps == 8
+
+
+def test_oracles_table_round_trips(tmp_path: Path) -> None:
+    path = _write(tmp_path, '[oracles]\npursuer = "frozen:frpn"\nevader = "imitation:apf"\n')
+    config = load_run_config(path)
+    assert (config.oracles.of("pursuer"), config.oracles.of("evader")) == ("frozen:frpn", "imitation:apf")
+    again = _write(tmp_path, config.to_toml())
+    assert load_run_config(again) == config
+
+
+def test_configs_written_before_the_oracles_table_keep_loading(tmp_path: Path) -> None:
+    """A run directory's config.toml of the earlier layout (pretrain.*_oracle, [pretrain.imitation])."""
+    old = ('[pretrain]\npursuer_oracle = "imitation:frpn"\nevader_oracle = "ppo"\n'
+           '[pretrain.imitation]\nkickstart_steps = 3\nrounds = 2\n')
+    config = load_run_config(_write(tmp_path, old))
+    assert config.oracles.pursuer == "imitation:frpn" and config.oracles.evader == "ppo"
+    assert config.oracles.imitation.kickstart_steps == 3 and config.oracles.imitation.rounds == 2
+    assert config == RunConfig.from_mapping({"oracles": {"pursuer": "imitation:frpn",
+                                                         "imitation": {"kickstart_steps": 3, "rounds": 2}}})
+
+
+@pytest.mark.parametrize(("text", "error", "needle"), [
+    ('[oracles]\npursuer = "sac"\n', UnknownNameError, "oracles.pursuer: unknown oracle 'sac'; known oracles:"),
+    ('[oracles]\nevader = "frozen:frpn"\n', ConfigError, "oracles.evader: the policy 'frpn' plays the pursuer, but this oracle makes evader members"),
+    ('[oracles]\npursuer = "imitation:apf"\n', ConfigError, "oracles.pursuer: the teacher 'apf' plays the evader"),
+    ('[oracles]\npursuer = "imitation"\n', UnknownNameError, "needs an argument: imitation:<teacher>"),
+    ('[pretrain]\npursuer_oracle = "ppo"\n[oracles]\npursuer = "frozen:frpn"\n', ConfigError,
+     "pretrain.pursuer_oracle and oracles.pursuer disagree"),
+])
+def test_bad_oracles_are_refused_by_key(tmp_path: Path, text: str, error: type, needle: str) -> None:
+    with pytest.raises(error, match=needle):
+        load_run_config(_write(tmp_path, text))

@@ -43,7 +43,7 @@ def test_latest_sequential_trains_the_column_role_against_the_new_row_member() -
     assert loop.store.mixture(2, "row")[0] == [loop.store.produced("col", 1).name]
 
 
-class _Interrupt(RuntimeError):
+class _InterruptError(RuntimeError):
     pass
 
 
@@ -56,7 +56,7 @@ class _FailingOracle:
     def best_response(self, role, opponents, mixture, **kwargs):
         self.calls.append((role, kwargs["generation"], kwargs["seed"]))
         if kwargs["generation"] == self.fail_at:
-            raise _Interrupt(role)
+            raise _InterruptError(role)
         return self.oracle.best_response(role, opponents, mixture, **kwargs)
 
 
@@ -69,7 +69,7 @@ def test_a_loop_resumed_from_its_journal_and_store_equals_an_uninterrupted_one()
     failing = _FailingOracle(game.oracle(), fail_at=3)
     first = PSRO(game, dict.fromkeys(game.roles, failing), get("nash"), store=store, journal=journal,
                  evaluation="needed", seed=3)
-    with pytest.raises(_Interrupt):
+    with pytest.raises(_InterruptError):
         first.run_until(4)
     assert journal.done("gen02/col/train") and journal.done("gen03/col/mixture")
     assert not journal.done("gen03/row/train")

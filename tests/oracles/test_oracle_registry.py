@@ -9,7 +9,14 @@ import numpy as np
 import pytest
 
 from skyduel.errors import ConfigError, UnknownNameError
-from skyduel.oracles import OracleContext, StoredMember, make_oracle, make_policy, oracle_names, register_oracle
+from skyduel.oracles import (
+    OracleContext,
+    StoredMember,
+    make_oracle,
+    make_policy,
+    oracle_names,
+    register_oracle,
+)
 from skyduel.oracles.stored import load_member_policy, save_member_policy
 from skyduel.policy import Role
 
@@ -32,7 +39,8 @@ def test_bad_oracle_specs_name_the_problem(spec: str, message: str) -> None:
 
 def test_frozen_oracle_returns_its_policy_and_marks_the_folder(tmp_path: Path) -> None:
     oracle = make_oracle("frozen:apf")
-    policy = oracle.best_response("evader", [make_policy("frpn")], np.array([1.0]), folder=tmp_path / "E-gen01")
+    policy = oracle.best_response("evader", [make_policy("frpn")], np.array([1.0]),
+                                  folder=tmp_path / "E-gen01")
     assert policy.name == "apf" and Role(policy.role) is Role.EVADER
     assert json.loads((tmp_path / "E-gen01" / "handcrafted.json").read_text()) == {"policy": "apf"}
     rebuilt = load_member_policy(tmp_path / "E-gen01", "evader", 4, 0)
@@ -58,8 +66,8 @@ def test_a_user_oracle_registers_and_its_member_round_trips(tmp_path: Path) -> N
     calls = []
 
     class ConstantOracle:
-        def best_response(self, role, opponents, mixture, *, budget=None, warm_start=None, seed=0, folder=None,
-                          generation=0):
+        def best_response(self, role, opponents, mixture, *, budget=None, warm_start=None, seed=0,
+                          folder=None, generation=0):
             calls.append((role, [o.name for o in opponents], list(mixture), budget, warm_start))
             return _Constant(folder.name, role, 0.25)
 
@@ -85,6 +93,6 @@ def test_an_unpicklable_result_is_refused_with_the_alternative(tmp_path: Path) -
     class Local:  # defined in a function: pickle cannot find it again
         pass
 
-    with pytest.raises(ConfigError, match="cannot be pickled.*policy.pt or handcrafted.json"):
+    with pytest.raises(ConfigError, match=r"cannot be pickled.*policy\.pt or handcrafted\.json"):
         save_member_policy(tmp_path / "P-gen00", Local())
     assert not (tmp_path / "P-gen00" / "policy.pkl").exists()

@@ -42,9 +42,12 @@ def test_configs_written_before_the_oracles_table_keep_loading(tmp_path: Path) -
 
 
 @pytest.mark.parametrize(("text", "error", "needle"), [
-    ('[oracles]\npursuer = "sac"\n', UnknownNameError, "oracles.pursuer: unknown oracle 'sac'; known oracles:"),
-    ('[oracles]\nevader = "frozen:frpn"\n', ConfigError, "oracles.evader: the policy 'frpn' plays the pursuer, but this oracle makes evader members"),
-    ('[oracles]\npursuer = "imitation:apf"\n', ConfigError, "oracles.pursuer: the teacher 'apf' plays the evader"),
+    ('[oracles]\npursuer = "sac"\n', UnknownNameError,
+     "oracles.pursuer: unknown oracle 'sac'; known oracles:"),
+    ('[oracles]\nevader = "frozen:frpn"\n', ConfigError,
+     "oracles.evader: the policy 'frpn' plays the pursuer, but this oracle makes evader members"),
+    ('[oracles]\npursuer = "imitation:apf"\n', ConfigError,
+     "oracles.pursuer: the teacher 'apf' plays the evader"),
     ('[oracles]\npursuer = "imitation"\n', UnknownNameError, "needs an argument: imitation:<teacher>"),
     ('[pretrain]\npursuer_oracle = "ppo"\n[oracles]\npursuer = "frozen:frpn"\n', ConfigError,
      "pretrain.pursuer_oracle and oracles.pursuer disagree"),

@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from skyduel import config as config_io
+from skyduel.egta.adaptive import AdaptiveEvaluationConfig
 from skyduel.egta.oracle import OpponentMode
 from skyduel.errors import ConfigError, UnknownNameError
 from skyduel.oracles.imitation_config import ImitationConfig
@@ -233,6 +234,11 @@ class EvaluationConfig:
     """Games simulated at once by the evaluation engine."""
     trajectory_plots: int = 3
     """Representative engagements drawn as top-view trajectories in the report (0: none)."""
+    adaptive: AdaptiveEvaluationConfig | None = None
+    """Adaptive evaluation (``[evaluation.adaptive]``, ``skyduel.egta.adaptive``): instead of a fixed
+    ``training_episodes`` / ``final_episodes`` per matchup, play rounds and give the next round's episodes
+    to the matchups whose interval still overlaps a decision, up to ``budget_per_matchup`` on average.
+    None (the default): the fixed protocol."""
 
     def __post_init__(self) -> None:
         """Validate the budgets and handcrafted names."""

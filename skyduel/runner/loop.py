@@ -88,9 +88,15 @@ class RunGame:
 
     def evaluate_pairs(self, empirical: EmpiricalGame, pairs: Sequence[tuple[Member, Member]],
                        seed: int) -> None:
-        """Evaluate the pairs without stored counts (training condition) and record them."""
-        rows = self.loop.evaluate(pairs, self.loop.config.evaluation.training_episodes, TRAINING, seed)
-        record_rows(empirical, rows)
+        """Evaluate the pairs (training condition) and bring their counts in ``empirical`` up to the stored
+        totals (an adaptive evaluation may have added episodes to a pair measured before)."""
+        self.loop.evaluate(pairs, self.loop.config.evaluation.training_episodes, TRAINING, seed)
+        frame = self.loop.directory.outcomes.frame
+        wanted = {(p.name, e.name) for p, e in pairs}
+        keys = list(zip(frame["pursuer"], frame["evader"], strict=True))
+        chosen = np.array([key in wanted for key in keys], dtype=bool)
+        rows = frame[(frame["condition"] == TRAINING).to_numpy() & chosen]
+        record_rows(empirical, rows, top_up=True)
 
     def evaluate(self, empirical: EmpiricalGame, policies: Mapping[str, Any], executor: Executor) -> None:
         """Evaluate every pair of the two populations without counts."""
@@ -100,12 +106,34 @@ class RunGame:
         self.evaluate_pairs(empirical, [(p, e) for p in pursuers for e in evaders], seed)
 
 
-def record_rows(empirical: EmpiricalGame, rows: pd.DataFrame) -> None:
-    """Add outcome rows (``OUTCOME_COLUMNS``) of members ``empirical`` holds to it."""
+def record_rows(empirical: EmpiricalGame, rows: pd.DataFrame, top_up: bool = False) -> None:
+    """Add outcome rows (``OUTCOME_COLUMNS``) of members ``empirical`` holds to it; with ``top_up`` the rows
+    are totals and only what ``empirical`` does not hold yet is added."""
+    held: dict[tuple[str, str], np.ndarray] = {}
+    if top_up and empirical.revision:
+        entries = empirical.entries()
+        columns = ["episodes", *COUNT_COLUMNS]
+        held = {(p, e): values for p, e, values in zip(entries["pursuer"], entries["evader"],
+                                                       entries[columns].to_numpy(np.int64), strict=True)}
     for row in rows.itertuples(index=False):
-        if row.pursuer in empirical and row.evader in empirical:
-            empirical.record(row.pursuer, row.evader, episodes=int(row.episodes),
-                             outcomes={name: int(getattr(row, name)) for name in COUNT_COLUMNS})
+        if row.pursuer not in empirical or row.evader not in empirical:
+            continue
+        totals = np.array([row.episodes, *(getattr(row, name) for name in COUNT_COLUMNS)], dtype=np.int64)
+        delta = totals - held.get((row.pursuer, row.evader), np.zeros_like(totals))
+        if delta[0] > 0:
+            empirical.record(row.pursuer, row.evader, episodes=int(delta[0]),
+                             outcomes={name: int(count) for name, count in zip(COUNT_COLUMNS, delta[1:],
+                                                                                  strict=True)})
+
+
+def pooled_rows(game: EmpiricalGame, condition: str) -> pd.DataFrame:
+    """The outcome table rows (``OUTCOME_COLUMNS``) of every measured matchup of ``game``."""
+    entries = game.entries()
+    entries = entries[entries["episodes"] > 0]
+    rows = pd.DataFrame({"pursuer": entries["pursuer"], "evader": entries["evader"], "condition": condition})
+    for column in (*COUNT_COLUMNS, "episodes"):
+        rows[column] = entries[column].astype(np.int64).to_numpy()
+    return rows.reset_index(drop=True)
 
 
 class GenerationLoop:
@@ -144,7 +172,9 @@ class GenerationLoop:
     def evaluate(self, pairs: Sequence[tuple[Member, Member]], episodes: int, condition: str, seed: int,
                  chunk: int = 0) -> pd.DataFrame:
         """Evaluate the pairs without stored counts, saving after every ``chunk`` pairs (0: all at once);
-        return the new rows."""
+        return the new rows. With ``evaluation.adaptive`` the pairs' table is evaluated adaptively."""
+        if self.config.evaluation.adaptive is not None:
+            return self._evaluate_adaptive(pairs, condition, seed)
         names = [(pursuer.name, evader.name) for pursuer, evader in pairs]
         missing = set(self.directory.outcomes.missing(names, condition))
         todo = [pair for pair, key in zip(pairs, names, strict=True) if key in missing]
@@ -156,6 +186,38 @@ class GenerationLoop:
             frames.append(rows)
         self._export_games()
         return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns=["pursuer", "evader"])
+
+    def _evaluate_adaptive(self, pairs: Sequence[tuple[Member, Member]], condition: str,
+                           seed: int) -> pd.DataFrame:
+        """Adaptive evaluation of the pursuers x evaders table of ``pairs`` (``skyduel.egta.adaptive``).
+
+        Rounds are played through the backend (one call per episode count and first episode, seeded by
+        both, so a round never replays earlier episodes); the pooled counts are stored after every round,
+        so a killed run resumes at the round it was in.
+        """
+        from skyduel.egta.adaptive import evaluate_adaptive, grouped_player
+
+        members = {member.name: member for pair in pairs for member in pair}
+        pursuers = list(dict.fromkeys(pursuer.name for pursuer, _ in pairs))
+        evaders = list(dict.fromkeys(evader.name for _, evader in pairs))
+        game = EmpiricalGame(self.psro.roles)
+        for name in (*pursuers, *evaders):
+            game.add_member(name=name, role=Role(members[name].role).value, kind=members[name].kind)
+        frame = self.directory.outcomes.frame
+        record_rows(game, frame[frame["condition"] == condition])  # the rounds a killed run finished
+
+        def play(names: list[tuple[str, str]], episodes: int, block_seed: int) -> pd.DataFrame:
+            rows = self.backend.evaluate([(members[p], members[e]) for p, e in names], episodes, condition,
+                                         block_seed)
+            return rows.drop(columns=["condition"])
+
+        def save(game: EmpiricalGame, _round: int) -> None:
+            self.directory.outcomes.add(pooled_rows(game, condition))
+
+        evaluate_adaptive(game, grouped_player(play, seed), self.config.evaluation.adaptive, pursuers,
+                          evaders, on_round=save)
+        self._export_games()
+        return pooled_rows(game, condition)
 
     def _export_games(self) -> None:
         """Mirror the outcomes into ``game/<condition>/`` as egta empirical games."""

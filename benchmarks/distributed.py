@@ -84,17 +84,17 @@ def _populations(size: int) -> dict[str, Any]:
 
 def _evaluate(executor: Any, size: int, episodes: int, max_games: int, seed: int) -> tuple[Any, float]:
     """Fill a size x size game with ``episodes`` per matchup; return the game and the wall time."""
-    from skyduel.egta import EmpiricalGame
-    from skyduel.egta.evaluation import evaluate_missing, pursuit_evasion_setup
+    from skyduel.egta import EmpiricalGame, evaluate_missing
+    from skyduel.game import PURSUIT_EVASION, pursuit_evasion_player
 
     policies = _populations(size)
-    game = EmpiricalGame()
+    game = EmpiricalGame(scheme=PURSUIT_EVASION)
     for name, policy in policies.items():
         game.add_member(name=name, role=str(policy.role), kind="handcrafted")
-    factory, initial = pursuit_evasion_setup(condition="training")
+    play = pursuit_evasion_player(condition="training")
     start = time.perf_counter()
-    evaluate_missing(game, factory, policies, episodes=episodes, seed=seed, initial_conditions=initial,
-                     max_games=max_games, executor=executor)
+    evaluate_missing(game, play, policies, episodes=episodes, seed=seed, max_games=max_games,
+                     executor=executor)
     return game, time.perf_counter() - start
 
 

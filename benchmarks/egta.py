@@ -70,15 +70,15 @@ def _learned(size: int) -> dict[str, Any]:
 
 def _time_table(policies: dict[str, Any], episodes: int, max_games: int, condition: str) -> dict[str, float]:
     """Evaluate the full table once; return games, game-steps and seconds."""
-    from skyduel.egta import EmpiricalGame, evaluate_missing, pursuit_evasion_setup
+    from skyduel.egta import EmpiricalGame, evaluate_missing
+    from skyduel.game import PURSUIT_EVASION, pursuit_evasion_player
 
-    factory, initial = pursuit_evasion_setup(condition=condition)
-    game = EmpiricalGame()
+    play = pursuit_evasion_player(condition=condition)
+    game = EmpiricalGame(scheme=PURSUIT_EVASION)
     for name, policy in policies.items():
         game.add_member(name=name, role=str(policy.role))
     start = time.perf_counter()
-    added = evaluate_missing(game, factory, policies, episodes=episodes, seed=0, initial_conditions=initial,
-                             max_games=max_games)
+    added = evaluate_missing(game, play, policies, episodes=episodes, seed=0, max_games=max_games)
     seconds = time.perf_counter() - start
     return {"games": float(added["episodes"].sum()), "game_steps": float(added["stat.length"].sum()),
             "seconds": seconds, "pursuer_win_rate": float(game.win_rates().to_numpy().mean())}

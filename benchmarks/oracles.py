@@ -95,9 +95,9 @@ CLOSED_LOOP = {"pursuer": ("hover", "apf"), "evader": ("frpn", "pure_pursuit_1mp
 
 def closed_loop(role: str, mpc: object, opponent: str, games: int) -> tuple[dict[str, int], float]:
     """Outcome counts of ``games`` evaluation games of the MPC ``role`` against ``opponent``, and seconds."""
+    from skyduel.game import play_matchup
     from skyduel.oracles import PurePursuit, make_policy
     from skyduel.oracles.mpc import MPCPolicy
-    from skyduel.oracles.rollout import play_matchup
 
     policy = MPCPolicy(games, None, 0, role=role, mpc=mpc)
     other = (PurePursuit(games, max_speed=1.0) if opponent == "pure_pursuit_1mps"

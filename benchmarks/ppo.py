@@ -249,9 +249,9 @@ def loop_report(config: PPOConfig, iterations: int) -> None:
 
 def learning_checks(pursuer_frames: int, evader_frames: int) -> None:
     """Train the slow tests' two oracles with the cpu preset and print frames, time and win rates."""
+    from skyduel.game import play_matchup
     from skyduel.oracles import make_policy
     from skyduel.oracles.ppo import PPOOracle
-    from skyduel.oracles.ppo.evaluation import outcome_rates, play_games
 
     for role, trainer_opponent, eval_opponent in (("pursuer", "trajectories", "hover"),
                                                   ("evader", "frpn", "frpn")):
@@ -263,14 +263,13 @@ def learning_checks(pursuer_frames: int, evader_frames: int) -> None:
                                       seed=0)
         elapsed = time.perf_counter() - start
         opponent = make_policy(eval_opponent, 256, None, 7)
-        games = play_games(policy, opponent, 256, seed=7) if role == "pursuer" else \
-            play_games(opponent, policy, 256, seed=7)
-        rates = outcome_rates(games)
+        result = play_matchup(policy, opponent, 256, seed=7) if role == "pursuer" else \
+            play_matchup(opponent, policy, 256, seed=7)
         frames_done = oracle.last_trainer.frames
         print(f"learning {role} vs {trainer_opponent}: {frames_done} frames in {elapsed:.0f} s "
               f"({frames_done / elapsed:.0f} game-frames/s whole loop); eval vs {eval_opponent} "
-              f"(256 games): capture {rates['capture']:.3f}, pursuer win {rates['pursuer_win']:.3f}, "
-              f"evader win {rates['evader_win']:.3f}")
+              f"(256 games): capture {result.counts['capture'] / result.episodes:.3f}, "
+              f"pursuer win {result.pursuer_win_rate:.3f}, evader win {result.evader_win_rate:.3f}")
 
 
 def with_options(config: PPOConfig, **options: Any) -> PPOConfig:

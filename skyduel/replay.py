@@ -1,10 +1,10 @@
 """Engagements to replay: one simulated game of two policies, or the engage phase of a hardware trial log.
 
-``simulate_engagement`` plays one game under the evaluation protocol (the spawn, the trajectory evader's
-path and any policy randomness drawn from ``matchup_rng(seed, ...)`` as in the evaluation engine), and
-records both drones' positions every policy step. ``trial_engagement`` reads a trial's parquet log
-(``skyduel.hardware.trial_log``) and keeps its engage-phase ticks. ``skyduel.egta.reports.replay`` draws
-either.
+``simulate_engagement`` plays one game under the evaluation protocol with the matchup engine
+(``skyduel.game.play_first_episodes``: the spawn, the trajectory evader's path and any policy randomness
+drawn from ``matchup_rng(seed, ...)``) and records both drones' positions every policy step.
+``trial_engagement`` reads a trial's parquet log (``skyduel.hardware.trial_log``) and keeps its
+engage-phase ticks. ``skyduel.egta.reports.replay`` draws either.
 """
 
 from __future__ import annotations
@@ -55,34 +55,20 @@ def run_member(root: str | Path, spec: str, role: str) -> str:
 def simulate_engagement(pursuer: Policy, evader: Policy, seed: int = 0, config: Any | None = None,
                         title: str | None = None) -> Engagement:
     """Play one evaluation-condition game of ``pursuer`` vs ``evader`` (game ``seed``) and record it."""
-    from skyduel.egta.evaluation import Matchup, matchup_rng, pursuit_evasion_setup
-    from skyduel.game import GameConfig
+    from skyduel.game import GameConfig, Matchup, play_first_episodes, pursuit_evasion_setup
 
     config = config if config is not None else GameConfig()
     factory, initial = pursuit_evasion_setup(config, "evaluation")
-    rng = matchup_rng(seed, Matchup(str(pursuer.name), str(evader.name), 1))
-    env = factory(1)
-    obs, _ = env.reset(seed=seed, options=initial([(1, rng)]))
-    for policy in (pursuer, evader):
-        policy.reset(None)
-        policy.reset(np.ones(1, dtype=bool), rng)
-    paths: dict[str, list[np.ndarray]] = {"pursuer": [], "evader": []}
-    outcome = 0
-    for _ in range(config.horizon_steps + 1):
-        # Positions before each step: a finished game is reset inside the step, so the last sample is the
-        # state one policy step before the outcome (as in the report's trajectory rollouts).
-        positions = np.asarray(env.sim.state.to_numpy().pos, dtype=np.float64)
-        paths["pursuer"].append(positions[0])
-        paths["evader"].append(positions[1])
-        actions = {"pursuer": pursuer.act(obs["pursuer"]), "evader": evader.act(obs["evader"])}
-        obs, _, _, _, info = env.step(actions)
-        outcome = int(np.asarray(info["outcome"])[0])
-        if outcome:
-            break
-    env.close()
-    count = len(paths["pursuer"])
-    return Engagement(np.arange(count) * config.dt, np.stack(paths["pursuer"]), np.stack(paths["evader"]),
-                      outcome, title or f"P {pursuer.name} vs E {evader.name} (seed {seed})")
+    names = (str(pursuer.name), str(evader.name))
+    # Positions before each step: a finished game is reset inside the step, so the last sample is the
+    # state one policy step before the outcome (as in the report's trajectory rollouts).
+    played = play_first_episodes(factory, dict(zip(names, (pursuer, evader), strict=True)),
+                                 [Matchup(*names, 1)], seed=seed, initial_conditions=initial,
+                                 trace=lambda env: env.sim.state.to_numpy().pos.astype(np.float64))
+    positions = played.trace  # (T, 2, 3): the pursuer, then the evader
+    count = int(played.statistics["length"][0])
+    return Engagement(np.arange(count) * config.dt, positions[:count, 0], positions[:count, 1],
+                      int(played.outcome[0]), title or f"P {pursuer.name} vs E {evader.name} (seed {seed})")
 
 
 def trial_engagement(path: str | Path, trial: int | None = None) -> Engagement:

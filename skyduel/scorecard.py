@@ -3,7 +3,7 @@ role.
 
 Protocol: evaluation spawn (the paper's fixed positions within 0.1 m), nominal dynamics, deterministic
 actors (learned policies load their deterministic actor), and fixed games: every game's spawn and every
-trajectory evader's path come from ``skyduel.egta.evaluation.matchup_rng(seed, slot, opponent)`` keyed by
+trajectory evader's path come from ``skyduel.matchup.matchup_rng(seed, slot, opponent)`` keyed by
 the *slot* ("scored") rather than the policy's name, so the scored policy and each handcrafted reference
 policy play exactly the same games against each opponent.
 
@@ -55,7 +55,6 @@ REFERENCES: dict[Role, tuple[str, ...]] = {
 RESULT_COLUMNS = ("policy", "kind", "role", "opponent", "episodes", "capture", "escape", "pursuer_oob",
                   "evader_oob", "win_rate", "seconds", "seed", "condition")
 _SLOT = "scored"  # the engine's name of the row policy: same games for every row
-_WINS = {Role.PURSUER: ("capture", "evader_oob"), Role.EVADER: ("escape", "pursuer_oob")}
 
 
 def resolve_policy(spec: str | Path | Policy, role: Role | str | None, num_envs: int,
@@ -181,9 +180,11 @@ def _counts_frame(entries: pd.DataFrame, policy: str, kind: str, role: Role, sec
     other = opposite(role).value
     frame = pd.DataFrame({"policy": policy, "kind": kind, "role": role.value,
                           "opponent": entries[other].map(names), "episodes": entries["episodes"]})
-    for column in ("capture", "escape", "pursuer_oob", "evader_oob"):
+    from skyduel.game import PURSUIT_EVASION
+
+    for column in PURSUIT_EVASION.outcomes:
         frame[column] = entries[column].astype(np.int64).to_numpy()
-    wins = sum(frame[column] for column in _WINS[role])
+    wins = sum(frame[column] for column in PURSUIT_EVASION.wins_for(role.value))
     frame["win_rate"] = wins / frame["episodes"].clip(lower=1)
     frame["seconds"] = seconds
     frame["seed"] = seed
@@ -210,8 +211,7 @@ def scorecard(policy: str | Path | Policy, role: Role | str | None = None, *, ep
     ``pool`` replaces the standard opponents and ``references`` the reference policies (``()`` for none);
     ``against`` adds opponents (names, member paths or policies). ``progress`` gets one line per row.
     """
-    from skyduel.egta.evaluation import Matchup, evaluate_matchups, pursuit_evasion_setup
-    from skyduel.game import GameConfig
+    from skyduel.game import GameConfig, Matchup, pursuit_evasion_player
 
     if episodes < 1:
         raise ConfigError(f"episodes must be at least 1, got {episodes}")
@@ -235,14 +235,14 @@ def scorecard(policy: str | Path | Policy, role: Role | str | None = None, *, ep
     for name in (REFERENCES[role] if references is None else references):
         if name != subject.name:
             rows.append((name, "reference", resolve_policy(name, role, episodes, config, seed)))
-    factory, initial = pursuit_evasion_setup(config, "evaluation")
+    play = pursuit_evasion_player(config, "evaluation")
     frames = []
     for label, kind, row_policy in rows:
         policies = {_SLOT: row_policy, **dict(zip(keys, opponents, strict=True))}
         matchups = [Matchup(_SLOT, key, episodes) if role is Role.PURSUER else Matchup(key, _SLOT, episodes)
                     for key in keys]
         began = time.perf_counter()
-        entries = evaluate_matchups(factory, policies, matchups, seed=seed, initial_conditions=initial)
+        entries = play(policies, matchups, seed)
         seconds = time.perf_counter() - began
         frame = _counts_frame(entries, label, kind, role, seconds, seed, names)
         frames.append(frame)

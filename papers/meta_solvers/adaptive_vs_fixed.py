@@ -3,7 +3,7 @@
 The table: 13 pursuers (FRPN and pure-pursuit variants, the quick default run's trained pursuer
 ``tests/hardware/data/quick_pursuer.pt`` and any ``--learned`` checkpoints) x 13 evaders (hover, circle,
 lemniscate, trajectories, APF variants and learned evaders), played by the egta evaluation engine
-(``skyduel.egta.evaluate_matchups``) under training conditions (randomized spawns and dynamics, the
+(``skyduel.game.pursuit_evasion_player``) under training conditions (randomized spawns and dynamics, the
 paper's per-generation protocol). A ``--reference``-episode evaluation (independent seed) gives the
 reference win rates; the fixed protocol plays ``--fixed`` episodes per matchup; the adaptive one
 (``skyduel.egta.adaptive``) spends at most the same budget. Reported per protocol: episodes, Kendall tau
@@ -27,9 +27,10 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from skyduel.egta import EmpiricalGame, pursuit_evasion_setup
+from skyduel.egta import EmpiricalGame
 from skyduel.egta.adaptive import AdaptiveEvaluationConfig, engine_player, evaluate_adaptive
 from skyduel.egta.evaluation import Matchup
+from skyduel.game import PURSUIT_EVASION, pursuit_evasion_player
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
@@ -90,7 +91,7 @@ def _policies(learned: list[str]) -> dict[str, Any]:
 
 def _game(policies: dict[str, Any]) -> EmpiricalGame:
     """An empty game with the policies as members."""
-    game = EmpiricalGame()
+    game = EmpiricalGame(scheme=PURSUIT_EVASION)
     for name, policy in policies.items():
         game.add_member(name=name, role=str(policy.role))
     return game
@@ -130,7 +131,7 @@ def main() -> None:
 
     torch.set_num_threads(1)
     policies = _policies(args.learned)
-    factory, initial = pursuit_evasion_setup(condition="training")
+    player = pursuit_evasion_player(condition="training")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     reference_path = out / f"adaptive_reference_{args.reference}"
@@ -139,8 +140,8 @@ def main() -> None:
         reference = EmpiricalGame.load(reference_path)  # resume: the reference is the costly part
     else:
         reference = _game(policies)
-        _fixed(reference, engine_player(factory, policies, seed=10_000, initial_conditions=initial,
-                                        max_games=args.max_games), args.reference)
+        _fixed(reference, engine_player(player, policies, seed=10_000, max_games=args.max_games),
+               args.reference)
         reference.save(reference_path)
     reference_seconds = time.perf_counter() - start
     config = AdaptiveEvaluationConfig(initial_episodes=args.initial, batch_episodes=args.batch,
@@ -148,8 +149,7 @@ def main() -> None:
                                       max_episodes=args.reference)
     rows = []
     for repeat in range(args.repeats):
-        play = engine_player(factory, policies, seed=repeat, initial_conditions=initial,
-                             max_games=args.max_games)
+        play = engine_player(player, policies, seed=repeat, max_games=args.max_games)
         fixed = _game(policies)
         _fixed(fixed, play, args.fixed)
         rows.append({"protocol": f"fixed {args.fixed}", "repeat": repeat, **_agreement(fixed, reference)})

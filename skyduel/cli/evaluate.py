@@ -2,7 +2,8 @@
 
 Each side is a registered handcrafted policy name (``frpn``, ``hover``, ``apf``, ``mpc_pursuer``, ...) or a
 path to a learned policy (a ``policy.pt`` file or a run/member folder), loaded lazily through
-``skyduel.oracles.ppo.load_policy``.
+``skyduel.oracles.ppo.load_policy``. Games are played by ``skyduel.game.play_matchup`` (the one matchup
+engine and seeding scheme), in blocks of ``--batch-size`` that are jobs of ``--executor``.
 """
 
 from __future__ import annotations
@@ -41,11 +42,13 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
                         help="evaluation: fixed spawn, no domain randomization (default); training: random "
                              "spawn and Table I randomization")
     parser.add_argument("--config", type=Path, default=None, help="GameConfig TOML file (default: paper)")
-    parser.add_argument("--batch-size", type=int, default=1024, help="games stepped at once (default 1024)")
+    parser.add_argument("--batch-size", type=int, default=1024,
+                        help="games stepped at once (default 1024); each batch is one seeded matchup block, "
+                             "so with --batch-size >= --episodes the counts equal skyduel run's for the seed")
     parser.add_argument("--json", action="store_true", help="print one JSON object instead of text")
     from skyduel.distributed.cli_options import add_executor_arguments
 
-    add_executor_arguments(parser)  # each batch of --batch-size games is one job
+    add_executor_arguments(parser)  # each block of --batch-size games is one job
     parser.set_defaults(handler=run)
     return parser
 
@@ -100,8 +103,7 @@ def run(args: argparse.Namespace) -> int:
     """Run the matchup and print the report; returns the exit code."""
     from skyduel.config import load_toml
     from skyduel.distributed.cli_options import close_executor, executor_name, make_executor
-    from skyduel.game import GameConfig
-    from skyduel.oracles.rollout import play_matchup
+    from skyduel.game import GameConfig, play_matchup
 
     if args.episodes < 1:
         raise ConfigError(f"--episodes must be at least 1, got {args.episodes}")

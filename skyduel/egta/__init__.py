@@ -1,20 +1,14 @@
 """Empirical game-theoretic analysis: payoff tables over growing populations, evaluation, PSRO, metrics.
 
-The core (``EmpiricalGame``, ``PSRO``, ``MatrixGame``, executors, the evaluation engine) imports numpy,
-scipy and pandas only; the evaluation engine receives its environments from a factory
-(``pursuit_evasion_setup`` imports ``skyduel.game`` lazily) and the OpenSpiel adapter imports
-``pyspiel`` lazily.
+The package knows no quadrotor and never imports ``skyduel.game`` or ``skyduel.dynamics``: it imports
+numpy, scipy and pandas; games reach it through small protocols (``PSROGame``, a ``MatchupPlayer`` that
+plays matchup blocks, an ``OutcomeScheme``), so the quadrotor game (``skyduel.game.pursuit_evasion_player``
+and ``skyduel.game.PURSUIT_EVASION``), a matrix game and an OpenSpiel game (``pyspiel`` imported lazily)
+run on the same loop.
 """
 
 from skyduel.egta.empirical_game import STAT_PREFIX, EmpiricalGame
-from skyduel.egta.evaluation import (
-    Matchup,
-    PursuitEvasionEvaluator,
-    evaluate_matchups,
-    evaluate_missing,
-    plan_missing,
-    pursuit_evasion_setup,
-)
+from skyduel.egta.evaluation import Matchup, MatchupEvaluator, MatchupPlayer, evaluate_missing, plan_missing
 from skyduel.egta.executor import Executor, LocalExecutor, ProcessExecutor
 from skyduel.egta.matrix_game import (
     MatrixBestResponse,
@@ -24,7 +18,7 @@ from skyduel.egta.matrix_game import (
     random_zero_sum,
     rps,
 )
-from skyduel.egta.members import KINDS, PURSUIT_EVASION, EmpiricalGameError, Member, OutcomeScheme
+from skyduel.egta.members import KINDS, EmpiricalGameError, Member, OutcomeScheme
 from skyduel.egta.metrics import (
     game_nash_conv,
     generation_win_rates,
@@ -40,7 +34,6 @@ from skyduel.egta.psro import PSRO, Oracle, PSROGame, PSROIteration
 __all__ = [
     "KINDS",
     "PSRO",
-    "PURSUIT_EVASION",
     "STAT_PREFIX",
     "EmpiricalGame",
     "EmpiricalGameError",
@@ -48,6 +41,8 @@ __all__ = [
     "GameFileError",
     "LocalExecutor",
     "Matchup",
+    "MatchupEvaluator",
+    "MatchupPlayer",
     "MatrixBestResponse",
     "MatrixGame",
     "Member",
@@ -58,9 +53,7 @@ __all__ = [
     "PSROIteration",
     "ProcessExecutor",
     "PureStrategy",
-    "PursuitEvasionEvaluator",
     "biased_rps",
-    "evaluate_matchups",
     "evaluate_missing",
     "game_nash_conv",
     "generation_win_rates",
@@ -68,7 +61,6 @@ __all__ = [
     "plan_missing",
     "population_balanced_score",
     "population_value",
-    "pursuit_evasion_setup",
     "random_zero_sum",
     "relative_population_performance_between",
     "rps",

@@ -19,7 +19,8 @@ a decision re-tested every round would otherwise be wrong more often than ``1 - 
 function of the game's counts and the config, and the evaluation engine seeds each block by
 ``(seed, names, episodes already recorded)``, so a run stopped between rounds resumes where it stopped
 and gives the same table as an uninterrupted one. The module knows nothing about quadrotors: episodes are
-played by any ``play(matchups) -> entries frame`` callable (``engine_player`` wraps the egta engine).
+played by any ``play(matchups) -> entries frame`` callable (``engine_player`` binds a ``MatchupPlayer``,
+such as the quadrotor game's ``skyduel.game.pursuit_evasion_player``, to its policies and seed).
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ import pandas as pd
 from scipy import stats
 
 from skyduel.egta.empirical_game import EmpiricalGame
-from skyduel.egta.evaluation import InitialConditions, Matchup, chunk_matchups, evaluate_matchups
+from skyduel.egta.evaluation import Matchup, MatchupPlayer, chunk_matchups
 from skyduel.egta.intervals import wilson_interval
 from skyduel.errors import ConfigError
 
@@ -260,14 +261,12 @@ def evaluate_adaptive(game: EmpiricalGame, play: Player, config: AdaptiveEvaluat
     return AdaptiveResult(frame, episodes, stopped)
 
 
-def engine_player(env_factory: Callable[[int], Any], policies: Mapping[str, Any], *, seed: int = 0,
-                  initial_conditions: InitialConditions | None = None, max_games: int = 16_384) -> Player:
-    """Return a ``Player`` that runs the egta evaluation engine in chunks of at most ``max_games``."""
+def engine_player(player: MatchupPlayer, policies: Mapping[str, Any], *, seed: int = 0,
+                  max_games: int = 16_384) -> Player:
+    """Return a ``Player`` that runs ``player`` with ``policies`` in chunks of at most ``max_games`` games."""
 
     def play(matchups: Sequence[Matchup]) -> pd.DataFrame:
-        frames = [evaluate_matchups(env_factory, policies, chunk, seed=seed,
-                                    initial_conditions=initial_conditions)
-                  for chunk in chunk_matchups(list(matchups), max_games)]
+        frames = [player(policies, chunk, seed) for chunk in chunk_matchups(list(matchups), max_games)]
         return pd.concat(frames, ignore_index=True)
 
     return play

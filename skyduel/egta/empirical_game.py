@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from skyduel.egta.members import PURSUIT_EVASION, EmpiricalGameError, Member, OutcomeScheme
+from skyduel.egta.members import EmpiricalGameError, Member, OutcomeScheme
 
 __all__ = ["STAT_PREFIX", "EmpiricalGame"]
 
@@ -26,10 +26,11 @@ STAT_PREFIX = "stat."  # entries column prefix of a summed episode statistic
 class EmpiricalGame:
     """Populations of two roles and the outcome sums of their matchups (row role = ``roles[0]``)."""
 
-    def __init__(self, roles: Sequence[str] = ("pursuer", "evader"),
-                 scheme: OutcomeScheme | None = PURSUIT_EVASION,
+    def __init__(self, roles: Sequence[str] = ("pursuer", "evader"), *, scheme: OutcomeScheme | None,
                  payoff_bounds: tuple[float, float] = (-1.0, 1.0)) -> None:
-        """Create an empty game; ``payoff_bounds`` map payoffs to win rates when ``scheme`` is None."""
+        """Create an empty game counting ``scheme``'s outcomes (the quadrotor game's is
+        ``skyduel.game.PURSUIT_EVASION``); with ``scheme=None`` entries hold payoffs only and
+        ``payoff_bounds`` map payoffs to win rates."""
         self._roles = tuple(str(role) for role in roles)
         if len(self._roles) != 2 or self._roles[0] == self._roles[1]:
             raise EmpiricalGameError(f"an empirical game needs two distinct roles, got {self._roles}")

@@ -1,4 +1,4 @@
-"""Population members and the outcome scheme that turns episode outcomes into win rates and payoffs."""
+"""Population members of an empirical game (the outcome scheme is ``skyduel.matchup.OutcomeScheme``)."""
 
 from __future__ import annotations
 
@@ -7,8 +7,9 @@ from collections.abc import Mapping
 from typing import Any
 
 from skyduel.errors import SkyduelError
+from skyduel.matchup import OutcomeScheme
 
-__all__ = ["KINDS", "PURSUIT_EVASION", "EmpiricalGameError", "Member", "OutcomeScheme"]
+__all__ = ["KINDS", "EmpiricalGameError", "Member", "OutcomeScheme"]
 
 KINDS = ("learned", "handcrafted")
 
@@ -49,43 +50,3 @@ class Member:
     def from_dict(cls, data: Mapping[str, Any]) -> Member:
         """Build a member from ``to_dict`` data."""
         return cls(**dict(data))
-
-
-@dataclasses.dataclass(frozen=True)
-class OutcomeScheme:
-    """The episode outcomes a game counts and which of them are a win for each role."""
-
-    outcomes: tuple[str, ...]  # outcome names, one count column each
-    wins: tuple[tuple[str, tuple[str, ...]], ...]  # (role, outcomes that are a win for it)
-
-    def __post_init__(self) -> None:
-        """Check that win outcomes are known and no outcome is a win for both roles."""
-        seen: set[str] = set()
-        for role, outcomes in self.wins:
-            unknown = set(outcomes) - set(self.outcomes)
-            if unknown:
-                raise EmpiricalGameError(f"win outcomes {sorted(unknown)} of {role} are not among "
-                                         f"the outcomes {self.outcomes}")
-            if seen & set(outcomes):
-                raise EmpiricalGameError(f"outcomes {sorted(seen & set(outcomes))} are a win for both roles")
-            seen |= set(outcomes)
-
-    def wins_for(self, role: str) -> tuple[str, ...]:
-        """Return the outcomes that count as a win for ``role`` (empty when the scheme has none)."""
-        return dict(self.wins).get(str(role), ())
-
-    def to_dict(self) -> dict[str, Any]:
-        """Return the scheme as JSON-ready data."""
-        return {"outcomes": list(self.outcomes), "wins": {role: list(out) for role, out in self.wins}}
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> OutcomeScheme:
-        """Build a scheme from ``to_dict`` data."""
-        return cls(tuple(data["outcomes"]), tuple((role, tuple(out)) for role, out in data["wins"].items()))
-
-
-# The paper: pursuer wins by capture or evader out-of-bounds; evader by escape or pursuer out-of-bounds.
-PURSUIT_EVASION = OutcomeScheme(
-    outcomes=("capture", "escape", "pursuer_oob", "evader_oob"),
-    wins=(("pursuer", ("capture", "evader_oob")), ("evader", ("escape", "pursuer_oob"))),
-)

@@ -20,9 +20,11 @@ from typing import Any
 
 import numpy as np
 
+from skyduel.matchup import OutcomeScheme
 from skyduel.policy import Role
 
-__all__ = ["Outcome", "evader_wins", "pursuer_wins", "wins"]
+__all__ = ["OUTCOME_NAMES", "PURSUIT_EVASION", "WINNING_OUTCOMES", "Outcome", "evader_wins", "pursuer_wins",
+           "wins"]
 
 
 class Outcome(enum.IntEnum):
@@ -35,20 +37,37 @@ class Outcome(enum.IntEnum):
     EVADER_OOB = 4
 
 
+WINNING_OUTCOMES: dict[Role, tuple[Outcome, Outcome]] = {
+    Role.PURSUER: (Outcome.CAPTURE, Outcome.EVADER_OOB),
+    Role.EVADER: (Outcome.ESCAPE, Outcome.PURSUER_OOB),
+}
+"""The paper's win rule: the finished outcomes that are a win for each role (the one place it is written)."""
+
+OUTCOME_NAMES: dict[int, str] = {int(outcome): outcome.name.lower() for outcome in Outcome
+                                 if outcome is not Outcome.RUNNING}
+"""Outcome code -> count column name (``capture``, ``escape``, ``pursuer_oob``, ``evader_oob``)."""
+
+PURSUIT_EVASION = OutcomeScheme(
+    outcomes=tuple(OUTCOME_NAMES.values()),
+    wins=tuple((role.value, tuple(OUTCOME_NAMES[int(code)] for code in codes))
+               for role, codes in WINNING_OUTCOMES.items()),
+)
+"""The pursuit-evasion outcome scheme of an ``EmpiricalGame``: the four outcomes and the win rule above."""
+
+
+def wins(outcome: Any, role: Role | str) -> Any:
+    """True where ``role`` won the finished game(s) ``outcome`` (an int, or numpy or torch codes)."""
+    first, second = (int(code) for code in WINNING_OUTCOMES[Role(role)])
+    if isinstance(outcome, int | np.integer):
+        return int(outcome) in (first, second)
+    return (outcome == first) | (outcome == second)
+
+
 def pursuer_wins(outcome: Any) -> Any:
     """True where the pursuer won: ``CAPTURE`` or ``EVADER_OOB`` (ints, numpy or torch arrays)."""
-    if isinstance(outcome, int | np.integer):
-        return int(outcome) in (Outcome.CAPTURE, Outcome.EVADER_OOB)
-    return (outcome == int(Outcome.CAPTURE)) | (outcome == int(Outcome.EVADER_OOB))
+    return wins(outcome, Role.PURSUER)
 
 
 def evader_wins(outcome: Any) -> Any:
     """True where the evader won: ``ESCAPE`` or ``PURSUER_OOB`` (ints, numpy or torch arrays)."""
-    if isinstance(outcome, int | np.integer):
-        return int(outcome) in (Outcome.ESCAPE, Outcome.PURSUER_OOB)
-    return (outcome == int(Outcome.ESCAPE)) | (outcome == int(Outcome.PURSUER_OOB))
-
-
-def wins(outcome: Any, role: Role | str) -> Any:
-    """True where ``role`` won the finished game(s) ``outcome``."""
-    return pursuer_wins(outcome) if Role(role) is Role.PURSUER else evader_wins(outcome)
+    return wins(outcome, Role.EVADER)

@@ -5,10 +5,10 @@ See ``docs/hardware.md``. Nothing here imports cflib or motioncapture until a re
 
 from skyduel.hardware.cflib_link import CflibLink, rate_mode_for
 from skyduel.hardware.clock import Clock, RealClock, SimulatedClock
-from skyduel.hardware.compare import simulate_engagement
 from skyduel.hardware.estimation import DroneEstimator, EstimatorConfig, estimates_to_state
 from skyduel.hardware.link import CrazyflieLink, FlightPhase, LinkError, Telemetry
 from skyduel.hardware.mocap import MotionCaptureSource, PoseSample, PoseSource, SimulatedPoseSource
+from skyduel.hardware.reference import simulate_engagement
 from skyduel.hardware.runner import ABORTED, REFUSED, TrialConfig, TrialResult, TrialRunner, classify_outcome
 from skyduel.hardware.safety import SafetyAction, SafetyConfig, SafetyEvent, SafetyMonitor
 from skyduel.hardware.session import MocapNoise, Session, hardware_session, resolve_policy, simulated_session

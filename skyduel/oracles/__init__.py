@@ -10,14 +10,15 @@ from skyduel.oracles.base import Arena, HandcraftedPolicy, ObservationView, deco
 from skyduel.oracles.fixed import FixedOracle, fixed_oracle
 from skyduel.oracles.frpn import FRPNPursuer, PurePursuit, frpn_velocity
 from skyduel.oracles.registry import make_policy, policy_entry, policy_names, register_policy
-from skyduel.oracles.rollout import MatchupResult, play_matchup
 from skyduel.oracles.trajectories import PathKind, TrajectoryEvader
 
-_LAZY = {"MPCConfig": "skyduel.oracles.mpc", "MPCPolicy": "skyduel.oracles.mpc"}  # CasADi loads on use
+# CasADi loads on use; ``play_matchup`` lives with the matchup-play engine in ``skyduel.game``.
+_LAZY = {"MPCConfig": "skyduel.oracles.mpc", "MPCPolicy": "skyduel.oracles.mpc",
+         "MatchupResult": "skyduel.game.matchups", "play_matchup": "skyduel.game.matchups"}
 
 
 def __getattr__(name: str) -> object:
-    """Import the CasADi-based MPC names on first use."""
+    """Import the CasADi-based MPC names and the matchup summary on first use."""
     if name in _LAZY:
         import importlib
 

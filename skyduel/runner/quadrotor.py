@@ -2,7 +2,7 @@
 
 Learned members are ``members/<role>/<name>/policy.pt`` (full PPO agent, loaded as a deterministic actor);
 handcrafted members come from ``skyduel.oracles.make_policy``. Evaluation runs every pair of a chunk in one
-vectorized pass of ``skyduel.egta.evaluation.evaluate_matchups`` with per-matchup generators, under
+vectorized pass of the matchup engine (``skyduel.game.pursuit_evasion_player``, per-matchup generators), under
 ``training`` (randomized spawn, Table I randomization) or ``evaluation`` conditions (paper's spawn within
 0.1 m, nominal dynamics); actors are deterministic in both.
 """
@@ -151,13 +151,12 @@ class QuadrotorBackend:
 
     def evaluate(self, pairs: Sequence[tuple[Member, Member]], episodes: int, condition: str,
                  seed: int) -> pd.DataFrame:
-        """Outcome counts of each pair; one vectorized pass per chunk of pairs."""
-        from skyduel.egta.evaluation import Matchup, evaluate_matchups, pursuit_evasion_setup
+        """Outcome counts of each pair; one vectorized pass of the matchup engine per chunk of pairs."""
+        from skyduel.game import Matchup, pursuit_evasion_player
         from skyduel.progress import progress_bar as tqdm  # bars on a terminal, lines in a log
 
         backend = "numpy" if self.config.device == "cpu" else "torch"
-        factory, initial = pursuit_evasion_setup(self.game_config, condition, backend=backend,
-                                                 device=self.config.device)
+        play = pursuit_evasion_player(self.game_config, condition, backend=backend, device=self.config.device)
         frames = []
         chunks = self._chunks(pairs, episodes)
         for chunk in tqdm(chunks, desc=f"evaluate ({condition})", unit="pass", disable=not self.progress,
@@ -165,9 +164,7 @@ class QuadrotorBackend:
             total = episodes * len(chunk)
             members = {m.name: m for pair in chunk for m in pair}
             policies = {name: self.policy(member, total, seed) for name, member in members.items()}
-            matchups = [Matchup(p.name, e.name, episodes) for p, e in chunk]
-            frames.append(evaluate_matchups(factory, policies, matchups, seed=seed,
-                                            initial_conditions=initial))
+            frames.append(play(policies, [Matchup(p.name, e.name, episodes) for p, e in chunk], seed))
         if not frames:
             return pd.DataFrame(columns=["pursuer", "evader", "condition", *COUNT_COLUMNS, "episodes"])
         result = pd.concat(frames, ignore_index=True)
@@ -179,33 +176,16 @@ class QuadrotorBackend:
     # ----- rollouts for plots --------------------------------------------------------------------
 
     def rollouts(self, pursuer: Member, evader: Member, count: int, seed: int) -> list[Rollout]:
-        """Play ``count`` evaluation-condition engagements and record both drones' positions."""
-        from skyduel.egta.evaluation import Matchup, matchup_rng, pursuit_evasion_setup
+        """Play ``count`` evaluation-condition engagements (one matchup block) and record both drones'
+        positions before every step of each game's first episode."""
+        from skyduel.game import Matchup, play_first_episodes, pursuit_evasion_setup
 
         factory, initial = pursuit_evasion_setup(self.game_config, "evaluation")
-        rng = matchup_rng(seed, Matchup(pursuer.name, evader.name, count))
-        env = factory(count)
-        obs, _ = env.reset(seed=seed, options=initial([(count, rng)]))
-        policies = {"pursuer": self.policy(pursuer, count, seed), "evader": self.policy(evader, count, seed)}
-        for policy in policies.values():
-            policy.reset(np.ones(count, dtype=bool), rng)
-        paths: dict[str, list[np.ndarray]] = {"pursuer": [], "evader": []}
-        outcome = np.zeros(count, dtype=np.int64)
-        ended_at = np.full(count, -1)
-        max_steps = self.game_config.horizon_steps + 2
-        for step in range(max_steps):
-            positions = np.asarray(env.sim.state.to_numpy().pos, dtype=np.float64)
-            paths["pursuer"].append(positions[:count])
-            paths["evader"].append(positions[count:])
-            actions = {role: policies[role].act(obs[role]) for role in ("pursuer", "evader")}
-            obs, _, _, _, info = env.step(actions)
-            finished = (np.asarray(info["outcome"]) != 0) & (ended_at < 0)
-            outcome[finished] = np.asarray(info["outcome"])[finished]
-            ended_at[finished] = step + 1
-            if (ended_at >= 0).all():
-                break
-        ended_at[ended_at < 0] = len(paths["pursuer"])
-        stacked = {role: np.stack(paths[role], axis=1) for role in paths}  # (count, T, 3)
-        return [{"pursuer": stacked["pursuer"][game, :ended_at[game]],
-                 "evader": stacked["evader"][game, :ended_at[game]], "outcome": int(outcome[game])}
-                for game in range(count)]
+        policies = {member.name: self.policy(member, count, seed) for member in (pursuer, evader)}
+        played = play_first_episodes(factory, policies, [Matchup(pursuer.name, evader.name, count)],
+                                     seed=seed, initial_conditions=initial,
+                                     trace=lambda env: env.sim.state.to_numpy().pos.astype(np.float64))
+        positions = played.trace  # (T, 2 count, 3): pursuers first
+        steps = played.statistics["length"].astype(np.int64)
+        return [{"pursuer": positions[:steps[game], game], "evader": positions[:steps[game], count + game],
+                 "outcome": int(played.outcome[game])} for game in range(count)]

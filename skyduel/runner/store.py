@@ -143,9 +143,10 @@ def export_empirical_games(outcomes: pd.DataFrame, members: list, folder: Path, 
     """
     from skyduel.egta import EmpiricalGame
     from skyduel.egta import Member as GameMember
+    from skyduel.game import PURSUIT_EVASION
 
     for condition, frame in outcomes.groupby("condition"):
-        game = EmpiricalGame()
+        game = EmpiricalGame(scheme=PURSUIT_EVASION)
         for member in members:
             game.add_member(GameMember(name=member.name, role=member.role.value,
                                        generation=max(member.generation, 0), method=method if member.learned

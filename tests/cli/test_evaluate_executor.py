@@ -1,4 +1,5 @@
-"""``skyduel evaluate --executor process|ray``: each batch is one job; the report equals the local one."""
+"""``skyduel evaluate --executor process|ray``: each batch is one matchup block and one job; the report equals
+the local one."""
 
 from __future__ import annotations
 
@@ -8,8 +9,9 @@ import pytest
 
 from skyduel.cli import main
 from skyduel.egta.executor import LocalExecutor, ProcessExecutor
+from skyduel.game import Matchup, play_matchup
+from skyduel.game.matchups import _play_block
 from skyduel.oracles import make_policy
-from skyduel.oracles.rollout import _play_batch, play_matchup
 
 ARGV = ["evaluate", "--pursuer", "frpn", "--evader", "apf", "--episodes", "20", "--batch-size", "8",
         "--seed", "5", "--condition", "training", "--json"]
@@ -31,17 +33,18 @@ def _evaluate(capsys: pytest.CaptureFixture[str], *extra: str) -> dict:
     return json.loads(capsys.readouterr().out)
 
 
-def test_batches_are_jobs_with_their_own_seeds() -> None:
+def test_batches_are_matchup_blocks_with_first_episode_offsets() -> None:
     executor = RecordingExecutor()
     result = play_matchup(make_policy("frpn", 8, None, 0), make_policy("circle", 8, None, 1), 20, seed=3,
                           condition="training", batch_size=8, executor=executor)
-    assert [job.size for job in executor.jobs] == [8, 8, 4]
-    assert [job.env_seed for job in executor.jobs] == [3, 3 + 7919, 3 + 2 * 7919]
-    assert len({job.policy_seed for job in executor.jobs}) == 3
+    assert [job.matchup for job in executor.jobs] == [Matchup("frpn", "circle", 8, 0),
+                                                      Matchup("frpn", "circle", 8, 8),
+                                                      Matchup("frpn", "circle", 4, 16)]
+    assert {job.seed for job in executor.jobs} == {3}
     assert sum(result.counts.values()) == 20
-    last = _play_batch(executor.jobs[-1])  # a batch replayed alone gives the same tally
-    again = _play_batch(executor.jobs[-1])
-    assert last.counts == again.counts and sum(last.counts.values()) == 4
+    last = _play_block(executor.jobs[-1])  # a block replayed alone gives the same games
+    again = _play_block(executor.jobs[-1])
+    assert last.outcome.tolist() == again.outcome.tolist() and last.outcome.size == 4
 
 
 def test_process_executor_gives_the_local_json(capsys: pytest.CaptureFixture[str]) -> None:

@@ -10,6 +10,7 @@ import pytest
 
 from skyduel.egta import EmpiricalGame
 from skyduel.egta import Member as GameMember
+from skyduel.game import PURSUIT_EVASION
 from skyduel.runner import EvaluationConfig, Member, PretrainConfig, RunConfig, method_preset
 from skyduel.runner.store import COUNT_COLUMNS
 
@@ -37,7 +38,7 @@ def handcrafted_pairs() -> list[tuple[Member, Member]]:
 
 def as_empirical_game(rows: pd.DataFrame) -> EmpiricalGame:
     """Merge outcome rows into an ``EmpiricalGame`` (counts of a matchup seen twice would add up)."""
-    game = EmpiricalGame()
+    game = EmpiricalGame(scheme=PURSUIT_EVASION)
     for role in ("pursuer", "evader"):
         for name in dict.fromkeys(rows[role]):
             game.add_member(GameMember(name=name, role=role, kind="handcrafted"))

@@ -17,6 +17,7 @@ from skyduel.distributed.sweep_runner import run_sweep  # noqa: E402
 from skyduel.distributed.testing import KillOnFirstAttempt  # noqa: E402
 from skyduel.egta import EmpiricalGame  # noqa: E402
 from skyduel.egta.evaluation import evaluate_missing  # noqa: E402
+from skyduel.game import PURSUIT_EVASION, MatchupPlayer  # noqa: E402
 from skyduel.policy import Role  # noqa: E402
 from skyduel.runner import Member, RunDirectory, make_backend, start_run  # noqa: E402
 from tests.distributed.conftest import (  # noqa: E402
@@ -51,11 +52,11 @@ def test_egta_engine_through_ray_equals_the_local_table(ray_instance) -> None:
                 **{f"E{k}": FakePolicy(f"E{k}", "evader", s) for k, s in enumerate((-0.2, 0.2))}}
     games = []
     for executor in (None, RayExecutor()):
-        game = EmpiricalGame()
+        game = EmpiricalGame(scheme=PURSUIT_EVASION)
         for name, policy in policies.items():
             game.add_member(name=name, role=policy.role, kind="handcrafted")
-        evaluate_missing(game, fake_env_factory, policies, episodes=40, seed=5,
-                         initial_conditions=fake_initial_conditions, max_games=80, executor=executor)
+        play = MatchupPlayer(fake_env_factory, fake_initial_conditions)
+        evaluate_missing(game, play, policies, episodes=40, seed=5, max_games=80, executor=executor)
         games.append(game)
     pd.testing.assert_frame_equal(_sorted(games[0].entries()), _sorted(games[1].entries()))
 
@@ -130,18 +131,17 @@ def test_sweep_runs_concurrently_on_ray_with_progress(ray_instance, tmp_path) ->
 
 
 def test_quadrotor_evaluation_through_ray_equals_the_local_table(ray_instance) -> None:
-    oracles = pytest.importorskip("skyduel.oracles")
-    from skyduel.egta.evaluation import pursuit_evasion_setup
+    from skyduel import oracles
+    from skyduel.game import pursuit_evasion_player
 
-    factory, initial = pursuit_evasion_setup(condition="training")
+    play = pursuit_evasion_player(condition="training")
     games = []
     for executor in (None, RayExecutor()):
         policies = {name: oracles.make_policy(name) for name in ("frpn", "pure_pursuit", "hover", "apf")}
-        game = EmpiricalGame()
+        game = EmpiricalGame(scheme=PURSUIT_EVASION)
         for name, policy in policies.items():
             game.add_member(name=name, role=str(policy.role), kind="handcrafted")
-        evaluate_missing(game, factory, policies, episodes=3, seed=8, initial_conditions=initial,
-                         max_games=6, executor=executor)
+        evaluate_missing(game, play, policies, episodes=3, seed=8, max_games=6, executor=executor)
         games.append(game)
     pd.testing.assert_frame_equal(_sorted(games[0].entries()), _sorted(games[1].entries()))
     assert (games[1].episode_counts().to_numpy() == 3).all()

@@ -18,6 +18,7 @@ from skyduel.egta.adaptive import (
 )
 from skyduel.egta.evaluation import Matchup, matchup_rng
 from skyduel.errors import ConfigError
+from skyduel.game import PURSUIT_EVASION, MatchupPlayer
 from tests.egta.fake_env import FakePolicy, fake_env_factory, fake_initial_conditions
 
 # True pursuer win probabilities: one coin flip (P1 vs E1), one near 0.5 (P2 vs E0), the rest clear.
@@ -28,7 +29,7 @@ RATES = np.array([[0.95, 0.05, 0.10],
 
 def _game(rates: np.ndarray = RATES) -> EmpiricalGame:
     """Empty game with one member per row/column of ``rates``."""
-    game = EmpiricalGame()
+    game = EmpiricalGame(scheme=PURSUIT_EVASION)
     for i in range(rates.shape[0]):
         game.add_member(name=f"P{i}", role="pursuer")
     for j in range(rates.shape[1]):
@@ -121,13 +122,13 @@ def test_a_stopped_run_resumes_to_the_same_table(tmp_path) -> None:
 
 
 def test_engine_player_runs_the_evaluation_engine() -> None:
-    """With the egta engine on the fake duel, rounds are recorded and the coin flips get more games."""
+    """With the matchup engine on the fake duel, rounds are recorded and the coin flips get more games."""
     policies = {f"P{k}": FakePolicy(f"P{k}", "pursuer", s) for k, s in enumerate((-0.4, 0.0))}
     policies |= {f"E{k}": FakePolicy(f"E{k}", "evader", s) for k, s in enumerate((-0.4, 0.0))}
-    game = EmpiricalGame()
+    game = EmpiricalGame(scheme=PURSUIT_EVASION)
     for name, policy in policies.items():
         game.add_member(name=name, role=policy.role)
-    play = engine_player(fake_env_factory, policies, seed=1, initial_conditions=fake_initial_conditions,
+    play = engine_player(MatchupPlayer(fake_env_factory, fake_initial_conditions), policies, seed=1,
                          max_games=100)
     config = AdaptiveEvaluationConfig(initial_episodes=40, batch_episodes=40, decisions=("threshold",))
     result = evaluate_adaptive(game, play, config, budget=1200)

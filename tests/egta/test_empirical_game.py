@@ -10,10 +10,11 @@ import pytest
 
 from skyduel.egta import EmpiricalGame, EmpiricalGameError, GameFileError, Member
 from skyduel.egta.persistence import MANIFEST
+from skyduel.game import PURSUIT_EVASION
 
 
 def _build_game(pursuers: int = 2, evaders: int = 3) -> EmpiricalGame:
-    game = EmpiricalGame()
+    game = EmpiricalGame(scheme=PURSUIT_EVASION)
     for k in range(pursuers):
         game.add_member(name=f"P{k}", role="pursuer", generation=k, method="amspbh", seed=1,
                         checkpoint=f"members/pursuer/P{k}/policy.pt")
@@ -90,7 +91,7 @@ def test_merge_adds_members_and_rejects_conflicts() -> None:
     first.merge(second)
     assert first.names("pursuer") == ["P0", "P1"]
     assert first.win_rates().loc["P1", "E0"] == 1.0
-    other = EmpiricalGame()
+    other = EmpiricalGame(scheme=PURSUIT_EVASION)
     other.add_member(name="P0", role="pursuer", generation=5)
     with pytest.raises(EmpiricalGameError, match="'P0' differs"):
         first.merge(other)

@@ -9,6 +9,7 @@ from scipy import stats
 from skyduel.egta import EmpiricalGame, EmpiricalGameError
 from skyduel.egta.intervals import binomial_interval, jeffreys_interval, wilson_interval
 from skyduel.egta.persistence import GameFileError, load_intervals
+from skyduel.game import PURSUIT_EVASION
 
 
 @pytest.mark.parametrize("method", ["wilson", "jeffreys"])
@@ -51,7 +52,7 @@ def test_no_episodes_gives_nan_and_bad_input_is_named() -> None:
 
 def _game() -> EmpiricalGame:
     """Two pursuers x one evader."""
-    game = EmpiricalGame()
+    game = EmpiricalGame(scheme=PURSUIT_EVASION)
     for name, role in (("p0", "pursuer"), ("p1", "pursuer"), ("e0", "evader")):
         game.add_member(name=name, role=role)
     return game

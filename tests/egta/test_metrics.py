@@ -14,11 +14,12 @@ from skyduel.egta.metrics import (
     relative_population_performance_between,
     triangularity,
 )
+from skyduel.game import PURSUIT_EVASION
 
 
 def _game(win: np.ndarray, methods: tuple[str, ...] = ("a",)) -> EmpiricalGame:
     """A game whose pursuer k beats evader j with rate win[k, j] (10 episodes, no out-of-bounds)."""
-    game = EmpiricalGame()
+    game = EmpiricalGame(scheme=PURSUIT_EVASION)
     for role, count in (("pursuer", win.shape[0]), ("evader", win.shape[1])):
         for k in range(count):
             game.add_member(name=f"{role[0]}{k}", role=role, generation=k // len(methods),

@@ -22,6 +22,7 @@ from skyduel.egta.uncertainty import (
     triangularity_estimate,
     uncertainty_summary,
 )
+from skyduel.game import PURSUIT_EVASION
 from skyduel.meta_solvers import Estimate, Hedge, Nash, hedge, nash_zero_sum, nash_zero_sum_batch
 
 
@@ -72,7 +73,7 @@ def test_batched_nash_matches_the_linear_program() -> None:
 
 def _game(counts: np.ndarray, episodes: int) -> EmpiricalGame:
     """A generation-labelled game with pursuer wins ``counts[i, j]`` out of ``episodes`` (captures)."""
-    game = EmpiricalGame()
+    game = EmpiricalGame(scheme=PURSUIT_EVASION)
     for role, prefix in (("pursuer", "P"), ("evader", "E")):
         for generation in range(counts.shape[0 if role == "pursuer" else 1]):
             game.add_member(Member(name=f"{prefix}{generation}", role=role, kind="learned",

@@ -31,6 +31,16 @@ def test_every_finished_outcome_is_won_by_exactly_one_side() -> None:
     assert torch.equal(pursuer_wins(torch.tensor([1, 2, 3, 4])), torch.tensor([True, False, False, True]))
 
 
+def test_the_outcome_scheme_is_the_win_rule() -> None:
+    from skyduel.game import OUTCOME_NAMES, PURSUIT_EVASION
+
+    assert PURSUIT_EVASION.outcomes == ("capture", "escape", "pursuer_oob", "evader_oob")
+    for code, name in OUTCOME_NAMES.items():
+        assert int(Outcome[name.upper()]) == code
+        for role in ("pursuer", "evader"):
+            assert (name in PURSUIT_EVASION.wins_for(role)) == wins(code, role), (name, role)
+
+
 def test_closing_speed_and_capture_factor() -> None:
     config = GameConfig()
     dp = np.array([[1.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 1.0]], np.float32)  # p_E - p_P

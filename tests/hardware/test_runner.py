@@ -10,7 +10,7 @@ import pytest
 
 from skyduel.cli import main
 from skyduel.game import Outcome
-from skyduel.hardware.compare import simulate_engagement
+from skyduel.hardware.reference import simulate_engagement
 from skyduel.hardware.runner import ABORTED, REFUSED, classify_outcome
 from skyduel.hardware.safety import SafetyConfig
 from skyduel.hardware.session import MocapNoise, resolve_policy

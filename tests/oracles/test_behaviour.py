@@ -5,9 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from skyduel.game import GameConfig, PursuitEvasionEnv
+from skyduel.game import GameConfig, PursuitEvasionEnv, play_matchup
 from skyduel.oracles import PathKind, PurePursuit, TrajectoryEvader, make_policy
-from skyduel.oracles.rollout import play_matchup
 
 GAMES = 256
 

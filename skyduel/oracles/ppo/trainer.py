@@ -18,25 +18,15 @@ from typing import Any
 import numpy as np
 import torch
 
+from skyduel.game.outcome import OUTCOME_NAMES
+from skyduel.game.outcome import wins as role_wins
 from skyduel.io import atomic_write_text
 from skyduel.oracles.ppo.algorithm import PPO
 from skyduel.oracles.ppo.kickstart import Kickstart, KickstartBuffer
 from skyduel.oracles.ppo.storage import RolloutStorage
 from skyduel.policy import Role
 
-__all__ = ["Trainer", "win_mask"]
-
-# Outcome codes of the game contract (skyduel.game.Outcome): RUNNING=0, CAPTURE=1, ESCAPE=2,
-# PURSUER_OOB=3, EVADER_OOB=4. Paper: the pursuer wins on capture or evader out-of-bounds, the evader on
-# escape or pursuer out-of-bounds.
-OUTCOME_NAMES = {1: "capture", 2: "escape", 3: "pursuer_oob", 4: "evader_oob"}
-WINNING_OUTCOMES = {Role.PURSUER: (1, 4), Role.EVADER: (2, 3)}
-
-
-def win_mask(role: Role | str, outcome: torch.Tensor) -> torch.Tensor:
-    """Boolean mask of the games in ``outcome`` (ended games' codes) that ``role`` won."""
-    first, second = WINNING_OUTCOMES[Role(role)]
-    return (outcome == first) | (outcome == second)
+__all__ = ["Trainer"]
 
 
 def to_tensor(array: Any, device: torch.device, dtype: torch.dtype = torch.float32) -> torch.Tensor:
@@ -188,7 +178,7 @@ class Trainer:
                     self._kick.episodes_ended(done)
                 outcome = to_tensor(info["outcome"], self.device, torch.long)[done]
                 counts += torch.bincount(outcome.clamp(0, 4), minlength=5).to(counts.dtype)
-                wins += float(win_mask(self.role, outcome).sum())
+                wins += float(role_wins(outcome, self.role).sum())
                 returns_sum += float(self._episode_return[done].sum())
                 lengths_sum += float(self._episode_length[done].sum())
                 self._episode_return[done] = 0.0

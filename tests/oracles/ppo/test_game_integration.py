@@ -14,22 +14,12 @@ if not hasattr(game, "OpponentMixtureEnv"):
 
 from skyduel.oracles import make_policy  # noqa: E402
 from skyduel.oracles.ppo import NeuralPolicy, PPOConfig, PPOOracle  # noqa: E402
-from skyduel.oracles.ppo.trainer import OUTCOME_NAMES, WINNING_OUTCOMES  # noqa: E402
 from skyduel.policy import Role  # noqa: E402
 
 
 def _tiny(device: str = "cpu") -> PPOConfig:
     return PPOConfig(actor_hidden=(16,), critic_hidden=(16,), num_envs=8, rollout_steps=8, num_mini_batches=2,
                      num_epochs=1, frames=64, device=device)
-
-
-def test_outcome_codes_match_the_game():
-    for code, name in OUTCOME_NAMES.items():
-        assert int(game.Outcome[name.upper()]) == code
-    outcomes = torch.tensor([int(member) for member in game.Outcome if member != game.Outcome.RUNNING])
-    for role, codes in WINNING_OUTCOMES.items():
-        expected = np.asarray(game.wins(outcomes.numpy(), role))
-        assert np.array_equal(np.isin(outcomes.numpy(), codes), expected)
 
 
 @pytest.mark.parametrize("backend", ["numpy", "torch"])

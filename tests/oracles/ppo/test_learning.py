@@ -46,23 +46,21 @@ def _train(role: str, opponent: str):
 @pytest.mark.slow
 @pytest.mark.timeout(1800)  # ~6-10 min for 8M frames on 2 shared cores; the suite default is 600 s
 def test_pursuer_from_scratch_captures_hover_evaders():
-    from skyduel.oracles import make_policy
-    from skyduel.oracles.ppo.evaluation import outcome_rates, play_games
+    from skyduel.oracles import make_policy, play_matchup
 
     pursuer = _train("pursuer", "trajectories")
-    rates = outcome_rates(play_games(pursuer, make_policy("hover", 256, None, 7), 256, seed=7))
-    assert rates["capture"] >= 0.9, rates
+    result = play_matchup(pursuer, make_policy("hover", 256, None, 7), 256, seed=7)
+    assert result.counts["capture"] / result.episodes >= 0.9, result.counts
 
 
 @pytest.mark.slow
 @pytest.mark.timeout(2400)  # 6M frames: ~5-10 min on 2 shared cores
 def test_evader_from_scratch_survives_frpn():
-    from skyduel.oracles import make_policy
-    from skyduel.oracles.ppo.evaluation import outcome_rates, play_games
+    from skyduel.oracles import make_policy, play_matchup
 
     evader = _train("evader", "frpn")
-    rates = outcome_rates(play_games(make_policy("frpn", 256, None, 7), evader, 256, seed=7))
-    assert rates["evader_win"] >= 0.8, rates
+    result = play_matchup(make_policy("frpn", 256, None, 7), evader, 256, seed=7)
+    assert result.evader_win_rate >= 0.8, result.counts
 
 
 @pytest.mark.slow

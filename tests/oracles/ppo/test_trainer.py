@@ -10,7 +10,6 @@ import pytest
 import torch
 
 from skyduel.oracles.ppo import PPO, DeterministicActor, NeuralPolicy, PPOOracle, Trainer, load_policy
-from skyduel.oracles.ppo.trainer import win_mask
 from skyduel.policy import Role
 
 
@@ -44,12 +43,6 @@ def test_truncated_rows_store_critic_value_of_final_observation(toy_env_factory,
         expected = agent.value(torch.from_numpy(info["final_obs"]))[truncated]
         torch.testing.assert_close(storage.final_values[t][truncated], expected)
         assert (storage.final_values[t][~truncated] == 0).all()
-
-
-def test_win_mask_follows_paper_definition():
-    outcome = torch.tensor([1, 2, 3, 4])
-    assert win_mask("pursuer", outcome).tolist() == [True, False, False, True]
-    assert win_mask("evader", outcome).tolist() == [False, True, True, False]
 
 
 def test_trainer_learns_toy_task_and_logs(toy_env_factory, tiny_config, tmp_path):

@@ -4,9 +4,9 @@ Handcrafted policies (FRPN, trajectory evaders, APF, MPC) are built by name with
 wrapped as fixed oracles with ``FixedOracle``. Neither torch nor the PPO subpackage is imported here.
 """
 
-from skyduel.oracles import catalog as _catalog  # noqa: F401  (registers the built-in policies)
 from skyduel.oracles.apf import APFEvader
 from skyduel.oracles.base import Arena, HandcraftedPolicy, ObservationView, decode_observation
+from skyduel.oracles.catalog import TRAJECTORY_EVADERS, TRAJECTORY_PATH_EVADERS  # registers the built-ins
 from skyduel.oracles.fixed import FixedOracle, fixed_oracle
 from skyduel.oracles.frpn import FRPNPursuer, PurePursuit, frpn_velocity
 from skyduel.oracles.registry import make_policy, policy_entry, policy_names, register_policy
@@ -26,6 +26,8 @@ def __getattr__(name: str) -> object:
     raise AttributeError(f"module 'skyduel.oracles' has no attribute {name!r}")
 
 __all__ = [
+    "TRAJECTORY_EVADERS",
+    "TRAJECTORY_PATH_EVADERS",
     "APFEvader",
     "Arena",
     "FRPNPursuer",

@@ -10,7 +10,13 @@ from skyduel.oracles.registry import register_policy
 from skyduel.oracles.trajectories import PathKind, TrajectoryEvader
 from skyduel.policy import Policy, Role
 
-__all__: list[str] = []
+__all__ = ["TRAJECTORY_EVADERS", "TRAJECTORY_PATH_EVADERS"]
+
+TRAJECTORY_PATH_EVADERS: tuple[str, ...] = ("hover", "circle", "lemniscate")
+"""The registered trajectory evaders that fly one path kind each (a cross-method comparison plays them)."""
+TRAJECTORY_EVADERS: tuple[str, ...] = (*TRAJECTORY_PATH_EVADERS, "trajectories")
+"""Every registered trajectory evader (the paths and their per-game mix): the "P vs traj." score pools a
+pursuer's games against those of them that were played."""
 
 register_policy("frpn", Role.PURSUER, "FRPN pursuer (G=5, W=0.2), eq. (FRPN)")(FRPNPursuer)
 register_policy("pure_pursuit", Role.PURSUER, "pure pursuit at 1 m/s (test opponent)")(PurePursuit)

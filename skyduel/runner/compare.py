@@ -20,6 +20,7 @@ import pandas as pd
 
 from skyduel.errors import ConfigError
 from skyduel.io import atomic_write_text, atomic_write_with
+from skyduel.oracles.catalog import TRAJECTORY_EVADERS, TRAJECTORY_PATH_EVADERS
 from skyduel.policy import Role
 from skyduel.runner.backend import make_backend
 from skyduel.runner.members import Member, learned_name, read_member
@@ -28,7 +29,6 @@ from skyduel.runner.store import pursuer_win_rate
 
 __all__ = ["CompareResult", "compare_runs", "cross_method_scores"]
 
-TRAJECTORY_EVADERS = ("hover", "circle", "lemniscate")
 _MARKER = "compare.json"
 
 
@@ -123,7 +123,8 @@ def compare_runs(run_folders: Sequence[str | Path], out: str | Path, episodes: i
     runs_frame = pd.DataFrame(runs)
     pursuers = [Member(Role.PURSUER, run["pursuer"], "learned", 1) for run in runs]
     evaders = [Member(Role.EVADER, run["evader"], "learned", 1) for run in runs]
-    handcrafted_evaders = [Member.handcrafted(Role.EVADER, name) for name in (*TRAJECTORY_EVADERS, "apf")]
+    handcrafted_evaders = [Member.handcrafted(Role.EVADER, name)
+                           for name in (*TRAJECTORY_PATH_EVADERS, "apf")]
     pairs = [(p, e) for p in pursuers for e in [*evaders, *handcrafted_evaders]]
     pairs += [(Member.handcrafted(Role.PURSUER, "frpn"), e) for e in evaders]
     backend = make_backend(base, members_root, progress=bar)

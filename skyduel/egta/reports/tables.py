@@ -16,6 +16,8 @@ import re
 import numpy as np
 import pandas as pd
 
+from skyduel.oracles.catalog import TRAJECTORY_EVADERS
+
 __all__ = [
     "baseline_scores",
     "cross_method_summary",
@@ -35,7 +37,6 @@ __all__ = [
 ]
 
 _GENERATION = re.compile(r"^(?:[PE]-)?gen(\d+)$")
-TRAJECTORY_EVADERS = ("hover", "circle", "lemniscate", "trajectories")
 
 
 def generation_label(name: str) -> str:

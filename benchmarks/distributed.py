@@ -67,7 +67,7 @@ def _noop(job: Any) -> Any:
 def _import_game(_: Any) -> int:
     """Warm a worker: import the game, the oracles and the engine."""
     import skyduel.egta.evaluation
-    import skyduel.game
+    import skyduel.game.matchups
     import skyduel.oracles  # noqa: F401
 
     return os.getpid()

@@ -1,5 +1,6 @@
-"""Time the evaluation engine on the paper's table: 13 pursuers x 13 evaders, 600 episodes per matchup.
+"""Time the matchup engine on the paper's table: 13 pursuers x 13 evaders, 600 episodes per matchup.
 
+The engine is ``skyduel.game``'s, filling an ``EmpiricalGame`` through egta's ``evaluate_missing``.
 Prints games/s (one game = one full episode) and game-steps/s for handcrafted policies
 (``skyduel.oracles.make_policy``) and for small learned policies (untrained ``skyduel.oracles.ppo`` actors
 of the "cpu" preset's size, [128, 128]), with the machine it ran on. Quick run:

@@ -21,8 +21,6 @@ from skyduel.policy import Policy
 
 __all__ = ["run_game_config", "run_member", "simulate_engagement", "trial_engagement"]
 
-_OUTCOME_CODES = {"CAPTURE": 1, "ESCAPE": 2, "PURSUER_OOB": 3, "EVADER_OOB": 4}
-
 
 def run_game_config(root: str | Path) -> Any:
     """The ``GameConfig`` of a run directory (its ``config.toml``'s ``[game]`` table over the defaults)."""
@@ -73,6 +71,7 @@ def simulate_engagement(pursuer: Policy, evader: Policy, seed: int = 0, config: 
 
 def trial_engagement(path: str | Path, trial: int | None = None) -> Engagement:
     """The engage phase of one trial of a hardware trial log (the first trial unless ``trial`` is given)."""
+    from skyduel.game import Outcome
     from skyduel.hardware.trial_log import read_trial_log
 
     path = Path(path)
@@ -91,7 +90,7 @@ def trial_engagement(path: str | Path, trial: int | None = None) -> Engagement:
     if rows.empty or any(c not in rows.columns for c in columns):
         raise ConfigError(f"{path}: trial {chosen} has no engage-phase positions to replay")
     final = str(rows["trial_outcome"].iloc[-1]) if "trial_outcome" in rows.columns else ""
-    outcome = _OUTCOME_CODES.get(final.upper(), 0)
+    outcome = int(Outcome.__members__.get(final.upper(), Outcome.RUNNING))  # ABORTED, REFUSED: 0
     time = rows["time"].to_numpy(dtype=np.float64)
     xyz = {role: rows[[f"{role}_{axis}" for axis in "xyz"]].to_numpy(dtype=np.float64)
            for role in ("pursuer", "evader")}

@@ -2,7 +2,7 @@
 
 The table: 13 pursuers (FRPN and pure-pursuit variants, the quick default run's trained pursuer
 ``tests/hardware/data/quick_pursuer.pt`` and any ``--learned`` checkpoints) x 13 evaders (hover, circle,
-lemniscate, trajectories, APF variants and learned evaders), played by the egta evaluation engine
+lemniscate, trajectories, APF variants and learned evaders), played by the matchup engine
 (``skyduel.game.pursuit_evasion_player``) under training conditions (randomized spawns and dynamics, the
 paper's per-generation protocol). A ``--reference``-episode evaluation (independent seed) gives the
 reference win rates; the fixed protocol plays ``--fixed`` episodes per matchup; the adaptive one

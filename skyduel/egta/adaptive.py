@@ -16,7 +16,7 @@ decision their confidence intervals do not settle yet, until every such matchup'
 Intervals are Wilson intervals (``skyduel.egta.intervals``) of the stored counts; with
 ``sequential_correction`` the decisions use a Bonferroni level over each matchup's possible looks, since
 a decision re-tested every round would otherwise be wrong more often than ``1 - level``. The planner is a pure
-function of the game's counts and the config, and the evaluation engine seeds each block by
+function of the game's counts and the config, and the matchup engine seeds each block by
 ``(seed, names, episodes already recorded)``, so a run stopped between rounds resumes where it stopped
 and gives the same table as an uninterrupted one. The module knows nothing about quadrotors: episodes are
 played by any ``play(matchups) -> entries frame`` callable (``engine_player`` binds a ``MatchupPlayer``,

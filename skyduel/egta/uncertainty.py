@@ -6,7 +6,7 @@ Each matchup's outcome shares are drawn from their Jeffreys posterior, ``Dirichl
 scheme's outcomes (a ``Beta(wins + 1/2, losses + 1/2)`` when only wins and losses matter), all matchups
 and draws at once from one seeded ``np.random.Generator``. A draw's row-role win rate is the share of the
 row role's win outcomes and its payoff is that minus the column role's win share, the definition the
-evaluation engine records. Every derived quantity is computed on each draw (vectorized: batched Nash via
+matchup engine records. Every derived quantity is computed on each draw (vectorized: batched Nash via
 ``meta_solvers.nash_zero_sum_batch``) and reported as the point value on the observed table with the
 equal-tailed percentile interval of the draws (``meta_solvers.Estimate``).
 """

@@ -1,4 +1,4 @@
-"""The paper's backend: PPO best responses in ``PursuitEvasionEnv`` and evaluation with the egta engine.
+"""The paper's backend: PPO best responses in ``PursuitEvasionEnv`` and evaluation with the matchup engine.
 
 Learned members are ``members/<role>/<name>/policy.pt`` (full PPO agent, loaded as a deterministic actor);
 handcrafted members come from ``skyduel.oracles.make_policy``. Evaluation runs every pair of a chunk in one

@@ -6,7 +6,9 @@ already recorded. ``matchup_rng`` is the one seeding scheme of matchup play: eve
 randomness (spawns, domain-randomization multipliers, the policies' per-episode randomness) from one
 generator that is a pure function of ``(seed, row name, column name, first_episode)``, so counts do not
 depend on how blocks are batched, chunked or spread over workers. An ``OutcomeScheme`` names the episode
-outcomes a game counts and which of them are a win for each role.
+outcomes a game counts and which of them are a win for each role; an entries frame (what a matchup player
+returns and ``EmpiricalGame.record_frame`` reads) has the two names, ``episodes``, one count column per
+outcome, ``payoff_sum``, ``payoff_sq_sum`` and ``STAT_PREFIX``-named sums of episode statistics.
 
 The module imports nothing else of skyduel but the errors, so the game (``skyduel.game``) and the
 game-agnostic empirical game (``skyduel.egta``) can both import it.
@@ -23,7 +25,10 @@ import numpy as np
 
 from skyduel.errors import ConfigError
 
-__all__ = ["Matchup", "OutcomeScheme", "matchup_rng"]
+__all__ = ["STAT_PREFIX", "Matchup", "OutcomeScheme", "matchup_rng"]
+
+STAT_PREFIX = "stat."
+"""Entries-frame column prefix of a summed per-episode statistic (``stat.length``, ...)."""
 
 
 @dataclasses.dataclass(frozen=True)

@@ -17,10 +17,10 @@ import numpy as np
 import pandas as pd
 
 from skyduel.egta.members import EmpiricalGameError, Member, OutcomeScheme
+from skyduel.matchup import STAT_PREFIX
 
 __all__ = ["STAT_PREFIX", "EmpiricalGame"]
 
-STAT_PREFIX = "stat."  # entries column prefix of a summed episode statistic
 
 
 class EmpiricalGame:

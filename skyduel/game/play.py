@@ -26,13 +26,12 @@ import pandas as pd
 
 from skyduel.errors import ConfigError
 from skyduel.game.outcome import OUTCOME_NAMES, PURSUIT_EVASION, Outcome
-from skyduel.matchup import Matchup, matchup_rng
+from skyduel.matchup import STAT_PREFIX, Matchup, matchup_rng
 
 __all__ = ["FirstEpisodes", "InitialConditions", "MatchupPlayer", "play_first_episodes"]
 
 _ROLES = ("pursuer", "evader")
 _NOT_STATISTICS = ("index", "outcome")  # keys of info["episode"] that are not statistics
-STAT_PREFIX = "stat."  # entries-frame column prefix of a summed statistic (as ``skyduel.egta``'s)
 
 InitialConditions = Callable[[Sequence[tuple[int, np.random.Generator]]], Mapping[str, Any]]
 """``[(games in block, block generator), ...] -> env.reset options`` covering all games in block order."""

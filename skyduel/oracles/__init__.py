@@ -6,9 +6,9 @@ wrapped as fixed oracles with ``FixedOracle``. Oracles are built by name with ``
 nor the PPO subpackage is imported here.
 """
 
-from skyduel.oracles import catalog as _catalog  # noqa: F401  (registers the built-in policies)
 from skyduel.oracles.apf import APFEvader
 from skyduel.oracles.base import Arena, HandcraftedPolicy, ObservationView, decode_observation
+from skyduel.oracles.catalog import TRAJECTORY_EVADERS, TRAJECTORY_PATH_EVADERS  # registers the built-ins
 from skyduel.oracles.fixed import FixedOracle, fixed_oracle
 from skyduel.oracles.frpn import FRPNPursuer, PurePursuit, frpn_velocity
 from skyduel.oracles.registry import (
@@ -22,15 +22,16 @@ from skyduel.oracles.registry import (
     register_oracle,
     register_policy,
 )
-from skyduel.oracles.rollout import MatchupResult, play_matchup
 from skyduel.oracles.stored import StoredMember
 from skyduel.oracles.trajectories import PathKind, TrajectoryEvader
 
-_LAZY = {"MPCConfig": "skyduel.oracles.mpc", "MPCPolicy": "skyduel.oracles.mpc"}  # CasADi loads on use
+# CasADi loads on use; ``play_matchup`` lives with the matchup-play engine in ``skyduel.game``.
+_LAZY = {"MPCConfig": "skyduel.oracles.mpc", "MPCPolicy": "skyduel.oracles.mpc",
+         "MatchupResult": "skyduel.game.matchups", "play_matchup": "skyduel.game.matchups"}
 
 
 def __getattr__(name: str) -> object:
-    """Import the CasADi-based MPC names on first use."""
+    """Import the CasADi-based MPC names and the matchup summary on first use."""
     if name in _LAZY:
         import importlib
 
@@ -38,6 +39,8 @@ def __getattr__(name: str) -> object:
     raise AttributeError(f"module 'skyduel.oracles' has no attribute {name!r}")
 
 __all__ = [
+    "TRAJECTORY_EVADERS",
+    "TRAJECTORY_PATH_EVADERS",
     "APFEvader",
     "Arena",
     "FRPNPursuer",

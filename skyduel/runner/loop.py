@@ -28,6 +28,7 @@ from skyduel.egta import EmpiricalGame
 from skyduel.egta.executor import Executor
 from skyduel.egta.oracle import BestResponseRequest
 from skyduel.egta.psro import PSRO
+from skyduel.game.outcome import PURSUIT_EVASION
 from skyduel.policy import ROLES, Role
 from skyduel.runner.backend import Backend, TrainRequest, step_seed, train_all
 from skyduel.runner.members import Member, handcrafted_role
@@ -84,7 +85,7 @@ class RunGame:
 
     def new_empirical_game(self) -> EmpiricalGame:
         """The training-condition game, with every outcome the run has stored for it."""
-        return EmpiricalGame(self.roles)
+        return EmpiricalGame(self.roles, scheme=PURSUIT_EVASION)
 
     def evaluate_pairs(self, empirical: EmpiricalGame, pairs: Sequence[tuple[Member, Member]],
                        seed: int) -> None:
@@ -200,7 +201,7 @@ class GenerationLoop:
         members = {member.name: member for pair in pairs for member in pair}
         pursuers = list(dict.fromkeys(pursuer.name for pursuer, _ in pairs))
         evaders = list(dict.fromkeys(evader.name for _, evader in pairs))
-        game = EmpiricalGame(self.psro.roles)
+        game = EmpiricalGame(self.psro.roles, scheme=PURSUIT_EVASION)
         for name in (*pursuers, *evaders):
             game.add_member(name=name, role=Role(members[name].role).value, kind=members[name].kind)
         frame = self.directory.outcomes.frame

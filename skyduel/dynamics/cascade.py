@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from skyduel.config import Checked, bounded, non_negative, positive
 from skyduel.dynamics.actions import command_to_action
 from skyduel.dynamics.params import GRAVITY, QuadrotorParams
 from skyduel.dynamics.state import QuadrotorState
@@ -33,32 +34,32 @@ _E3 = np.array([0.0, 0.0, 1.0], dtype=np.float32)
 
 
 @dataclasses.dataclass(frozen=True)
-class CascadeGains:
+class CascadeGains(Checked):
     """Gains and limits of the cascade (tuned in tests/dynamics/test_cascade.py on the nominal Crazyflie)."""
 
-    position_kp: tuple[float, float, float] = (2.5, 2.5, 4.0)
+    position_kp: tuple[float, float, float] = non_negative((2.5, 2.5, 4.0))
     """Position error -> velocity reference [1/s]."""
-    velocity_kp: tuple[float, float, float] = (5.0, 5.0, 8.0)
+    velocity_kp: tuple[float, float, float] = non_negative((5.0, 5.0, 8.0))
     """Velocity error -> acceleration [1/s]."""
-    velocity_ki: tuple[float, float, float] = (1.5, 1.5, 20.0)
+    velocity_ki: tuple[float, float, float] = non_negative((1.5, 1.5, 20.0))
     """Integral of the velocity error -> acceleration [1/s^2]; removes thrust and drag biases."""
-    integral_limit: float = 4.0
+    integral_limit: float = non_negative(4.0)
     """Clamp on each component of the integral term [m/s^2] (anti-windup)."""
-    integral_error_limit: float = 0.3
+    integral_error_limit: float = non_negative(0.3)
     """Clamp on the velocity error entering the integral [m/s] (anti-windup during large steps)."""
-    attitude_kp: float = 10.0
+    attitude_kp: float = non_negative(10.0)
     """Tilt error -> roll/pitch rate [rad/s per rad]; well below the 50 Hz loop's limit of 2/dt."""
-    yaw_kp: float = 2.0
+    yaw_kp: float = non_negative(2.0)
     """Yaw error -> yaw rate [rad/s per rad], used only when a yaw reference is given."""
-    max_tilt: float = math.radians(50.0)
+    max_tilt: float = bounded(math.radians(50.0), 0, round(math.pi / 2, 6), low_open=True, high_open=True)
     """Largest commanded tilt of the thrust axis [rad]."""
-    min_vertical_accel: float = 0.3 * GRAVITY
+    min_vertical_accel: float = non_negative(0.3 * GRAVITY)
     """Smallest commanded upward specific force [m/s^2], so the cascade never asks to fly inverted."""
-    max_speed: float = 3.0
+    max_speed: float = non_negative(3.0)
     """Clamp on the velocity reference made by the position loop [m/s]."""
-    thrust_margin: float = 0.9
+    thrust_margin: float = bounded(0.9, 0, 1, low_open=True)
     """Share of the thrust command limit T_max the acceleration command may use (headroom for the loops)."""
-    reserved_tilt: float = math.radians(15.0)
+    reserved_tilt: float = positive(math.radians(15.0))
     """Tilt the vertical demand never takes from the thrust budget [rad]: the vertical specific force is
     capped at ``cos(reserved_tilt)`` of the budget, so at least ``sin(reserved_tilt)`` of it stays for the
     horizontal demand. Without it the horizontal share ``sqrt(F^2 - f_z^2)`` has an unbounded slope as f_z
@@ -69,22 +70,10 @@ class CascadeGains:
     randomization stays at 1-3 of 256 games (0-1 without; 8 of 256 with 20 deg)."""
 
     def __post_init__(self) -> None:
-        """Reject negative gains and impossible limits, naming the field."""
-        for name in ("position_kp", "velocity_kp", "velocity_ki"):
-            values = getattr(self, name)
-            if len(values) != 3 or not all(math.isfinite(v) and v >= 0 for v in values):
-                raise ConfigError(f"{name} must be three finite non-negative numbers, got {values!r}")
-        for name in ("integral_limit", "integral_error_limit", "attitude_kp", "yaw_kp", "min_vertical_accel",
-                     "max_speed"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0):
-                raise ConfigError(f"{name} must be a finite non-negative number, got {value!r}")
-        if not 0 < self.thrust_margin <= 1:
-            raise ConfigError(f"thrust_margin must be in (0, 1], got {self.thrust_margin!r}")
-        if not 0 < self.max_tilt < math.pi / 2:
-            raise ConfigError(f"max_tilt must be in (0, pi/2) rad, got {self.max_tilt!r}")
-        if not 0 < self.reserved_tilt <= self.max_tilt:
-            raise ConfigError(f"reserved_tilt must be in (0, max_tilt] rad, got {self.reserved_tilt!r}")
+        """Check the declared ranges, then that the reserved tilt fits inside the tilt limit."""
+        super().__post_init__()
+        if self.reserved_tilt > self.max_tilt:
+            raise ConfigError.at("reserved_tilt", f"must be in (0, max_tilt] rad, got {self.reserved_tilt!r}")
 
 
 def rotation_from_quaternion(quat: np.ndarray) -> np.ndarray:

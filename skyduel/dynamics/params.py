@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from skyduel.errors import ConfigError
+from skyduel.config import Checked, non_negative, positive
 
 __all__ = ["GRAVITY", "QuadrotorParams"]
 
@@ -20,57 +20,41 @@ GRAVITY = 9.81  # m/s^2, the paper's g = [0, 0, -9.81]
 
 
 @dataclasses.dataclass(frozen=True)
-class QuadrotorParams:
+class QuadrotorParams(Checked):
     """Nominal parameters of one quadrotor model (X configuration, rotors 1..4 as below)."""
 
-    mass: float
+    mass: float = positive()
     """Total mass m [kg]."""
-    inertia: tuple[float, float, float]
+    inertia: tuple[float, float, float] = positive()
     """Diagonal of the inertia tensor J = diag(J_xx, J_yy, J_zz) [kg m^2]."""
-    arm_length: float
+    arm_length: float = positive()
     """Distance l from the centre to each motor [m]."""
-    k_eta: float
+    k_eta: float = positive()
     """Thrust coefficient: f_i = k_eta * Omega_i^2 [N / (rad/s)^2]."""
-    k_m: float
+    k_m: float = positive()
     """Moment coefficient: tau_i = k_m * Omega_i^2 [N m / (rad/s)^2]."""
-    tau_mot: float
+    tau_mot: float = positive()
     """Motor time constant tau_mot of the first-order rotor lag [s]."""
-    omega_max: float
+    omega_max: float = positive()
     """Largest rotor speed Omega_max [rad/s]."""
-    k_aero_xy: float
+    k_aero_xy: float = non_negative()
     """Drag coefficient k_xy of f_aero = -(sum Omega) K_aero v_B [N / ((rad/s) (m/s))]."""
-    k_aero_z: float
+    k_aero_z: float = non_negative()
     """Drag coefficient k_z of f_aero [N / ((rad/s) (m/s))]."""
-    rate_kp: tuple[float, float, float]
+    rate_kp: tuple[float, float, float] = non_negative()
     """Body-rate PID proportional gains (roll, pitch, yaw) [1/s]: desired angular acceleration per rad/s."""
-    rate_ki: tuple[float, float, float]
+    rate_ki: tuple[float, float, float] = non_negative()
     """Body-rate PID integral gains [1/s^2]."""
-    rate_kd: tuple[float, float, float]
+    rate_kd: tuple[float, float, float] = non_negative()
     """Body-rate PID derivative gains [-]."""
-    rate_integral_limit: tuple[float, float, float]
+    rate_integral_limit: tuple[float, float, float] = non_negative()
     """Anti-windup clamp on the integral of the rate error [rad]."""
-    omega_max_xy: float
+    omega_max_xy: float = positive()
     """Roll/pitch body-rate command limit omega_max^xy of the action mapping [rad/s]."""
-    omega_max_z: float
+    omega_max_z: float = positive()
     """Yaw body-rate command limit omega_max^z of the action mapping [rad/s]."""
-    thrust_max: float
+    thrust_max: float = positive()
     """Collective thrust command limit T_max of the action mapping [N]."""
-
-    def __post_init__(self) -> None:
-        """Reject non-physical values with a message that names the field."""
-        for name in ("mass", "arm_length", "k_eta", "k_m", "tau_mot", "omega_max", "omega_max_xy",
-                     "omega_max_z", "thrust_max"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
-                raise ConfigError(f"{name} must be a finite positive number, got {value!r}")
-        for name in ("inertia", "rate_kp", "rate_ki", "rate_kd", "rate_integral_limit"):
-            values = getattr(self, name)
-            if len(values) != 3 or not all(math.isfinite(v) and v >= 0 for v in values):
-                raise ConfigError(f"{name} must be three finite non-negative numbers, got {values!r}")
-        if min(self.inertia) <= 0:
-            raise ConfigError(f"inertia must be positive, got {self.inertia!r}")
-        if self.k_aero_xy < 0 or self.k_aero_z < 0:
-            raise ConfigError("k_aero_xy and k_aero_z must be non-negative")
 
     @property
     def hover_rotor_speed(self) -> float:

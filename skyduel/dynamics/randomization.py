@@ -9,11 +9,11 @@ get one multiplier per axis; "Aero. drag" scales both drag coefficients k_xy and
 from __future__ import annotations
 
 import dataclasses
-import math
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
+from skyduel.config import Checked, positive
 from skyduel.errors import ConfigError
 
 __all__ = ["ParameterMultipliers", "Randomization"]
@@ -36,35 +36,38 @@ DRAWS_PER_DRONE = sum(width for _, width in MULTIPLIER_FIELDS)
 
 
 @dataclasses.dataclass(frozen=True)
-class Randomization:
+class Randomization(Checked):
     """Ranges of the per-drone parameter multipliers (Table I of the paper); 1.0 is nominal."""
 
-    mass: Range = (1.0, 1.0)
+    config_label: ClassVar[str] = "randomization."
+
+    mass: Range = positive((1.0, 1.0))
     """Mass m multiplier."""
-    inertia: Range = (1.0, 1.0)
+    inertia: Range = positive((1.0, 1.0))
     """Inertia J multiplier, drawn per axis."""
-    k_eta: Range = (1.0, 1.0)
+    k_eta: Range = positive((1.0, 1.0))
     """Thrust coefficient k_eta multiplier."""
-    k_m: Range = (1.0, 1.0)
+    k_m: Range = positive((1.0, 1.0))
     """Moment coefficient k_m multiplier."""
-    tau_mot: Range = (1.0, 1.0)
+    tau_mot: Range = positive((1.0, 1.0))
     """Motor time constant multiplier."""
-    aero_drag: Range = (1.0, 1.0)
+    aero_drag: Range = positive((1.0, 1.0))
     """Aerodynamic drag (k_xy and k_z together) multiplier."""
-    rate_kp: Range = (1.0, 1.0)
+    rate_kp: Range = positive((1.0, 1.0))
     """Rate PID K_p multiplier, drawn per axis."""
-    rate_ki: Range = (1.0, 1.0)
+    rate_ki: Range = positive((1.0, 1.0))
     """Rate PID K_i multiplier, drawn per axis."""
-    rate_kd: Range = (1.0, 1.0)
+    rate_kd: Range = positive((1.0, 1.0))
     """Rate PID K_d multiplier, drawn per axis."""
 
     def __post_init__(self) -> None:
-        """Check every range is a finite (low, high) with 0 < low <= high."""
+        """Check the declared ranges (each multiplier > 0), then that every range is (low <= high)."""
+        super().__post_init__()
         for name, _ in MULTIPLIER_FIELDS:
             value = getattr(self, name)
-            if len(value) != 2 or not all(math.isfinite(v) for v in value) or not 0 < value[0] <= value[1]:
-                raise ConfigError(f"randomization.{name} must be (low, high) with 0 < low <= high, "
-                                  f"got {value!r}")
+            if len(value) != 2 or not value[0] <= value[1]:
+                raise ConfigError.at(name, f"must be (low, high) with 0 < low <= high, got {value!r}",
+                                     self.config_label)
 
     @classmethod
     def paper(cls) -> Randomization:

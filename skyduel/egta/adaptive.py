@@ -26,12 +26,14 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Callable, Mapping, Sequence
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 import pandas as pd
 from scipy import stats
 
+from skyduel import config as config_io
+from skyduel.config import Checked, bounded, choice
 from skyduel.egta.empirical_game import EmpiricalGame
 from skyduel.egta.evaluation import InitialConditions, Matchup, chunk_matchups, evaluate_matchups
 from skyduel.egta.intervals import wilson_interval
@@ -55,53 +57,42 @@ Player = Callable[[Sequence[Matchup]], pd.DataFrame]
 
 
 @dataclasses.dataclass(frozen=True)
-class AdaptiveEvaluationConfig:
+class AdaptiveEvaluationConfig(Checked):
     """Budget and stopping rule of an adaptive evaluation (TOML: ``[evaluation.adaptive]``)."""
 
-    initial_episodes: int = 64
+    config_label: ClassVar[str] = "evaluation.adaptive."
+
+    initial_episodes: int = bounded(64, 1)
     """Episodes every matchup gets in the first round."""
-    batch_episodes: int = 32
+    batch_episodes: int = bounded(32, 1)
     """Episodes added to each matchup picked in a later round."""
-    round_episodes: int = 2048
+    round_episodes: int = bounded(2048, 1)
     """Most episodes played per later round (over the whole table)."""
-    budget_per_matchup: int = 600
+    budget_per_matchup: int = bounded(600, 1)
     """Budget = this times the number of matchups (the fixed protocol's spend: the paper's 600)."""
-    max_episodes: int = 2000
+    max_episodes: int = bounded(2000, 1)
     """No matchup gets more episodes than this."""
-    target_half_width: float = 0.05
+    target_half_width: float = bounded(0.05, 0, 0.5, low_open=True, high_open=True)
     """A matchup whose interval half-width is at most this needs no more episodes."""
-    level: float = 0.95
+    level: float = bounded(0.95, 0, 1, low_open=True, high_open=True)
     """Confidence level of the intervals."""
-    decisions: tuple[str, ...] = DECISIONS
+    decisions: tuple[str, ...] = choice(DECISIONS, *DECISIONS, nonempty=True)
     """Which decisions keep a matchup open (subset of ``DECISIONS``)."""
-    max_rounds: int = 1000
+    max_rounds: int = bounded(1000, 1)
     """Safety limit on the number of rounds."""
     sequential_correction: bool = True
     """Widen the intervals for the repeated looks (Bonferroni over a matchup's possible rounds), so a
     decision stopped early is still wrong with probability at most ``1 - level``."""
 
     def __post_init__(self) -> None:
-        """Validate every field, naming the bad one."""
-        for name in ("initial_episodes", "batch_episodes", "round_episodes", "budget_per_matchup",
-                     "max_episodes", "max_rounds"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ConfigError(f"evaluation.adaptive.{name}: {value!r} must be an integer >= 1")
+        """Check the declared ranges, then the episode cap against the first round."""
+        super().__post_init__()
         if self.max_episodes < self.initial_episodes:
-            raise ConfigError(f"evaluation.adaptive.max_episodes ({self.max_episodes}) is below "
-                              f"initial_episodes ({self.initial_episodes})")
-        if not 0.0 < float(self.target_half_width) < 0.5:
-            raise ConfigError(f"evaluation.adaptive.target_half_width: {self.target_half_width!r} must lie "
-                              "in (0, 0.5)")
-        if not 0.0 < float(self.level) < 1.0:
-            raise ConfigError(f"evaluation.adaptive.level: {self.level!r} must lie in (0, 1)")
-        unknown = sorted(set(self.decisions) - set(DECISIONS))
-        if unknown or not self.decisions:
-            raise ConfigError(f"evaluation.adaptive.decisions: unknown {unknown or 'empty list'}; "
-                              f"known: {', '.join(DECISIONS)}")
+            raise ConfigError.at("max_episodes", f"{self.max_episodes} is below initial_episodes "
+                                 f"({self.initial_episodes})", self.config_label)
         if not isinstance(self.sequential_correction, bool):
-            raise ConfigError(f"evaluation.adaptive.sequential_correction: expected true or false, got "
-                              f"{self.sequential_correction!r}")
+            raise ConfigError.at("sequential_correction", f"expected true or false, got "
+                                 f"{self.sequential_correction!r}", self.config_label)
         object.__setattr__(self, "decisions", tuple(self.decisions))
 
     @property
@@ -120,7 +111,7 @@ class AdaptiveEvaluationConfig:
         if unknown:
             raise ConfigError(f"evaluation.adaptive: unknown keys {unknown}; "
                               f"known: {', '.join(sorted(known))}")
-        return cls(**dict(data))
+        return config_io.from_dict(cls, data, "evaluation.adaptive")
 
 
 @dataclasses.dataclass(frozen=True)

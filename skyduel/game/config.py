@@ -13,104 +13,71 @@ from __future__ import annotations
 import dataclasses
 import math
 
+from skyduel.config import Checked, bounded, non_negative, positive
 from skyduel.errors import ConfigError
 
 __all__ = ["EvaluationSpawn", "GameConfig", "TrainingSpawn"]
 
 
-def _check_positive(owner: object, *names: str) -> None:
-    """Raise ``ConfigError`` naming the first field of ``owner`` that is not finite and > 0."""
-    for name in names:
-        value = getattr(owner, name)
-        if not (math.isfinite(value) and value > 0):
-            raise ConfigError(f"{name} must be a finite number > 0, got {value!r}")
-
-
-def _check_non_negative(owner: object, *names: str) -> None:
-    """Raise ``ConfigError`` naming the first field of ``owner`` that is not finite and >= 0."""
-    for name in names:
-        value = getattr(owner, name)
-        if not (math.isfinite(value) and value >= 0):
-            raise ConfigError(f"{name} must be a finite number >= 0, got {value!r}")
-
-
 @dataclasses.dataclass(frozen=True)
-class TrainingSpawn:
+class TrainingSpawn(Checked):
     """Randomized spawn used in training and in the PSRO win-rate evaluations ("Experimental Settings")."""
 
-    roll_pitch_max_deg: float = 5.0
+    roll_pitch_max_deg: float = bounded(5.0, 0, 90, high_open=True)
     """Roll and pitch are each uniform in [-x, x] degrees."""
-    yaw_max_deg: float = 180.0
+    yaw_max_deg: float = bounded(180.0, 0, 180)
     """Yaw is uniform in [-x, x] degrees."""
-    velocity_max: float = 0.1
+    velocity_max: float = non_negative(0.1)
     """Each world-frame velocity component is uniform in [-x, x] m/s."""
-    min_separation: float = 0.5
+    min_separation: float = non_negative(0.5)
     """Smallest distance between the two drones at spawn [m]."""
-    wall_clearance: float = 0.5
+    wall_clearance: float = non_negative(0.5)
     """Smallest distance from each drone to every arena boundary (walls, floor, ceiling) at spawn [m]."""
-    max_attempts: int = 100
+    max_attempts: int = bounded(100, 1)
     """Rejection-sampling rounds before giving up (each round redraws only the rejected games)."""
 
-    def __post_init__(self) -> None:
-        """Validate the ranges."""
-        _check_non_negative(self, "roll_pitch_max_deg", "yaw_max_deg", "velocity_max", "min_separation",
-                            "wall_clearance")
-        if self.roll_pitch_max_deg >= 90.0:
-            raise ConfigError(f"roll_pitch_max_deg must be < 90, got {self.roll_pitch_max_deg!r}")
-        if self.yaw_max_deg > 180.0:
-            raise ConfigError(f"yaw_max_deg must be <= 180, got {self.yaw_max_deg!r}")
-        if self.max_attempts < 1:
-            raise ConfigError(f"max_attempts must be >= 1, got {self.max_attempts!r}")
-
 
 @dataclasses.dataclass(frozen=True)
-class EvaluationSpawn:
+class EvaluationSpawn(Checked):
     """Fixed spawn of the final evaluation ("Experimental Settings"): level, at rest, jittered positions."""
 
-    pursuer_position: tuple[float, float, float] = (0.0, -1.5, 1.0)
+    pursuer_position: tuple[float, float, float] = bounded((0.0, -1.5, 1.0))
     """Nominal pursuer position [m] (world frame, see the module docstring)."""
-    evader_position: tuple[float, float, float] = (0.0, 1.5, 1.0)
+    evader_position: tuple[float, float, float] = bounded((0.0, 1.5, 1.0))
     """Nominal evader position [m]."""
-    position_radius: float = 0.1
+    position_radius: float = non_negative(0.1)
     """Each drone is placed uniformly inside a ball of this radius around its nominal position [m]."""
-
-    def __post_init__(self) -> None:
-        """Validate the values."""
-        for name in ("pursuer_position", "evader_position"):
-            if not all(math.isfinite(v) for v in getattr(self, name)):
-                raise ConfigError(f"{name} must be three finite numbers, got {getattr(self, name)!r}")
-        _check_non_negative(self, "position_radius")
 
 
 @dataclasses.dataclass(frozen=True)
-class GameConfig:
+class GameConfig(Checked):
     """Settings of the 1v1 pursuit-evasion Markov game (defaults: the paper's Table I and section IV-A)."""
 
-    arena_size: tuple[float, float, float] = (4.0, 5.0, 2.0)
+    arena_size: tuple[float, float, float] = positive((4.0, 5.0, 2.0))
     """Arena extent along x, y, z [m]; the arena is [-x/2, x/2] x [-y/2, y/2] x [0, z]."""
-    capture_radius: float = 0.1
+    capture_radius: float = positive(0.1)
     """Capture when the centre distance d_t <= r_c [m]."""
-    horizon_s: float = 10.0
+    horizon_s: float = positive(10.0)
     """Episode horizon T [s]; reaching it without capture or boundary violation is an evader escape."""
-    policy_hz: int = 50
+    policy_hz: int = bounded(50, 1)
     """Policy (game step) rate [Hz]."""
-    physics_hz: int = 500
+    physics_hz: int = bounded(500, 1)
     """Physics and rate-controller rate [Hz]."""
-    kappa_br: float = 0.001
+    kappa_br: float = non_negative(0.001)
     """Body-rate penalty weight kappa_br on ||omega_t||^2."""
-    kappa_sm: float = 0.002
+    kappa_sm: float = non_negative(0.002)
     """Action-smoothness penalty weight kappa_sm on ||a^omega_t - a^omega_{t-1}||."""
-    kappa_b: float = 10.0
+    kappa_b: float = non_negative(10.0)
     """Out-of-bounds penalty kappa_b (each agent only for its own violation)."""
-    kappa_c: float = 10.0
+    kappa_c: float = non_negative(10.0)
     """Capture reward scale kappa_c."""
-    kappa_app: float = 0.25
+    kappa_app: float = non_negative(0.25)
     """Pursuer approach weight kappa_app on d_{t-1} - d_t."""
-    kappa_s: float = 0.0025
+    kappa_s: float = non_negative(0.0025)
     """Evader per-step survival bonus kappa_s."""
-    v_safe: float = 2.0
+    v_safe: float = non_negative(2.0)
     """Closing speed above which the capture bonus decays [m/s]."""
-    alpha_close: float = 3.0
+    alpha_close: float = positive(3.0)
     """Decay rate alpha_close of the capture bonus above v_safe [s/m]."""
     domain_randomization: bool = True
     """Randomize each drone's parameters (Table I ranges) at every reset under the training condition."""
@@ -120,20 +87,15 @@ class GameConfig:
     """Spawn used under ``condition="evaluation"``."""
 
     def __post_init__(self) -> None:
-        """Validate ranges and that both spawns fit inside the arena."""
-        if len(self.arena_size) != 3 or not all(math.isfinite(v) and v > 0 for v in self.arena_size):
-            raise ConfigError(f"arena_size must be three finite numbers > 0, got {self.arena_size!r}")
-        _check_positive(self, "capture_radius", "horizon_s", "alpha_close")
-        _check_non_negative(self, "kappa_br", "kappa_sm", "kappa_b", "kappa_c", "kappa_app", "kappa_s",
-                            "v_safe")
-        for name in ("policy_hz", "physics_hz"):
-            if getattr(self, name) < 1:
-                raise ConfigError(f"{name} must be >= 1, got {getattr(self, name)!r}")
+        """Check the declared ranges, then that the rates, horizon and both spawns fit together."""
+        super().__post_init__()
+        if len(self.arena_size) != 3:
+            raise ConfigError.at("arena_size", f"expected 3 values, got {self.arena_size!r}")
         if self.physics_hz % self.policy_hz:
-            raise ConfigError(f"physics_hz ({self.physics_hz}) must be a multiple of policy_hz "
-                              f"({self.policy_hz})")
+            raise ConfigError.at("physics_hz", f"{self.physics_hz} must be a multiple of policy_hz "
+                                 f"({self.policy_hz})")
         if self.horizon_steps < 1:
-            raise ConfigError(f"horizon_s ({self.horizon_s}) is shorter than one policy step")
+            raise ConfigError.at("horizon_s", f"{self.horizon_s} is shorter than one policy step")
         spawn = self.training_spawn
         room = [size - 2.0 * spawn.wall_clearance for size in self.arena_size]
         if min(room) < 0:

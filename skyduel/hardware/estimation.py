@@ -16,13 +16,14 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import ClassVar
 
 import numpy as np
 from filterpy.kalman import KalmanFilter
 
+from skyduel.config import Checked, positive
 from skyduel.dynamics.params import GRAVITY
 from skyduel.dynamics.state import QuadrotorState
-from skyduel.errors import ConfigError
 from skyduel.hardware.mocap import PoseSample
 from skyduel.hardware.rotations import quat_conjugate, quat_exp, quat_log, quat_multiply, quat_to_matrix
 
@@ -32,24 +33,26 @@ CHI2_GATE_3DOF = 16.27  # chi-square 99.9% quantile with 3 degrees of freedom
 
 
 @dataclasses.dataclass(frozen=True)
-class EstimatorConfig:
+class EstimatorConfig(Checked):
     """Noise settings of the motion-capture filters."""
 
-    position_noise: float = 1e-3
+    config_label: ClassVar[str] = "EstimatorConfig."
+
+    position_noise: float = positive(1e-3)
     """Std of a position measurement [m] (Vicon/OptiTrack: well under 1 mm; 1 mm leaves margin)."""
-    attitude_noise: float = math.radians(0.5)
+    attitude_noise: float = positive(math.radians(0.5))
     """Std of an attitude measurement per axis [rad]."""
-    jerk_density: float = 20.0
+    jerk_density: float = positive(20.0)
     """Power spectral density of the jerk driving the position model [m^2/s^5]; larger follows sharper
     manoeuvres with less lag but more noise (tests/hardware/test_estimation.py measures the trade-off)."""
-    angular_jerk_density: float = 3.0
+    angular_jerk_density: float = positive(3.0)
     """Power spectral density of the unmodelled angular acceleration on the body rate [rad^2/s^3]."""
-    rate_time_constant: float = 0.03
+    rate_time_constant: float = positive(0.03)
     """Closed body-rate loop time constant used to predict the rate from its command [s]; with
     ``motor_time_constant`` it matches the simulator's step response (rate PID Kp = 20 1/s, 63% at ~55 ms)."""
-    motor_time_constant: float = 0.025
+    motor_time_constant: float = positive(0.025)
     """Motor lag in front of the rate loop [s] (``QuadrotorParams.tau_mot``)."""
-    max_prediction: float = 0.5
+    max_prediction: float = positive(0.5)
     """Longest gap [s] the filters bridge; after that they restart from the next frame."""
     gate: bool = True
     """Reject measurements outside the chi-square gate."""
@@ -57,12 +60,6 @@ class EstimatorConfig:
     """After this many consecutive rejections the filter restarts from the measurement (it was the filter,
     not the measurements, that was wrong)."""
 
-    def __post_init__(self) -> None:
-        """Check ranges."""
-        for name in ("position_noise", "attitude_noise", "jerk_density", "angular_jerk_density",
-                     "max_prediction", "rate_time_constant", "motor_time_constant"):
-            if not (math.isfinite(getattr(self, name)) and getattr(self, name) > 0):
-                raise ConfigError(f"EstimatorConfig.{name} must be positive, got {getattr(self, name)!r}")
 
 
 def _transition(dt: float) -> np.ndarray:

@@ -12,15 +12,14 @@ only ever waits through its ``Clock``, so simulated trials run faster than real 
 from __future__ import annotations
 
 import dataclasses
-import math
 from collections.abc import Mapping
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 import pandas as pd
 
+from skyduel.config import Checked, positive
 from skyduel.dynamics import QuadrotorParams, action_to_command
-from skyduel.errors import ConfigError
 from skyduel.game import GameConfig, Outcome, closing_speed, observe, sample_spawn
 from skyduel.hardware.clock import Clock
 from skyduel.hardware.estimation import DroneEstimator, EstimatorConfig, estimates_to_state
@@ -43,32 +42,28 @@ _ROLES = tuple(str(role) for role in ROLES)
 
 
 @dataclasses.dataclass(frozen=True)
-class TrialConfig:
+class TrialConfig(Checked):
     """Timing of a trial around the engagement (the engagement itself follows ``GameConfig``)."""
 
-    takeoff_duration: float = 2.5
+    config_label: ClassVar[str] = "TrialConfig."
+
+    takeoff_duration: float = positive(2.5)
     """High-level takeoff to the spawn height [s]."""
-    goto_duration: float = 2.5
+    goto_duration: float = positive(2.5)
     """High-level move to the spawn position [s]."""
-    settle_duration: float = 1.5
+    settle_duration: float = positive(1.5)
     """Hover at the spawn before engaging [s]."""
-    hold_duration: float = 1.0
+    hold_duration: float = positive(1.0)
     """Hover in place after the engagement or an abort, before landing [s]."""
-    land_duration: float = 2.5
+    land_duration: float = positive(2.5)
     """High-level landing [s]."""
-    mocap_hz: int = 100
+    mocap_hz: int = positive(100)
     """Motion-capture rate: frames are read and forwarded to the onboard estimator this often [Hz]."""
-    preflight_timeout: float = 1.0
+    preflight_timeout: float = positive(1.0)
     """Longest wait for the first motion-capture frame of each drone [s]."""
-    max_hold_speed: float = 3.0
+    max_hold_speed: float = positive(3.0)
     """Cap on |velocity| used to place the post-engagement hover point [m/s]."""
 
-    def __post_init__(self) -> None:
-        """Check that durations are positive."""
-        for field in dataclasses.fields(self):
-            value = getattr(self, field.name)
-            if not (math.isfinite(value) and value > 0):
-                raise ConfigError(f"TrialConfig.{field.name} must be positive, got {value!r}")
 
 
 @dataclasses.dataclass

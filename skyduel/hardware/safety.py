@@ -29,6 +29,7 @@ import math
 
 import numpy as np
 
+from skyduel.config import Checked, bounded, non_negative
 from skyduel.errors import ConfigError
 from skyduel.hardware.link import Telemetry
 
@@ -55,44 +56,42 @@ class SafetyEvent:
 
 
 @dataclasses.dataclass(frozen=True)
-class SafetyConfig:
+class SafetyConfig(Checked):
     """Thresholds of the client-side safety layer."""
 
-    arena_low: tuple[float, float, float] = (-2.0, -2.5, 0.0)
+    arena_low: tuple[float, float, float] = bounded((-2.0, -2.5, 0.0))
     """Game arena lower corner [m] (the runner fills it from ``GameConfig``)."""
-    arena_high: tuple[float, float, float] = (2.0, 2.5, 2.0)
+    arena_high: tuple[float, float, float] = bounded((2.0, 2.5, 2.0))
     """Game arena upper corner [m]."""
-    soft_margin: float = 0.3
+    soft_margin: float = non_negative(0.3)
     """Soft fence = arena grown by this [m]."""
-    hard_margin: float = 0.6
+    hard_margin: float = non_negative(0.6)
     """Hard fence = arena grown by this [m]; must exceed ``soft_margin``."""
-    lookahead: float = 0.3
+    lookahead: float = non_negative(0.3)
     """Velocity look-ahead of the soft fence [s]."""
-    floor_margin: float = 0.05
+    floor_margin: float = non_negative(0.05)
     """The fences do not extend below the floor by more than this [m] (the floor is a hard boundary)."""
-    tracking_abort_s: float = 0.15
+    tracking_abort_s: float = non_negative(0.15)
     """No motion-capture frame for this long -> abort [s]."""
-    tracking_stop_s: float = 0.5
+    tracking_stop_s: float = non_negative(0.5)
     """No motion-capture frame for this long -> emergency stop [s]."""
-    min_start_voltage: float = 3.8
+    min_start_voltage: float = non_negative(3.8)
     """A trial starts only above this battery voltage [V] (1S LiPo; the paper flies full batteries)."""
-    min_flight_voltage: float = 3.3
+    min_flight_voltage: float = non_negative(3.3)
     """Abort when the battery sags below this in flight [V] (firmware low-battery warning: 3.2 V)."""
 
     def __post_init__(self) -> None:
-        """Check that thresholds are ordered and positive."""
-        for name in ("soft_margin", "hard_margin", "lookahead", "tracking_abort_s", "tracking_stop_s",
-                     "min_start_voltage", "min_flight_voltage", "floor_margin"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0):
-                raise ConfigError(f"{name} must be a finite number >= 0, got {value!r}")
+        """Check the declared ranges, then that the thresholds are ordered."""
+        super().__post_init__()
         if self.hard_margin <= self.soft_margin:
-            raise ConfigError(f"hard_margin ({self.hard_margin}) must exceed soft_margin "
-                              f"({self.soft_margin})")
+            raise ConfigError.at("hard_margin", f"{self.hard_margin} must exceed soft_margin "
+                                 f"({self.soft_margin})")
         if self.tracking_stop_s <= self.tracking_abort_s:
-            raise ConfigError("tracking_stop_s must exceed tracking_abort_s")
+            raise ConfigError.at("tracking_stop_s", f"{self.tracking_stop_s} must exceed tracking_abort_s "
+                                 f"({self.tracking_abort_s})")
         if any(low >= high for low, high in zip(self.arena_low, self.arena_high, strict=True)):
-            raise ConfigError("arena_low must be below arena_high on every axis")
+            raise ConfigError.at("arena_low", f"{self.arena_low} must be below arena_high {self.arena_high} "
+                                 "on every axis")
 
 
 class SafetyMonitor:

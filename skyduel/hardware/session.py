@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import dataclasses
-import math
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
+from skyduel.config import Checked, bounded, non_negative, positive
 from skyduel.errors import ConfigError
 from skyduel.game import GameConfig
 from skyduel.hardware.clock import RealClock, SimulatedClock
@@ -42,25 +42,18 @@ def resolve_policy(spec: str, role: Role | str, game: GameConfig | None = None,
 
 
 @dataclasses.dataclass(frozen=True)
-class MocapNoise:
+class MocapNoise(Checked):
     """Simulated motion capture (defaults: a good Vicon/OptiTrack set-up at the paper's 100 Hz)."""
 
-    rate_hz: float = 100.0
-    position_noise: float = 1e-3
-    attitude_noise_deg: float = 0.5
-    latency: float = 0.005
-    jitter: float = 0.002
-    drop_probability: float = 0.02
+    config_label: ClassVar[str] = "MocapNoise."
 
-    def __post_init__(self) -> None:
-        """Check the rate (> 0), the noise and latencies (>= 0) and the drop probability ([0, 1))."""
-        for field in dataclasses.fields(self):
-            value = getattr(self, field.name)
-            if not (math.isfinite(value) and value >= 0):
-                raise ConfigError(f"MocapNoise.{field.name} must be a finite number >= 0, got {value!r}")
-        if self.rate_hz <= 0 or self.drop_probability >= 1:
-            raise ConfigError(f"MocapNoise: rate_hz must be > 0 (got {self.rate_hz!r}) and drop_probability "
-                              f"< 1 (got {self.drop_probability!r})")
+    rate_hz: float = positive(100.0)
+    position_noise: float = non_negative(1e-3)
+    attitude_noise_deg: float = non_negative(0.5)
+    latency: float = non_negative(0.005)
+    jitter: float = non_negative(0.002)
+    drop_probability: float = bounded(0.02, 0, 1, high_open=True)
+
 
 
 @dataclasses.dataclass

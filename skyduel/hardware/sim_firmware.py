@@ -7,9 +7,11 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import ClassVar
 
 import numpy as np
 
+from skyduel.config import Checked, bounded, non_negative
 from skyduel.errors import ConfigError
 from skyduel.hardware.link import FlightPhase
 
@@ -17,43 +19,38 @@ __all__ = ["FirmwareConfig", "FirmwareState", "MinimumJerkPlan"]
 
 
 @dataclasses.dataclass(frozen=True)
-class FirmwareConfig:
+class FirmwareConfig(Checked):
     """Behaviour of the simulated firmware and radio."""
 
-    level_out_after: float = 0.5
+    config_label: ClassVar[str] = "FirmwareConfig."
+
+    level_out_after: float = non_negative(0.5)
     """Supervisor: no setpoint for this long -> level out [s] (firmware COMMANDER_WDT_TIMEOUT_STABILIZE)."""
-    motors_off_after: float = 2.0
+    motors_off_after: float = non_negative(2.0)
     """Supervisor: no setpoint for this long -> motors off, locked [s] (COMMANDER_WDT_TIMEOUT_SHUTDOWN)."""
-    latency: float = 0.004
+    latency: float = non_negative(0.004)
     """One-way radio latency of every packet [s] (Crazyradio 2M: a few ms)."""
-    packet_loss: float = 0.0
+    packet_loss: float = bounded(0.0, 0, 1, high_open=True)
     """Probability that a packet is lost."""
     requires_arming: bool = True
     """The 2.1 Brushless must be armed before its motors spin."""
-    crash_speed: float = 1.0
+    crash_speed: float = non_negative(1.0)
     """Touch-down speed above which the landing counts as a crash [m/s]."""
-    battery_full: float = 4.15
+    battery_full: float = non_negative(4.15)
     """Battery voltage at rest, fully charged [V]."""
-    battery_drain: float = 0.002
+    battery_drain: float = non_negative(0.002)
     """Voltage lost per second of hover-equivalent thrust [V/s] (350 mAh, ~4 min of flight)."""
-    battery_sag: float = 0.25
+    battery_sag: float = non_negative(0.25)
     """Voltage sag at full thrust [V] (internal resistance)."""
-    level_out_gain: float = 8.0
+    level_out_gain: float = non_negative(8.0)
     """Attitude gain used while levelling out [rad/s per rad]."""
 
     def __post_init__(self) -> None:
-        """Check that times, rates and voltages are finite and non-negative, and the loss a probability."""
-        for field in dataclasses.fields(self):
-            value = getattr(self, field.name)
-            if isinstance(value, bool):
-                continue
-            if not (math.isfinite(value) and value >= 0):
-                raise ConfigError(f"FirmwareConfig.{field.name} must be a finite number >= 0, got {value!r}")
-        if not self.packet_loss < 1:
-            raise ConfigError(f"FirmwareConfig.packet_loss must be in [0, 1), got {self.packet_loss!r}")
+        """Check the declared ranges, then that the motors stop after the level-out."""
+        super().__post_init__()
         if self.motors_off_after < self.level_out_after:
-            raise ConfigError(f"FirmwareConfig.motors_off_after ({self.motors_off_after}) must be >= "
-                              f"level_out_after ({self.level_out_after})")
+            raise ConfigError.at("motors_off_after", f"{self.motors_off_after} must be >= level_out_after "
+                                 f"({self.level_out_after})", self.config_label)
 
 
 @dataclasses.dataclass

@@ -23,15 +23,14 @@ ahead are tracked by the cascaded velocity controller.
 from __future__ import annotations
 
 import dataclasses
-import math
 import time
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
+from skyduel.config import Checked, bounded, choice, non_negative, positive
 from skyduel.dynamics.params import GRAVITY
-from skyduel.errors import ConfigError
 from skyduel.oracles.base import Arena, HandcraftedPolicy, ObservationView
 from skyduel.policy import Role
 
@@ -41,39 +40,39 @@ SOLVERS = ("fatrop", "ipopt", "sqpmethod")
 
 
 @dataclasses.dataclass(frozen=True)
-class MPCConfig:
+class MPCConfig(Checked):
     """Settings of the point-mass MPC."""
 
-    horizon: int = 20
+    horizon: int = bounded(20, 20)
     """Prediction steps of one policy period each (20 x 20 ms = 0.4 s)."""
-    max_speed: float = 3.0
+    max_speed: float = positive(3.0)
     """Box on each planned velocity component [m/s] (the cascade's reference clamp)."""
-    max_accel_xy: float = 8.0
+    max_accel_xy: float = positive(8.0)
     """Box on the planned horizontal acceleration components [m/s^2] (about the 50 deg tilt limit)."""
-    max_accel_up: float = 8.0
+    max_accel_up: float = positive(8.0)
     """Largest planned upward acceleration [m/s^2] (thrust-to-weight about 2)."""
-    max_accel_down: float = 0.7 * GRAVITY
+    max_accel_down: float = positive(0.7 * GRAVITY)
     """Largest planned downward acceleration [m/s^2] (the cascade keeps 0.3 g of thrust)."""
-    wall_margin: float = 0.3
+    wall_margin: float = non_negative(0.3)
     """Clearance from the arena faces that the plan keeps [m]."""
-    brake_accel: float = 4.0
+    brake_accel: float = positive(4.0)
     """Deceleration assumed for the stopping point that must stay inside [m/s^2] (half the limit, for lag)."""
-    effort_weight: float = 1e-3
+    effort_weight: float = non_negative(1e-3)
     """Weight of the summed squared acceleration [m^2 of distance cost per (m/s^2)^2]."""
-    smoothness_weight: float = 0.0
+    smoothness_weight: float = non_negative(0.0)
     """Weight of the squared change of acceleration between steps (keeps the evader's plan flyable)."""
-    distance_weight: float = 1.0
+    distance_weight: float = non_negative(1.0)
     """Weight of the signed summed squared predicted distance (pursuer: minimize, evader: maximize)."""
-    repulsion_weight: float = 0.0
+    repulsion_weight: float = non_negative(0.0)
     """Weight of the predicted inverse distance ``1 / |gap|`` (an evader's APF-like pursuer repulsion) [m]."""
-    wall_weight: float = 0.0
+    wall_weight: float = non_negative(0.0)
     """Weight of the wall potential ``exp(-d / wall_decay)`` summed over the six arena faces, d the distance
     of each predicted position to the face (keeps an evader off walls and out of corners)."""
-    wall_decay: float = 0.3
+    wall_decay: float = positive(0.3)
     """Decay length of the wall potential [m]."""
-    slack_weight: float = 1e3
+    slack_weight: float = positive(1e3)
     """Exact-penalty weight of the arena slack."""
-    solver: str = "ipopt"
+    solver: str = choice("ipopt", *SOLVERS)
     """``ipopt``, ``fatrop`` (the same program in stage order, IPOPT again for the games it fails) or
     ``sqpmethod`` (with ``qrqp``), by measurement (benchmarks/oracles.py, closed loop, per game, 2 shared
     cores under heavy load): IPOPT warm-started 10 ms median, p95 16-25 ms for both roles; fatrop with
@@ -82,7 +81,7 @@ class MPCConfig:
     against IPOPT's 13 of 16; hover: 16 of 16 both), so IPOPT stays the default; sqpmethod 1.8 ms
     median for the pursuer but p95 0.3 s (stalls once the speed box and arena rows are active), and
     0.6 s median for the evader's concave cost."""
-    max_iter: int = 30
+    max_iter: int = bounded(30, 1)
     """Iteration cap of one solve."""
     clip_start_speed: bool = False
     """Plan from the measured velocity clipped to ``max_speed``: the cascade overshoots the box by up to
@@ -104,24 +103,6 @@ class MPCConfig:
                        wall_weight=1.0)
         return cls()
 
-    def __post_init__(self) -> None:
-        """Check ranges, naming the field."""
-        if self.horizon < 20:
-            raise ConfigError(f"horizon must be at least 20 steps, got {self.horizon!r}")
-        for name in ("max_speed", "max_accel_xy", "max_accel_up", "max_accel_down", "brake_accel",
-                     "slack_weight"):
-            if not (math.isfinite(getattr(self, name)) and getattr(self, name) > 0):
-                raise ConfigError(f"{name} must be a finite positive number, got {getattr(self, name)!r}")
-        for name in ("wall_margin", "effort_weight", "smoothness_weight", "distance_weight",
-                     "repulsion_weight", "wall_weight"):
-            if not (math.isfinite(getattr(self, name)) and getattr(self, name) >= 0):
-                raise ConfigError(f"{name} must be a finite non-negative number, got {getattr(self, name)!r}")
-        if not (math.isfinite(self.wall_decay) and self.wall_decay > 0):
-            raise ConfigError(f"wall_decay must be a finite positive number, got {self.wall_decay!r}")
-        if self.solver not in SOLVERS:
-            raise ConfigError(f"solver must be one of {', '.join(SOLVERS)}, got {self.solver!r}")
-        if self.max_iter < 1:
-            raise ConfigError(f"max_iter must be at least 1, got {self.max_iter!r}")
 
 
 @dataclasses.dataclass

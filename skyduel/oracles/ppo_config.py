@@ -1,0 +1,134 @@
+"""``PPOConfig``: the PPO oracle's hyper-parameters; the paper's preset and one sized for a 2-core CPU.
+
+Torch-free (``skyduel.oracles.ppo`` imports torch), so that run configs can hold a ``PPOConfig`` without
+importing the learner; ``skyduel.oracles.ppo.config`` re-exports it."""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Literal
+
+from skyduel.config import Checked, bounded, choice, non_negative, positive
+from skyduel.errors import ConfigError, UnknownNameError
+
+__all__ = ["PRESETS", "PPOConfig", "preset"]
+
+WarmStartMode = Literal["full", "policy", "fresh"]
+
+
+@dataclasses.dataclass(frozen=True)
+class PPOConfig(Checked):
+    """Hyper-parameters of one PPO best-response run (paper "Policy and reward parameters")."""
+
+    actor_hidden: tuple[int, ...] = bounded((512, 256, 256, 128), 1, nonempty=True)
+    """Hidden layer widths of the actor MLP (ELU activations)."""
+    critic_hidden: tuple[int, ...] = bounded((512, 256, 256, 128), 1, nonempty=True)
+    """Hidden layer widths of the critic MLP (ELU activations)."""
+    init_std: float = positive(1.0)
+    """Initial standard deviation of the Gaussian actor (state independent, learned as a log-std)."""
+    learning_rate: float = positive(2e-4)
+    """Initial Adam learning rate; the KL-adaptive schedule moves it per mini-batch."""
+    schedule: Literal["adaptive", "fixed"] = choice("adaptive", "adaptive", "fixed")
+    """"adaptive": rsl_rl's KL rule (lr / 1.5 when KL > 2 x target, x 1.5 when KL < target / 2)."""
+    desired_kl: float = positive(0.016)
+    """Target KL divergence between the rollout policy and the updated one, per mini-batch."""
+    min_learning_rate: float = positive(1e-5)
+    """Lower clamp of the adaptive learning rate (rsl_rl)."""
+    max_learning_rate: float = positive(1e-2)
+    """Upper clamp of the adaptive learning rate (rsl_rl)."""
+    num_epochs: int = bounded(5, 1)
+    """Passes over each rollout."""
+    num_mini_batches: int = bounded(8, 1)
+    """Mini-batches per epoch (one shuffle of the rollout reused across epochs, as rsl_rl)."""
+    gamma: float = bounded(0.99, 0, 1)
+    """Discount per 50 Hz policy step; the paper does not state it, 0.99 is the rsl_rl/Isaac Lab default."""
+    lam: float = bounded(0.95, 0, 1)
+    """GAE lambda."""
+    clip: float = positive(0.2)
+    """PPO ratio clip, reused for value clipping in return units (rsl_rl)."""
+    entropy_coef: float = non_negative(0.001)
+    """Weight of the entropy bonus."""
+    value_coef: float = non_negative(1.0)
+    """Weight of the value loss."""
+    clip_value_loss: bool = True
+    """Clip the value update around the rollout's value estimate."""
+    max_grad_norm: float = positive(1.0)
+    """Gradient-norm clip (rsl_rl default 1.0)."""
+    normalize_advantages: bool = True
+    """Normalize advantages over the whole rollout before the update."""
+    normalize_observations: bool = True
+    """Empirical observation normalization inside the model (so an exported policy carries it)."""
+    num_envs: int = bounded(6144, 1)
+    """Parallel games simulated for the learner."""
+    rollout_steps: int = bounded(24, 1)
+    """Policy steps per environment per rollout; 24 is the Isaac Lab / rsl_rl default (0.48 s at 50 Hz)."""
+    frames: int = bounded(50_000_000, 0)
+    """Learner frames (environment steps summed over games) per best response."""
+    warm_start_mode: WarmStartMode = choice("full", "full", "policy", "fresh")
+    """What a warm start loads: "full" agent (paper), "policy" with a reset optimizer, or "fresh"."""
+    device: str = "cpu"
+    """Torch device of the learner and of the game ("cuda" runs the game on torch tensors)."""
+    torch_threads: int = bounded(1, 1)
+    """Torch CPU threads; one avoids the 4x OpenMP collapse on a shared 2-core machine."""
+    fused_optimizer: bool = False
+    """Adam as one fused kernel (float rounding differs from the default multi-tensor Adam, which equals
+    torch's per-parameter loop bit for bit; about 5% of the update on a CPU)."""
+    compile_update: bool = False
+    """torch.compile the PPO loss forward and backward (about 20% faster update on a CPU; one compile per
+    process and shape, 10 s to 2 min)."""
+    selection_points: int = bounded(0, 0)
+    """0: the best response is the agent after all frames (the paper). N > 0: train in N equal segments,
+    score the deterministic actor after each by its win rate against the training mixture and keep the
+    best checkpoint (``skyduel.oracles.ppo.selection``)."""
+    selection_games: int = bounded(256, 1)
+    """Games per condition (the same ones for every checkpoint) that score one checkpoint."""
+    selection_conditions: tuple[str, ...] = choice(("training",), "training", "evaluation", nonempty=True)
+    """Game conditions the checkpoints are scored under (mean win rate): ``training`` (randomized spawn and
+    dynamics) and/or ``evaluation`` (the paper's evaluation spawn, nominal dynamics)."""
+
+    def __post_init__(self) -> None:
+        """Check the declared ranges, then the learning-rate clamps and the mini-batch size."""
+        super().__post_init__()
+        if self.min_learning_rate > self.max_learning_rate:
+            raise ConfigError.at("min_learning_rate", "must not exceed max_learning_rate "
+                                 f"({self.min_learning_rate} > {self.max_learning_rate})")
+        if self.num_envs * self.rollout_steps < self.num_mini_batches:
+            raise ConfigError.at("num_mini_batches", f"{self.num_mini_batches} exceeds the rollout size "
+                                 f"{self.num_envs * self.rollout_steps}")
+
+    @property
+    def frames_per_rollout(self) -> int:
+        """Learner frames collected per rollout (``num_envs * rollout_steps``)."""
+        return self.num_envs * self.rollout_steps
+
+    @classmethod
+    def paper(cls) -> PPOConfig:
+        """The paper's settings: [512,256,256,128] ELU, lr 2e-4, KL 0.016, 6144 envs, 50M frames."""
+        return cls()
+
+    @classmethod
+    def cpu(cls) -> PPOConfig:
+        """Settings sized for a shared 2-core CPU with one torch thread.
+
+        What changes and why: the update of a [512,256,256,128] actor-critic costs ~225 us per frame on one
+        core against ~30 us for [128,128] (measured), so the networks shrink to [128,128] and a generation
+        of a few million frames fits in minutes rather than hours. 6144 games would make each rollout
+        147k frames, and updates would be too rare for a short run; 1024 games x 24 steps (24.6k frames,
+        8 mini-batches of ~3k) keep the numpy game's vectorization efficient (chunks of ~1-4k drones) while
+        updating about every second. The learning rate starts higher (1e-3) because the KL rule then finds
+        its level within a few mini-batches instead of spending the short run climbing from 2e-4; every
+        other PPO setting (KL target, epochs, clip, GAE, entropy, value scale) is the paper's.
+        """
+        return cls(actor_hidden=(128, 128), critic_hidden=(128, 128), learning_rate=1e-3,
+                   num_envs=1024, rollout_steps=24, frames=10_000_000)
+
+
+PRESETS = {"paper": PPOConfig.paper, "cpu": PPOConfig.cpu}
+
+
+def preset(name: str) -> PPOConfig:
+    """Return the preset config called ``name`` ("paper" or "cpu")."""
+    try:
+        return PRESETS[name]()
+    except KeyError:
+        raise UnknownNameError(f"unknown PPO preset {name!r}; known presets: {', '.join(PRESETS)}") from None

@@ -265,9 +265,16 @@ def replace(config: ConfigT, **changes: Any) -> ConfigT:
 
 
 def from_dict(cls: type[ConfigT], data: Mapping[str, Any], path: str = "") -> ConfigT:
-    """Build config class ``cls`` from a mapping; unknown keys and wrong types name their dotted path."""
+    """Build config class ``cls`` from a mapping; unknown keys and wrong types name their dotted path.
+
+    A class with a ``resolve_table(data, path)`` classmethod gets to expand its raw table first (presets,
+    older spellings of a key); the result is then checked like any other table.
+    """
     if not isinstance(data, Mapping):
         raise ConfigError(f"{path or cls.__name__}: expected a table, got {type(data).__name__}")
+    resolve = getattr(cls, "resolve_table", None)
+    if resolve is not None:  # a class may expand presets or older spellings of its table first
+        data = resolve(data, path)
     hints = typing.get_type_hints(cls)
     fields = {field.name: field for field in dataclasses.fields(cls) if field.init}
     unknown = sorted(set(data) - set(fields))

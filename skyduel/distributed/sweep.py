@@ -22,6 +22,7 @@ from typing import Any
 
 from skyduel import config as config_io
 from skyduel.errors import ConfigError, SkyduelError
+from skyduel.meta_solvers import get as get_meta_solver
 from skyduel.runner.config import RunConfig, load_run_config, method_preset
 
 if sys.version_info >= (3, 11):
@@ -81,11 +82,11 @@ def _point(base: dict[str, Any], values: dict[str, Any]) -> tuple[str, dict[str,
     mapping = copy.deepcopy(base)
     chosen = values.get("method")
     method = method_preset(chosen) if chosen is not None else RunConfig.from_mapping(mapping).method
-    hedge = method.meta_solver == "hedge"
+    hedge = method.meta_solver.name == "hedge"
     applied = {key: value for key, value in values.items() if hedge or key not in HEDGE_ALIASES}
-    params = {**method.params, **{HEDGE_ALIASES[key]: value for key, value in applied.items()
-                                  if key in HEDGE_ALIASES}}
-    mapping["method"] = config_io.to_dict(dataclasses.replace(method, params=params))
+    params = {HEDGE_ALIASES[key]: value for key, value in applied.items() if key in HEDGE_ALIASES}
+    solver = get_meta_solver(method.meta_solver.name, **{**config_io.to_dict(method.meta_solver), **params})
+    mapping["method"] = config_io.to_dict(dataclasses.replace(method, meta_solver=solver))
     for key, value in applied.items():
         if key not in ("method", *HEDGE_ALIASES):
             _set_dotted(mapping, key, value)

@@ -3,7 +3,8 @@ alpha-Rank; plus the metrics that say how good a meta-strategy or a population i
 
 Plain functions (``hedge(win_rates, gamma, eta)``, ``nash_zero_sum(A)``, ...) sit under one interface,
 ``MetaSolver``: ``solver(game, role)`` returns probabilities over the population opposite to ``role``.
-``get(name, **params)`` builds one by name. Imports numpy and scipy only.
+``get(name, **params)`` builds one by name; ``register_meta_solver(name, cls)`` adds a user's own (a
+frozen dataclass of its parameters) without touching the package. Imports numpy and scipy only.
 
 Uncertainty: ``hedge``, ``nash_zero_sum``, ``nash_conv``, ``relative_population_performance``,
 ``balanced_score`` and ``triangularity_index`` take an optional ``samples`` argument (bootstrap draws of
@@ -40,8 +41,10 @@ from skyduel.meta_solvers.solvers import (
     RegretMatching,
     Uniform,
     get,
+    meta_solver_class,
     meta_strategy_profile,
     names,
+    register_meta_solver,
 )
 
 __all__ = [
@@ -67,12 +70,14 @@ __all__ = [
     "hedge",
     "latest",
     "maximin_strategy",
+    "meta_solver_class",
     "meta_strategy_profile",
     "names",
     "nash_conv",
     "nash_zero_sum",
     "nash_zero_sum_batch",
     "projected_replicator_dynamics",
+    "register_meta_solver",
     "regret_matching",
     "relative_population_performance",
     "triangularity_index",

@@ -6,6 +6,7 @@ from typing import Any
 
 import numpy as np
 
+from skyduel.config import Range
 from skyduel.errors import ConfigError, SkyduelError
 
 __all__ = ["MetaSolverError", "as_payoff_matrix", "check_in_range", "check_probabilities"]
@@ -54,17 +55,12 @@ def check_probabilities(probabilities: Any, size: int | None = None,
 
 def check_in_range(name: str, value: float, low: float | None = None, high: float | None = None,
                    *, integer: bool = False, low_open: bool = False) -> None:
-    """Raise ``ConfigError`` naming ``name`` unless ``low <= value <= high`` (``low < value`` if low_open)."""
-    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
-        raise ConfigError(f"{name}: expected a number, got {value!r}")
-    if integer and int(value) != value:
-        raise ConfigError(f"{name}: expected an integer, got {value!r}")
-    if not np.isfinite(value):
-        raise ConfigError(f"{name}: must be finite, got {value!r}")
-    too_low = low is not None and (value <= low if low_open else value < low)
-    too_high = high is not None and value > high
-    if too_low or too_high:
-        lower = "" if low is None else (f"> {low}" if low_open else f">= {low}")
-        upper = "" if high is None else f"<= {high}"
-        accepted = " and ".join(part for part in (lower, upper) if part)
-        raise ConfigError(f"{name}: must be {accepted}, got {value!r}")
+    """Raise ``ConfigError`` naming ``name`` unless ``low <= value <= high`` (``low < value`` if low_open).
+
+    The plain functions' argument check, in the message style of ``skyduel.config.Range``."""
+    if integer and not isinstance(value, bool) and isinstance(value, int | float | np.integer | np.floating) \
+            and np.isfinite(value) and int(value) != value:
+        raise ConfigError.at(name, f"expected an integer, got {value!r}")
+    problem = Range(low, high, low_open=low_open).problem(value)
+    if problem:
+        raise ConfigError.at(name, problem)

@@ -1,8 +1,11 @@
 """The ``MetaSolver`` interface, ``(game, role) -> probabilities over the opposite population``, its solvers
-and the registry ``get(name, **params)``.
+and their registry (``get(name, **params)``, ``register_meta_solver(name, cls)``).
 
 A solver reads a game through the small ``MetaGame`` protocol (``skyduel.egta.EmpiricalGame`` implements
-it; so can any two-population table), so this module knows nothing about quadrotors.
+it; so can any two-population table), so this module knows nothing about quadrotors. Every registered
+solver is a frozen dataclass whose fields are its parameters, each with one name, one default and its
+accepted range declared once (``skyduel.config``); a run config holds the instance itself
+(``MethodConfig.meta_solver``, TOML ``[method.meta_solver]`` ``name = "hedge"`` ``gamma = 0.7``).
 """
 
 from __future__ import annotations
@@ -13,8 +16,9 @@ from typing import Any, ClassVar, Protocol, runtime_checkable
 
 import numpy as np
 
+from skyduel.config import Checked, bounded, non_negative
 from skyduel.errors import ConfigError, UnknownNameError
-from skyduel.meta_solvers._validation import MetaSolverError, check_in_range
+from skyduel.meta_solvers._validation import MetaSolverError
 from skyduel.meta_solvers.alpharank import alpharank_two_population
 from skyduel.meta_solvers.basic import hedge, latest, uniform
 from skyduel.meta_solvers.learning import projected_replicator_dynamics, regret_matching
@@ -31,8 +35,10 @@ __all__ = [
     "RegretMatching",
     "Uniform",
     "get",
+    "meta_solver_class",
     "meta_strategy_profile",
     "names",
+    "register_meta_solver",
 ]
 
 
@@ -128,17 +134,14 @@ class Latest:
 
 
 @dataclasses.dataclass(frozen=True)
-class Hedge:
+class Hedge(Checked):
     """The paper's Hedge sampler, eq. (sampling), from the win rates of ``role``'s newest member."""
 
-    gamma: float = 0.7  # paper: nominal AMSPBH gamma_h = 0.7
-    eta: float = 2.0  # paper: nominal AMSPBH eta_h = 2
+    gamma: float = bounded(0.7, 0.0, 1.0)
+    """Mixing weight gamma_h between the Hedge weights and uniform (paper: nominal AMSPBH 0.7)."""
+    eta: float = bounded(2.0, 0.0)
+    """Temperature eta_h of the Hedge weights on the win rates (paper: nominal 2; 0 is uniform)."""
     name: ClassVar[str] = "hedge"
-
-    def __post_init__(self) -> None:
-        """Validate gamma in [0, 1] and eta >= 0."""
-        check_in_range("gamma", self.gamma, 0.0, 1.0)
-        check_in_range("eta", self.eta, 0.0)
 
     def __call__(self, game: MetaGame, role: str, samples: Any | None = None) -> Any:
         """Return eq. (sampling) over the opponents, from the newest ``role`` member's win rates.
@@ -173,22 +176,25 @@ class Nash:
 
 
 @dataclasses.dataclass(frozen=True)
-class ProjectedReplicatorDynamics:
+class ProjectedReplicatorDynamics(Checked):
     """Projected replicator dynamics (PSRO's PRD), averaged iterates."""
 
-    iterations: int = 20_000
-    dt: float = 1e-2
-    gamma: float = 1e-6
+    iterations: int = bounded(20_000, 1)
+    """Replicator steps."""
+    dt: float = bounded(1e-2, 0.0, low_open=True)
+    """Step size."""
+    gamma: float = bounded(1e-6, 0.0, 1.0)
+    """Exploration floor of the projection."""
     average_last: int | None = None
+    """Average only the last N iterates (None: all)."""
     name: ClassVar[str] = "prd"
 
     def __post_init__(self) -> None:
-        """Validate the iteration count, step size and exploration floor."""
-        check_in_range("iterations", self.iterations, 1, integer=True)
-        check_in_range("dt", self.dt, 0.0, low_open=True)
-        check_in_range("gamma", self.gamma, 0.0, 1.0)
-        if self.average_last is not None:
-            check_in_range("average_last", self.average_last, 1, self.iterations, integer=True)
+        """Check the declared ranges, then that the averaged tail fits inside the iterations."""
+        super().__post_init__()
+        if self.average_last is not None and not 1 <= self.average_last <= self.iterations:
+            raise ConfigError.at("average_last", f"must be >= 1 and <= iterations ({self.iterations}), "
+                                 f"got {self.average_last!r}")
 
     def __call__(self, game: MetaGame, role: str) -> np.ndarray:
         """Return the opponent population's PRD strategy."""
@@ -203,18 +209,20 @@ class ProjectedReplicatorDynamics:
 
 
 @dataclasses.dataclass(frozen=True)
-class RegretMatching:
+class RegretMatching(Checked):
     """Regret matching (RM+ by default), average strategies."""
 
-    iterations: int = 20_000
+    iterations: int = bounded(20_000, 1)
+    """Regret-matching iterations."""
     plus: bool = True
+    """RM+ (regrets floored at 0) instead of plain regret matching."""
     name: ClassVar[str] = "rm"
 
     def __post_init__(self) -> None:
-        """Validate the iteration count and flag."""
-        check_in_range("iterations", self.iterations, 1, integer=True)
+        """Check the declared ranges and the flag."""
+        super().__post_init__()
         if not isinstance(self.plus, bool):
-            raise ConfigError(f"plus: expected true or false, got {self.plus!r}")
+            raise ConfigError.at("plus", f"expected true or false, got {self.plus!r}")
 
     def __call__(self, game: MetaGame, role: str) -> np.ndarray:
         """Return the opponent population's regret-matching strategy."""
@@ -227,17 +235,14 @@ class RegretMatching:
 
 
 @dataclasses.dataclass(frozen=True)
-class AlphaRank:
+class AlphaRank(Checked):
     """Two-population alpha-Rank; returns the opponent population's stationary marginal."""
 
-    alpha: float = 10.0
-    population_size: int = 50
+    alpha: float = non_negative(10.0)
+    """Selection intensity."""
+    population_size: int = bounded(50, 2)
+    """Size m of the Moran process's populations."""
     name: ClassVar[str] = "alpharank"
-
-    def __post_init__(self) -> None:
-        """Validate alpha >= 0 and a population size of at least 2."""
-        check_in_range("alpha", self.alpha, 0.0)
-        check_in_range("population_size", self.population_size, 2, integer=True)
 
     def __call__(self, game: MetaGame, role: str) -> np.ndarray:
         """Return the opponent population's alpha-Rank marginal."""
@@ -255,17 +260,61 @@ _REGISTRY: dict[str, type] = {cls.name: cls for cls in (
     Uniform, Latest, Hedge, Nash, ProjectedReplicatorDynamics, RegretMatching, AlphaRank)}
 
 
+def register_meta_solver(name: str, cls: type) -> type:
+    """Register the meta-solver dataclass ``cls`` under ``name`` (run configs then choose it by name).
+
+    ``cls`` is a frozen dataclass whose fields are its parameters (declare their ranges with
+    ``skyduel.config.bounded`` and inherit ``skyduel.config.Checked`` to have them checked) and whose
+    instances are called as ``solver(game, role)``, returning probabilities over the population opposite
+    to ``role``. Its ``name`` class attribute is set to ``name``. Returns ``cls``, so it also works as a
+    decorator's body. Registering another class under a taken name raises ``ConfigError``. Example::
+
+        import dataclasses
+        import numpy as np
+        from skyduel.config import Checked, bounded
+        from skyduel.meta_solvers import register_meta_solver
+
+        @dataclasses.dataclass(frozen=True)
+        class Softmax(Checked):
+            temperature: float = bounded(1.0, 0.0, low_open=True)
+
+            def __call__(self, game, role):
+                other = [r for r in game.roles if r != role][0]
+                mean = np.nanmean(game.win_rate_array(other), axis=1)  # opponents' win rates
+                weights = np.exp(mean / self.temperature)
+                return weights / weights.sum()
+
+        register_meta_solver("softmax", Softmax)
+        # run config TOML:  [method.meta_solver]  name = "softmax"  temperature = 0.5
+    """
+    if not (isinstance(cls, type) and dataclasses.is_dataclass(cls)):
+        raise ConfigError(f"meta-solver {name!r}: expected a dataclass class, got {cls!r}")
+    if not any("__call__" in vars(base) for base in cls.__mro__[:-1]):
+        raise ConfigError(f"meta-solver {name!r}: {cls.__name__} has no __call__(game, role)")
+    taken = _REGISTRY.get(str(name))
+    if taken is not None and taken is not cls:
+        raise ConfigError(f"meta-solver {name!r} is already registered ({taken.__name__})")
+    cls.name = str(name)
+    _REGISTRY[str(name)] = cls
+    return cls
+
+
 def names() -> list[str]:
     """Return the registered meta-solver names."""
     return sorted(_REGISTRY)
 
 
-def get(name: str, **params: Any) -> MetaSolver:
-    """Return the meta-solver ``name`` built with its explicit, validated parameters ``params``."""
+def meta_solver_class(name: str) -> type:
+    """Return the dataclass registered as ``name``; an unknown name lists the known ones."""
     try:
-        cls = _REGISTRY[str(name)]
+        return _REGISTRY[str(name)]
     except KeyError:
         raise UnknownNameError(f"unknown meta-solver {name!r}; known: {', '.join(names())}") from None
+
+
+def get(name: str, **params: Any) -> MetaSolver:
+    """Return the meta-solver ``name`` built with its explicit, validated parameters ``params``."""
+    cls = meta_solver_class(name)
     accepted = [field.name for field in dataclasses.fields(cls)]
     unknown = sorted(set(params) - set(accepted))
     if unknown:

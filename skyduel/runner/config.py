@@ -1,9 +1,12 @@
 """The run configuration: method (meta-solver and population mode), generations, budgets, evaluation.
 
-``RunConfig`` composes everything one population-training run needs into a single frozen dataclass that
-round-trips through TOML. The game and PPO settings are kept as TOML tables (``game``, ``ppo``) and are
-checked against ``GameConfig`` / ``PPOConfig`` by the quadrotor backend, so this module imports neither
-torch nor the simulator. Methods are presets over one runner (paper, Sec. "Population-Based Training"):
+``RunConfig`` composes everything one population-training run needs into a single frozen dataclass of
+typed, nested configs that round-trips through TOML: ``game`` is a ``GameConfig``, ``ppo`` a ``PPOConfig``
+(its TOML table overrides the ``ppo_preset``; the run's top-level ``num_envs`` and ``device`` are the
+learner's), ``method.meta_solver`` the meta-solver registry's own dataclass (``Hedge(gamma, eta)``, ...).
+Every range is declared on its field and checked by ``skyduel.config``; bad keys name their dotted path.
+This module imports no torch (``PPOConfig`` lives in the torch-free ``skyduel.oracles.ppo_config``).
+Methods are presets over one runner (paper, Sec. "Population-Based Training"):
 
 - ``amspbh``: Hedge sampling, gamma_h 0.7, eta_h 2 (eq. 2), full populations.
 - ``amspb``: uniform sampling over the full populations (the eta_h = 0 fictitious-play case).
@@ -15,12 +18,21 @@ from __future__ import annotations
 
 import dataclasses
 import enum
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 from skyduel import config as config_io
+from skyduel.config import Checked, bounded, choice, named
 from skyduel.errors import ConfigError, UnknownNameError
+from skyduel.game.config import GameConfig
+from skyduel.meta_solvers import Hedge, Latest, MetaSolver, Uniform, meta_solver_class
+from skyduel.meta_solvers import get as get_meta_solver
+from skyduel.meta_solvers import names as meta_solver_names
 from skyduel.oracles.imitation_config import ImitationConfig
+from skyduel.oracles.ppo_config import PRESETS as PPO_PRESETS
+from skyduel.oracles.ppo_config import PPOConfig
+from skyduel.oracles.ppo_config import preset as ppo_preset
 
 __all__ = [
     "METHOD_PRESETS",
@@ -36,10 +48,6 @@ __all__ = [
     "quick_default",
 ]
 
-# Meta-solver names the egta engineer's registry is specified to hold; the registry itself is asked
-# first (``skyduel.meta_solvers``) and this list is only used while it is not importable.
-_SPECIFIED_META_SOLVERS = ("uniform", "latest", "hedge", "nash", "prd", "rm", "alpharank")
-
 # Handcrafted policy names of the oracles registry (issue: make_policy), used as a fallback list.
 _SPECIFIED_POLICIES = ("frpn", "hover", "circle", "lemniscate", "trajectories", "apf",
                        "mpc_pursuer", "mpc_evader")
@@ -53,18 +61,8 @@ class OpponentMode(str, enum.Enum):
 
 
 def known_meta_solvers() -> tuple[str, ...]:
-    """Return the registered meta-solver names (the registry's, or the specified list before it lands)."""
-    try:
-        from skyduel import meta_solvers
-    except ImportError:  # pragma: no cover - the package always exists
-        return _SPECIFIED_META_SOLVERS
-    names = getattr(meta_solvers, "names", None)
-    if callable(names):
-        return tuple(names())
-    registry = getattr(meta_solvers, "REGISTRY", None)
-    if isinstance(registry, dict) and registry:
-        return tuple(sorted(registry))
-    return _SPECIFIED_META_SOLVERS
+    """Return the registered meta-solver names (``skyduel.meta_solvers.register_meta_solver`` adds more)."""
+    return tuple(meta_solver_names())
 
 
 def known_policies() -> tuple[str, ...]:
@@ -84,68 +82,83 @@ def known_policies() -> tuple[str, ...]:
 
 @dataclasses.dataclass(frozen=True)
 class MethodConfig:
-    """How opponent mixtures are formed: the meta-solver, its parameters and the opponent mode."""
+    """How opponent mixtures are formed: the meta-solver (with its parameters) and the opponent mode.
+
+    TOML: ``[method]`` ``name = "amspbh"`` alone is that preset; ``[method.meta_solver]`` holds the
+    solver's registry name and parameters (``name = "hedge"``, ``gamma = 0.5``; a table without ``name``
+    overrides the preset's solver). Files written before the typed form (``meta_solver = "hedge"`` and a
+    ``params`` table beside it) load as before.
+    """
 
     name: str = "amspbh"
     """Label of the method (a preset name or a custom one), used in reports."""
-    meta_solver: str = "hedge"
-    """Registered meta-solver name turning win rates into an opponent mixture."""
-    params: dict[str, Any] = dataclasses.field(default_factory=lambda: {"gamma": 0.7, "eta": 2.0})
-    """Keyword parameters of the meta-solver (Hedge: gamma, eta)."""
+    meta_solver: MetaSolver = dataclasses.field(default_factory=Hedge, metadata=named(meta_solver_class))
+    """The registered meta-solver turning win rates into an opponent mixture (default: Hedge(0.7, 2))."""
     opponents: OpponentMode = OpponentMode.POPULATION
     """Population (AMSPBH, AMSPB) or latest opponent incl. the same generation (AMSDRL)."""
 
-    def __post_init__(self) -> None:
-        """Refuse an unknown meta-solver and parameters its registry entry does not accept."""
-        known = known_meta_solvers()
-        if self.meta_solver not in known:
-            raise UnknownNameError(f"method.meta_solver: unknown meta-solver {self.meta_solver!r}; "
-                                   f"known: {', '.join(known)}")
-        from skyduel import meta_solvers
+    @classmethod
+    def resolve_table(cls, data: Mapping[str, Any], path: str = "method") -> dict[str, Any]:
+        """Expand a ``[method]`` table: a preset ``name`` without a solver, and the older ``params`` form."""
+        data = dict(data)
+        solver = data.get("meta_solver")
+        params = data.pop("params", None)
+        if solver is None and data.get("name") in METHOD_PRESETS:
+            preset = config_io.to_dict(METHOD_PRESETS[data["name"]])
+            data = {**preset, **data, "meta_solver": preset["meta_solver"]}
+        elif isinstance(solver, Mapping) and "name" not in solver and data.get("name") in METHOD_PRESETS:
+            preset = config_io.to_dict(METHOD_PRESETS[data["name"]])
+            data = {**preset, **data, "meta_solver": {**preset["meta_solver"], **solver}}
+        if params is not None:
+            if not isinstance(params, Mapping):
+                raise ConfigError(f"{path}.params: expected a table, got {type(params).__name__}")
+            solver = data.get("meta_solver", "hedge")
+            solver = {"name": solver} if isinstance(solver, str) else solver
+            if not isinstance(solver, Mapping) or not isinstance(solver.get("name"), str):
+                raise ConfigError(f"{path}.meta_solver: expected a name or a table with a 'name' key, "
+                                  f"got {solver!r}")
+            merged = {**solver, **params}
+            data["meta_solver"] = config_io.from_dict(meta_solver_class(merged.pop("name")), merged,
+                                                      f"{path}.params")
+        return data
 
-        try:
-            meta_solvers.get(self.meta_solver, **self.params)
-        except (ConfigError, TypeError, ValueError) as error:
-            raise ConfigError(f"method.params: {error}") from error
 
-
-METHOD_PRESETS: dict[str, MethodConfig] = {}
-
-
-def _register_presets() -> None:
-    """Fill the preset table (called once at import)."""
-    METHOD_PRESETS["amspbh"] = MethodConfig("amspbh", "hedge", {"gamma": 0.7, "eta": 2.0})
-    METHOD_PRESETS["amspb"] = MethodConfig("amspb", "uniform", {})
-    METHOD_PRESETS["amsdrl"] = MethodConfig("amsdrl", "latest", {}, OpponentMode.LATEST_SEQUENTIAL)
-
-
-_register_presets()
+METHOD_PRESETS: dict[str, MethodConfig] = {
+    "amspbh": MethodConfig("amspbh", Hedge(gamma=0.7, eta=2.0)),
+    "amspb": MethodConfig("amspb", Uniform()),
+    "amsdrl": MethodConfig("amsdrl", Latest(), OpponentMode.LATEST_SEQUENTIAL),
+}
+"""The paper's three methods (Hedge at its nominal gamma_h 0.7, eta_h 2; uniform; latest opponent)."""
 
 
 def method_preset(name: str, **params: Any) -> MethodConfig:
     """Return the method preset ``name`` (amspbh, amspb, amsdrl) or a population method over a meta-solver.
 
-    ``params`` override the meta-solver parameters (e.g. ``method_preset("amspbh", gamma=0.5, eta=1)``).
+    ``params`` override the meta-solver's parameters (e.g. ``method_preset("amspbh", gamma=0.5, eta=1)``).
     """
     if name in METHOD_PRESETS:
         preset = METHOD_PRESETS[name]
-        merged = {**preset.params, **params}
-        return dataclasses.replace(preset, params=merged)
+        solver = preset.meta_solver
+        if params:
+            solver = get_meta_solver(solver.name, **{**config_io.to_dict(solver), **params})
+        return dataclasses.replace(preset, meta_solver=solver)
     if name in known_meta_solvers():
-        return MethodConfig(name, name, dict(params))
+        return MethodConfig(name, get_meta_solver(name, **params))
     raise UnknownNameError(f"unknown method {name!r}; known: {', '.join(sorted(METHOD_PRESETS))} "
                            f"or a meta-solver: {', '.join(known_meta_solvers())}")
 
 
 @dataclasses.dataclass(frozen=True)
-class PretrainConfig:
+class PretrainConfig(Checked):
     """Generation 0: each role is pretrained against handcrafted opponents (paper, Population training)."""
+
+    config_label: ClassVar[str] = "pretrain."
 
     pursuer_opponents: tuple[str, ...] = ("trajectories",)
     """Handcrafted evaders the generation-0 pursuer trains against (and that stay evader members)."""
     evader_opponents: tuple[str, ...] = ("frpn",)
     """Handcrafted pursuers the generation-0 evader trains against (and that stay pursuer members)."""
-    frames: int = 0
+    frames: int = bounded(0, 0)
     """Frames of pretraining per role; 0 means the same budget as one generation (``frames_per_oracle``)."""
     pursuer_oracle: str = "ppo"
     """How the generation-0 pursuer is made: ``ppo`` (the paper) or ``imitation:<teacher>`` (DAgger of a
@@ -160,7 +173,8 @@ class PretrainConfig:
         return self.pursuer_oracle if str(role) == "pursuer" else self.evader_oracle
 
     def __post_init__(self) -> None:
-        """Check that each role has opponents and that every name is a known policy."""
+        """Check the declared ranges, that each role has opponents and that every name is a known policy."""
+        super().__post_init__()
         known = known_policies()
         for field, role in (("pursuer_oracle", "pursuer"), ("evader_oracle", "evader")):
             _check_pretrain_oracle(field, getattr(self, field), role)
@@ -172,8 +186,6 @@ class PretrainConfig:
                 if name not in known:
                     raise UnknownNameError(f"pretrain.{field}: unknown policy {name!r}; "
                                            f"known: {', '.join(known)}")
-        if self.frames < 0:
-            raise ConfigError(f"pretrain.frames: {self.frames} must be >= 0")
 
 
 PRETRAIN_ORACLES = ("ppo", "imitation:<teacher>")
@@ -200,27 +212,25 @@ def _check_pretrain_oracle(field: str, value: str, role: str) -> None:
 
 
 @dataclasses.dataclass(frozen=True)
-class EvaluationConfig:
+class EvaluationConfig(Checked):
     """Episode budgets of the per-generation and final evaluations (paper, Population training)."""
 
-    training_episodes: int = 600
+    config_label: ClassVar[str] = "evaluation."
+
+    training_episodes: int = bounded(600, 1)
     """Episodes per matchup before each generation, under training conditions (randomization on)."""
-    final_episodes: int = 1024
+    final_episodes: int = bounded(1024, 1)
     """Episodes per matchup of the final evaluation (evaluation spawn, nominal dynamics, deterministic)."""
     final_opponents: tuple[str, ...] = ("hover", "circle", "lemniscate", "apf", "frpn")
     """Handcrafted policies the final members also meet in the final evaluation."""
-    num_envs: int = 1024
+    num_envs: int = bounded(1024, 1)
     """Games simulated at once by the evaluation engine."""
-    trajectory_plots: int = 3
+    trajectory_plots: int = bounded(3, 0)
     """Representative engagements drawn as top-view trajectories in the report (0: none)."""
 
     def __post_init__(self) -> None:
-        """Validate the budgets and handcrafted names."""
-        for field in ("training_episodes", "final_episodes", "num_envs"):
-            if getattr(self, field) < 1:
-                raise ConfigError(f"evaluation.{field}: {getattr(self, field)} must be >= 1")
-        if self.trajectory_plots < 0:
-            raise ConfigError(f"evaluation.trajectory_plots: {self.trajectory_plots} must be >= 0")
+        """Check the declared ranges and the handcrafted names."""
+        super().__post_init__()
         known = known_policies()
         for name in self.final_opponents:
             if name not in known:
@@ -228,49 +238,77 @@ class EvaluationConfig:
                                        f"known: {', '.join(known)}")
 
 
+TOP_LEVEL_PPO_KEYS = {"num_envs": "num_envs", "device": "device", "frames": "frames_per_oracle"}
+"""``PPOConfig`` fields the run sets at its top level (the ``ppo`` table may repeat only their value)."""
+
+
 @dataclasses.dataclass(frozen=True)
-class RunConfig:
+class RunConfig(Checked):
     """One population-training run: method, generations, oracle budgets, game/PPO settings, evaluation."""
 
     method: MethodConfig = dataclasses.field(default_factory=MethodConfig)
     """Meta-solver and opponent mode (see ``method_preset``)."""
-    generations: int = 13
+    generations: int = bounded(13, 1)
     """Generations K after generation 0 (paper: K = 13)."""
-    frames_per_oracle: int = 50_000_000
+    frames_per_oracle: int = bounded(50_000_000, 1)
     """Environment frames of PPO per oracle and generation (paper: 50M)."""
-    num_envs: int = 6144
-    """Parallel environments of PPO training (paper: 6144)."""
-    seed: int = 0
+    num_envs: int = bounded(6144, 1)
+    """Parallel environments of PPO training (paper: 6144); also ``ppo.num_envs``."""
+    seed: int = bounded(0, 0)
     """Seed of the whole run; every step derives its own seed from it."""
-    backend: str = "quadrotor"
+    backend: str = choice("quadrotor", "quadrotor", "toy")
     """Environment backend: ``quadrotor`` (the paper's game) or ``toy`` (a fast stand-in for tests)."""
     device: str = "cpu"
-    """Torch device of training and evaluation (``cpu``, ``cuda``)."""
+    """Torch device of training and evaluation (``cpu``, ``cuda``); also ``ppo.device``."""
     pretrain: PretrainConfig = dataclasses.field(default_factory=PretrainConfig)
     """Generation-0 seeding."""
     evaluation: EvaluationConfig = dataclasses.field(default_factory=EvaluationConfig)
     """Evaluation budgets."""
-    ppo_preset: str = "paper"
-    """Base ``PPOConfig`` preset (``paper`` or ``cpu``) that the ``ppo`` table overrides."""
-    ppo: dict[str, Any] = dataclasses.field(default_factory=dict)
-    """Overrides of ``PPOConfig`` fields (checked by the quadrotor backend)."""
-    game: dict[str, Any] = dataclasses.field(default_factory=dict)
-    """Overrides of ``GameConfig`` fields (checked by the quadrotor backend)."""
+    ppo_preset: str = choice("paper", "paper", "cpu")
+    """``PPOConfig`` preset (``paper`` or ``cpu``) that the TOML ``ppo`` table overrides and that ``ppo``
+    defaults to."""
+    ppo: PPOConfig | None = None
+    """The PPO learner's settings; None (the default) is the ``ppo_preset``. Its ``num_envs``, ``device``
+    and ``frames`` are always the run's top-level ``num_envs``, ``device`` and ``frames_per_oracle``."""
+    game: GameConfig = dataclasses.field(default_factory=GameConfig)
+    """The game's settings (the paper's by default)."""
 
     def __post_init__(self) -> None:
-        """Validate ranges and names."""
-        if self.generations < 1:
-            raise ConfigError(f"generations: {self.generations} must be >= 1")
-        if self.frames_per_oracle < 1:
-            raise ConfigError(f"frames_per_oracle: {self.frames_per_oracle} must be >= 1")
-        if self.num_envs < 1:
-            raise ConfigError(f"num_envs: {self.num_envs} must be >= 1")
-        if self.seed < 0:
-            raise ConfigError(f"seed: {self.seed} must be >= 0")
-        if self.backend not in ("quadrotor", "toy"):
-            raise UnknownNameError(f"backend: unknown backend {self.backend!r}; known: quadrotor, toy")
-        if self.ppo_preset not in ("paper", "cpu"):
-            raise UnknownNameError(f"ppo_preset: unknown preset {self.ppo_preset!r}; known: paper, cpu")
+        """Check the declared ranges; resolve ``ppo`` (None: the preset) and give it the top-level keys.
+
+        ``ppo`` and ``game`` may also be given as tables (mappings), read as in TOML.
+        """
+        super().__post_init__()
+        ppo = self.ppo if self.ppo is not None else ppo_preset(self.ppo_preset)
+        owned = {key: getattr(self, top_level) for key, top_level in TOP_LEVEL_PPO_KEYS.items()}
+        if isinstance(ppo, Mapping):
+            top = {top_level: owned[key] for key, top_level in TOP_LEVEL_PPO_KEYS.items()}
+            ppo = config_io.from_dict(PPOConfig, _ppo_table(ppo, self.ppo_preset, top), "ppo")
+        if any(getattr(ppo, key) != value for key, value in owned.items()):
+            ppo = dataclasses.replace(ppo, **owned)
+        object.__setattr__(self, "ppo", ppo)
+        if isinstance(self.game, Mapping):
+            object.__setattr__(self, "game", config_io.from_dict(GameConfig, self.game, "game"))
+
+    @classmethod
+    def resolve_table(cls, data: Mapping[str, Any], path: str = "") -> dict[str, Any]:
+        """Expand a run TOML table before its keys are checked.
+
+        ``method = "name"`` is that preset; the ``ppo`` table overrides ``ppo_preset``; a key the run sets
+        at its top level (``ppo.num_envs``) is refused unless it repeats that value, as a saved config.toml
+        (resolved, every default written out) does.
+        """
+        data = dict(data)
+        method = data.get("method")
+        if isinstance(method, str):
+            data["method"] = config_io.to_dict(method_preset(method))
+        elif isinstance(method, Mapping):
+            data["method"] = MethodConfig.resolve_table(method, _join(path, "method"))
+        table, name = data.get("ppo"), data.get("ppo_preset", "paper")
+        if isinstance(table, Mapping) and name in PPO_PRESETS:
+            defaults = {field.name: field.default for field in dataclasses.fields(cls)}
+            data["ppo"] = _ppo_table(table, name, {**defaults, **data}, _join(path, "ppo"))
+        return data
 
     @property
     def pretrain_frames(self) -> int:
@@ -283,16 +321,8 @@ class RunConfig:
         return load_run_config(path)
 
     @classmethod
-    def from_mapping(cls, data: dict[str, Any]) -> RunConfig:
-        """Build a run config from a TOML-like mapping; a method given as a string expands to its preset."""
-        data = dict(data)
-        method = data.get("method")
-        if isinstance(method, str):
-            data["method"] = config_io.to_dict(method_preset(method))
-        elif isinstance(method, dict) and "meta_solver" not in method and method.get("name"):
-            base = config_io.to_dict(method_preset(method["name"]))
-            params = {**base["params"], **method.get("params", {})}
-            data["method"] = {**base, **method, "params": params}
+    def from_mapping(cls, data: Mapping[str, Any]) -> RunConfig:
+        """Build a run config from a TOML-like mapping (see ``resolve_table``)."""
         return config_io.from_dict(cls, data)
 
     def to_toml(self) -> str:
@@ -300,13 +330,38 @@ class RunConfig:
         return config_io.to_toml(self)
 
     def with_changes(self, **changes: Any) -> RunConfig:
-        """Return a validated copy with top-level fields changed."""
-        return config_io.replace(self, **changes)
+        """Return a validated copy with top-level fields changed.
+
+        ``ppo`` may be a ``PPOConfig`` or a table of overrides of ``ppo_preset``; changing ``ppo_preset``
+        alone restarts ``ppo`` from that preset.
+        """
+        data = config_io.to_dict(self)
+        if "ppo_preset" in changes and "ppo" not in changes:
+            del data["ppo"]
+        data.update({key: config_io.to_dict(value) if dataclasses.is_dataclass(value) else value
+                     for key, value in changes.items()})
+        if "ppo" in data and not isinstance(changes.get("ppo"), Mapping):  # the top level owns these keys
+            data["ppo"] = {key: value for key, value in data["ppo"].items() if key not in TOP_LEVEL_PPO_KEYS}
+        return config_io.from_dict(RunConfig, data)
+
+
+def _ppo_table(table: Mapping[str, Any], preset: str, top: Mapping[str, Any],
+               path: str = "ppo") -> dict[str, Any]:
+    """The ``ppo`` table over its preset; a key the run's top level ``top`` sets must repeat its value."""
+    for key, top_level in TOP_LEVEL_PPO_KEYS.items():
+        if key in table and table[key] != top.get(top_level):
+            raise ConfigError(f"{path}.{key}: set it as the run's top-level {top_level!r} instead")
+    return {**config_io.to_dict(ppo_preset(preset)), **table}
+
+
+def _join(path: str, key: str) -> str:
+    """Join a dotted path and a key."""
+    return f"{path}.{key}" if path else key
 
 
 def load_run_config(path: str | Path) -> RunConfig:
-    """Read a run config TOML file (``method`` may be a preset name)."""
-    return RunConfig.from_mapping(config_io.read_toml(path))
+    """Read a run config TOML file (``method`` may be a preset name; older files load as before)."""
+    return config_io.from_dict(RunConfig, config_io.read_toml(path))
 
 
 def quick_default(method: str = "amspbh", seed: int = 0) -> RunConfig:
@@ -331,6 +386,6 @@ def quick_default(method: str = "amspbh", seed: int = 0) -> RunConfig:
                                 imitation=ImitationConfig(kickstart_steps=8)),
         evaluation=EvaluationConfig(training_episodes=128, final_episodes=256, num_envs=4096),
         ppo_preset="cpu",
-        ppo={"selection_points": 4, "selection_games": 128,
-             "selection_conditions": ["training", "evaluation"]},
+        ppo=dataclasses.replace(PPOConfig.cpu(), selection_points=4, selection_games=128,
+                                selection_conditions=("training", "evaluation")),
     )

@@ -124,7 +124,7 @@ class GenerationLoop:
         method = self.config.method
         current = self._learned(role, generation - 1)
         trainees = [current]
-        if method.meta_solver not in ROW_SOLVERS:
+        if method.meta_solver.name not in ROW_SOLVERS:
             trainees = list(self.population(role, generation - 1))
         pairs = [(t, o) if role is Role.PURSUER else (o, t) for t in trainees for o in opponents]
         seed = step_seed(self.config.seed, f"gen{generation:02d}/{role.value}/evaluate")
@@ -137,7 +137,7 @@ class GenerationLoop:
             payoff = 1.0 - rates.loc[names, [t.name for t in trainees]].to_numpy(dtype=np.float64).T
         win_rates = payoff[trainees.index(current)]
         ordered = np.vstack([np.delete(payoff, trainees.index(current), axis=0), win_rates])
-        probabilities = solve_mixture(method.meta_solver, method.params, role, ordered)
+        probabilities = solve_mixture(method.meta_solver, role, ordered)
         episodes = np.full(len(opponents), self.config.evaluation.training_episodes)
         self.directory.mixtures.set(generation, role.value, names, probabilities, win_rates, episodes)
 

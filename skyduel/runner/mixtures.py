@@ -8,11 +8,9 @@ protocol): the trainee role's population (current policy last) against the oppon
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 
-from skyduel import meta_solvers
+from skyduel.meta_solvers import MetaSolver
 from skyduel.policy import Role, opposite
 
 __all__ = ["ROW_SOLVERS", "TableGame", "solve_mixture"]
@@ -47,13 +45,12 @@ class TableGame:
         return 2.0 * self.win_rate_array(role) - 1.0
 
 
-def solve_mixture(name: str, params: dict[str, Any], trainee: Role, win_rates: np.ndarray) -> np.ndarray:
+def solve_mixture(solver: MetaSolver, trainee: Role, win_rates: np.ndarray) -> np.ndarray:
     """Return the mixture over the opponents (columns) that the trainee role trains against.
 
-    ``win_rates`` (M, N): the trainee population's win rates against the N opponents, current policy in
-    the last row.
+    ``solver``: the run's meta-solver (``RunConfig.method.meta_solver``, already validated). ``win_rates``
+    (M, N): the trainee population's win rates against the N opponents, current policy in the last row.
     """
-    solver = meta_solvers.get(name, **params)
     probabilities = np.asarray(solver(TableGame(trainee, win_rates), Role(trainee).value), dtype=np.float64)
     probabilities = np.clip(probabilities, 0.0, None)
     return probabilities / probabilities.sum()

@@ -16,7 +16,6 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from skyduel import config as config_io
 from skyduel.errors import ConfigError
 from skyduel.io import atomic_write_with
 from skyduel.policy import Policy, Role
@@ -29,28 +28,13 @@ __all__ = ["QuadrotorBackend", "game_config_of", "ppo_config_of"]
 
 
 def game_config_of(config: RunConfig) -> Any:
-    """The ``GameConfig`` of a run: paper defaults with the ``game`` table applied (keys named on error)."""
-    from skyduel.game import GameConfig
-
-    try:
-        return config_io.from_dict(GameConfig, config.game, "game")
-    except ConfigError:
-        raise
-    except (TypeError, ValueError) as error:
-        raise ConfigError(f"game: {error}") from error
+    """The ``GameConfig`` of a run (``config.game``, typed and checked when the config was made)."""
+    return config.game
 
 
 def ppo_config_of(config: RunConfig) -> Any:
-    """The ``PPOConfig`` of a run: the preset, the ``ppo`` table, then the run's ``num_envs`` and device."""
-    from skyduel.oracles.ppo.config import PPOConfig, preset
-
-    owned = {"num_envs": "num_envs", "device": "device", "frames": "frames_per_oracle"}
-    for key, top_level in owned.items():
-        if key in config.ppo:
-            raise ConfigError(f"ppo.{key}: set it as the run's top-level {top_level!r} instead")
-    base = config_io.to_dict(preset(config.ppo_preset))
-    merged = {**base, **config.ppo, "num_envs": config.num_envs, "device": config.device}
-    return config_io.from_dict(PPOConfig, merged, "ppo")
+    """The ``PPOConfig`` of a run (``config.ppo``: the preset, the ``ppo`` table and the top-level keys)."""
+    return config.ppo
 
 
 class QuadrotorBackend:

@@ -12,6 +12,7 @@ from skyduel.cli import main
 from skyduel.distributed.sweep import load_sweep, point_status, total_steps
 from skyduel.distributed.sweep_runner import run_sweep
 from skyduel.errors import ConfigError, UnknownNameError
+from skyduel.meta_solvers import Hedge, Uniform
 from skyduel.runner import RunDirectory, start_run
 from tests.distributed.conftest import EXAMPLE_SWEEP
 
@@ -22,11 +23,11 @@ def test_example_grid_expands_with_hedge_parameters_for_hedge_methods_only(tmp_p
     assert names == ["amspbh-g0.5-e2-seed0", "amspbh-g0.7-e2-seed0", "amspbh-g0.5-e2-seed1",
                      "amspbh-g0.7-e2-seed1", "amspb-seed0", "amspb-seed1"]
     point = sweep.points[1]
-    assert point.config.method.params == {"gamma": 0.7, "eta": 2.0}
+    assert point.config.method.meta_solver == Hedge(gamma=0.7, eta=2.0)
     assert point.config.backend == "toy" and point.config.generations == 2
     assert point.config.evaluation.training_episodes == 64
     assert point.out == tmp_path / "amspbh-g0.7-e2-seed0"
-    assert sweep.points[-1].config.method.meta_solver == "uniform"
+    assert sweep.points[-1].config.method.meta_solver == Uniform()
     assert sweep.points[-1].config.seed == 1
     assert (sweep.num_cpus, sweep.num_gpus, sweep.max_retries) == (1.0, 0.0, 3)
 
@@ -42,7 +43,7 @@ def test_dotted_grid_keys_and_base_file(tmp_path) -> None:
     assert [p.config.evaluation.training_episodes for p in sweep.points] == [32, 48]
     assert [p.name for p in sweep.points] == ["amspbh-training_episodes32-seed0",
                                              "amspbh-training_episodes48-seed0"]
-    assert all(p.config.method.params == {"gamma": 0.5, "eta": 2.0} for p in sweep.points)
+    assert all(p.config.method.meta_solver == Hedge(gamma=0.5, eta=2.0) for p in sweep.points)
 
 
 @pytest.mark.parametrize(("text", "message"), [

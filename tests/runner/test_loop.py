@@ -8,6 +8,7 @@ import time
 import numpy as np
 import pytest
 
+from skyduel.meta_solvers import Hedge
 from skyduel.policy import Role
 from skyduel.runner import start_run
 from skyduel.runner.loop import GenerationLoop
@@ -29,8 +30,7 @@ def test_amspbh_trains_against_previous_generation_populations(tmp_path) -> None
     assert _member_json(directory.root, "pursuer", "P-gen00")["opponents"] == ["trajectories"]
     assert _member_json(directory.root, "evader", "E-gen00")["opponents"] == ["frpn"]
     mixture = directory.mixtures.get(2, "pursuer")
-    expected = solve_mixture("hedge", {"gamma": 0.7, "eta": 2.0}, Role.PURSUER,
-                             mixture["win_rate"].to_numpy()[None, :])
+    expected = solve_mixture(Hedge(gamma=0.7, eta=2.0), Role.PURSUER, mixture["win_rate"].to_numpy()[None, :])
     np.testing.assert_allclose(mixture["probability"], expected)
     assert np.all(mixture["probability"] >= 0.7 / 3 - 1e-12)  # the exploration floor gamma / N
 

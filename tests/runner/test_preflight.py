@@ -63,9 +63,8 @@ def test_a_missing_extra_is_named(tmp_path, monkeypatch) -> None:
     ({"backend": "quadrotor", "game": {"capture_radius": "far"}}, ConfigError, "capture_radius"),
 ])
 def test_bad_opponents_and_backend_tables_fail_before_the_directory(tmp_path, changes, error, needle) -> None:
-    config = build_toy_config().with_changes(**changes)
-    with pytest.raises(error, match=needle):
-        start_run(config, tmp_path / "run")
+    with pytest.raises(error, match=needle):  # the typed game/ppo tables refuse it when the config is made
+        start_run(build_toy_config().with_changes(**changes), tmp_path / "run")
     assert not (tmp_path / "run").exists()
 
 

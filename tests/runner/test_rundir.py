@@ -25,7 +25,7 @@ def test_an_existing_run_is_never_overwritten(tmp_path, toy_config) -> None:
     with pytest.raises(ConfigError, match="--resume"):
         RunDirectory.create(tmp_path / "run", toy_config)
     other = build_toy_config("amspb")
-    with pytest.raises(ConfigError, match=re.escape("method.meta_solver: 'hedge' -> 'uniform'")):
+    with pytest.raises(ConfigError, match=re.escape("method.meta_solver.name: 'hedge' -> 'uniform'")):
         RunDirectory.create(tmp_path / "run", other)
     (tmp_path / "busy").mkdir()
     (tmp_path / "busy" / "notes.txt").write_text("mine")

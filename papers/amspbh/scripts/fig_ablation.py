@@ -50,11 +50,10 @@ def main() -> None:
     options = args.parse_args()
     result = compare_runs([*options.amspb, *options.grid], options.out, episodes=options.episodes, bar=True)
     runs = pd.DataFrame(json.loads((Path(options.out) / "compare.json").read_text())["runs"])
-    params = [RunDirectory.open(folder).config.method.params for folder in runs["folder"]]
-    runs["gamma"] = [p.get("gamma", np.nan) for p in params]
-    runs["eta"] = [p.get("eta", np.nan) for p in params]
-    methods = [RunDirectory.open(folder).config.method.meta_solver for folder in runs["folder"]]
-    runs["method"] = ["amspb" if m == "uniform" else "hedge" for m in methods]
+    solvers = [RunDirectory.open(folder).config.method.meta_solver for folder in runs["folder"]]
+    runs["gamma"] = [getattr(solver, "gamma", np.nan) for solver in solvers]
+    runs["eta"] = [getattr(solver, "eta", np.nan) for solver in solvers]
+    runs["method"] = ["amspb" if solver.name == "uniform" else "hedge" for solver in solvers]
     table = ablation_table(result.outcomes, result.scores, runs)
     print(table.round(3).to_string(index=False))
     table.to_csv(Path(options.out) / "ablation.csv", index=False)

@@ -57,6 +57,7 @@ nav:
       - Meta-solvers: concepts/meta-solvers.md
       - Oracles: concepts/oracles.md
       - The population run: concepts/population-run.md
+      - Configs: concepts/configs.md
   - Tutorials:
       - PSRO on a matrix game and Kuhn poker: tutorials/psro-matrix-and-kuhn.md
       - Meta-solvers on the quadrotor game: tutorials/quadrotor-meta-solvers.md

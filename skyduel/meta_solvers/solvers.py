@@ -279,7 +279,7 @@ def register_meta_solver(name: str, cls: type) -> type:
             temperature: float = bounded(1.0, 0.0, low_open=True)
 
             def __call__(self, game, role):
-                other = [r for r in game.roles if r != role][0]
+                other = next(r for r in game.roles if r != role)
                 mean = np.nanmean(game.win_rate_array(other), axis=1)  # opponents' win rates
                 weights = np.exp(mean / self.temperature)
                 return weights / weights.sum()

@@ -89,3 +89,39 @@ def test_core_imports_no_torch_or_quadrotor_code() -> None:
             "'skyduel.game', 'skyduel.oracles'))]; print(bad); sys.exit(1 if bad else 0)")
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert result.returncode == 0, result.stdout + result.stderr
+
+
+def test_a_user_meta_solver_registers_by_name_and_keeps_its_declared_ranges() -> None:
+    import dataclasses
+
+    from skyduel.config import Checked, bounded, from_dict
+    from skyduel.meta_solvers import meta_solver_class, register_meta_solver
+    from skyduel.meta_solvers.solvers import _REGISTRY
+
+    @dataclasses.dataclass(frozen=True)
+    class FirstOpponent(Checked):
+        weight: float = bounded(1.0, 0.0, 1.0)
+
+        def __call__(self, game, role):
+            size = game.population_size(next(r for r in game.roles if r != role))
+            probabilities = np.full(size, (1.0 - self.weight) / size)
+            probabilities[0] += self.weight
+            return probabilities
+
+    try:
+        assert register_meta_solver("first_opponent", FirstOpponent) is FirstOpponent
+        assert "first_opponent" in names() and meta_solver_class("first_opponent") is FirstOpponent
+        assert FirstOpponent.name == "first_opponent"
+        assert isinstance(get("first_opponent", weight=0.5), MetaSolver)
+        np.testing.assert_allclose(get("first_opponent")(_TableGame(BIASED_RPS), "row"), [1, 0, 0])
+        with pytest.raises(ConfigError, match=r"weight: must be >= 0\.0 and <= 1\.0, got 2"):
+            get("first_opponent", weight=2)
+        with pytest.raises(ConfigError, match=r"method\.meta_solver\.weight: must be"):
+            from_dict(FirstOpponent, {"weight": -1.0}, "method.meta_solver")
+        register_meta_solver("first_opponent", FirstOpponent)  # the same class again is fine
+        with pytest.raises(ConfigError, match="already registered"):
+            register_meta_solver("first_opponent", Hedge)
+        with pytest.raises(ConfigError, match="expected a dataclass"):
+            register_meta_solver("function", lambda game, role: None)
+    finally:
+        _REGISTRY.pop("first_opponent", None)

@@ -51,7 +51,7 @@ class CascadeGains(Checked):
     """Tilt error -> roll/pitch rate [rad/s per rad]; well below the 50 Hz loop's limit of 2/dt."""
     yaw_kp: float = non_negative(2.0)
     """Yaw error -> yaw rate [rad/s per rad], used only when a yaw reference is given."""
-    max_tilt: float = bounded(math.radians(50.0), 0, round(math.pi / 2, 6), low_open=True, high_open=True)
+    max_tilt: float = bounded(math.radians(50.0), 0, math.pi / 2, low_open=True, high_open=True)
     """Largest commanded tilt of the thrust axis [rad]."""
     min_vertical_accel: float = non_negative(0.3 * GRAVITY)
     """Smallest commanded upward specific force [m/s^2], so the cascade never asks to fly inverted."""

@@ -31,7 +31,7 @@ __all__ = ["FrozenOracle", "ImitationThenPPO", "PPOBestResponse"]
 
 def _ppo_config(context: OracleContext) -> Any:
     """The context's PPO settings (the ``cpu`` preset when it has none)."""
-    from skyduel.oracles.ppo.config import PPOConfig
+    from skyduel.oracles.ppo_config import PPOConfig
 
     return context.ppo if context.ppo is not None else PPOConfig.cpu()
 

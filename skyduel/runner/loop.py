@@ -23,7 +23,6 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from skyduel import meta_solvers
 from skyduel.egta import EmpiricalGame
 from skyduel.egta.executor import Executor
 from skyduel.egta.oracle import BestResponseRequest
@@ -154,7 +153,7 @@ class GenerationLoop:
         method = self.config.method
         oracle = BackendOracle(backend, specs)
         self.psro = PSRO(RunGame(self), dict.fromkeys((role.value for role in ROLES), oracle),
-                         meta_solvers.get(method.meta_solver, **method.params), method=method.name,
+                         method.meta_solver, method=method.name,
                          opponents=method.opponents, pretrain=True, evaluation="needed", budgets=self._budget,
                          seed=self.config.seed, store=self.store, journal=self.journal)
         frame = directory.outcomes.frame

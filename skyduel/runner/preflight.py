@@ -100,15 +100,6 @@ def check_opponents(config: RunConfig) -> None:
                                   f"needs {role.value} policies")
 
 
-def _check_backend_tables(config: RunConfig) -> None:
-    """Let the backend check the ``game`` and ``ppo`` tables (keys named on error)."""
-    if config.backend == "quadrotor":
-        from skyduel.runner.quadrotor import game_config_of, ppo_config_of
-
-        game_config_of(config)
-        ppo_config_of(config)
-
-
 def check_output_folder(out: str | Path, *, new: bool = True) -> None:
     """Raise ``ConfigError`` unless ``out`` can be created (``new``) or written, with some free space."""
     out = Path(out)
@@ -139,5 +130,4 @@ def check_run(config: RunConfig, out: str | Path, *, new: bool = True) -> None:
     check_device(config.device)
     check_packages(config)
     check_opponents(config)
-    _check_backend_tables(config)
     check_output_folder(out, new=new)

@@ -11,13 +11,10 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pandas as pd
 
-from skyduel import config as config_io
-from skyduel.errors import ConfigError
 from skyduel.oracles.registry import OracleContext, make_oracle
 from skyduel.oracles.stored import StoredMember, save_member_policy
 from skyduel.policy import Policy, Role
@@ -26,44 +23,19 @@ from skyduel.runner.config import RunConfig
 from skyduel.runner.members import Member
 from skyduel.runner.store import COUNT_COLUMNS
 
-__all__ = ["QuadrotorBackend", "game_config_of", "ppo_config_of"]
-
-
-def game_config_of(config: RunConfig) -> Any:
-    """The ``GameConfig`` of a run: paper defaults with the ``game`` table applied (keys named on error)."""
-    from skyduel.game import GameConfig
-
-    try:
-        return config_io.from_dict(GameConfig, config.game, "game")
-    except ConfigError:
-        raise
-    except (TypeError, ValueError) as error:
-        raise ConfigError(f"game: {error}") from error
-
-
-def ppo_config_of(config: RunConfig) -> Any:
-    """The ``PPOConfig`` of a run: the preset, the ``ppo`` table, then the run's ``num_envs`` and device."""
-    from skyduel.oracles.ppo.config import PPOConfig, preset
-
-    owned = {"num_envs": "num_envs", "device": "device", "frames": "frames_per_oracle"}
-    for key, top_level in owned.items():
-        if key in config.ppo:
-            raise ConfigError(f"ppo.{key}: set it as the run's top-level {top_level!r} instead")
-    base = config_io.to_dict(preset(config.ppo_preset))
-    merged = {**base, **config.ppo, "num_envs": config.num_envs, "device": config.device}
-    return config_io.from_dict(PPOConfig, merged, "ppo")
+__all__ = ["QuadrotorBackend"]
 
 
 class QuadrotorBackend:
     """``Backend`` over the quadrotor game, the PPO oracle and the handcrafted oracles."""
 
     def __init__(self, config: RunConfig, members_root: Path, progress: bool = False) -> None:
-        """Validate the game and PPO tables now, so a bad key fails before any training."""
+        """Bind the run's typed game and PPO settings (checked when the config was made)."""
         self.config = config
         self.members_root = Path(members_root)
         self.progress = progress
-        self.game_config = game_config_of(config)
-        self.ppo_config = ppo_config_of(config)
+        self.game_config = config.game
+        self.ppo_config = config.ppo
 
     # ----- policies ------------------------------------------------------------------------------
 

@@ -8,10 +8,9 @@ import time
 import numpy as np
 import pytest
 
-from skyduel.policy import Role
+from skyduel.meta_solvers import hedge
 from skyduel.runner import start_run
 from skyduel.runner.loop import GenerationLoop
-from skyduel.runner.mixtures import solve_mixture
 from tests.runner.conftest import build_toy_config
 
 
@@ -29,8 +28,7 @@ def test_amspbh_trains_against_previous_generation_populations(tmp_path) -> None
     assert _member_json(directory.root, "pursuer", "P-gen00")["opponents"] == ["trajectories"]
     assert _member_json(directory.root, "evader", "E-gen00")["opponents"] == ["frpn"]
     mixture = directory.mixtures.get(2, "pursuer")
-    expected = solve_mixture("hedge", {"gamma": 0.7, "eta": 2.0}, Role.PURSUER,
-                             mixture["win_rate"].to_numpy()[None, :])
+    expected = hedge(mixture["win_rate"].to_numpy(), gamma=0.7, eta=2.0)  # paper eq. 2 on the stored rates
     np.testing.assert_allclose(mixture["probability"], expected)
     assert np.all(mixture["probability"] >= 0.7 / 3 - 1e-12)  # the exploration floor gamma / N
 

@@ -88,7 +88,7 @@ def test_method_given_as_a_preset_name(tmp_path) -> None:
     ('generation = 3\n', "generation"),
     ('[pretrain]\npursuer_opponents = ["teleporter"]\n', "teleporter"),
     ('[pretrain]\nframes = -1\n', r"pretrain\.frames: must be >= 0, got -1"),
-    ('[pretrain.imitation]\nrounds = 0\n', r"pretrain\.imitation\.rounds: must be >= 1, got 0"),
+    ('[oracles.imitation]\nrounds = 0\n', r"oracles\.imitation\.rounds: must be >= 1, got 0"),
     ('[evaluation]\nfinal_opponents = ["hover", "ghost"]\n', "ghost"),
     ('[evaluation]\nepisodes = 3\n', "evaluation.episodes"),
     ('generations = 0\n', "generations: must be >= 1, got 0"),

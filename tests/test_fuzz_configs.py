@@ -117,11 +117,8 @@ def _run_base() -> dict[str, Any]:
 
 def _load_run(path: Path) -> Any:
     from skyduel.runner import load_run_config
-    from skyduel.runner.preflight import _check_backend_tables
 
-    config = load_run_config(path)
-    _check_backend_tables(config)  # what `skyduel run` checks before it writes
-    return config
+    return load_run_config(path)  # the game and ppo tables are typed (and checked) while loading
 
 
 @SETTINGS

@@ -31,8 +31,10 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("skyduel.oracles",),
     ("skyduel.hardware",),  # uses game, dynamics, oracles
     ("skyduel.reports", "skyduel.egta.reports"),
-    ("skyduel.distributed",),
     ("skyduel.runner",),
+    # Above the runner (the design sketch had it below): besides the Ray executor it ships the runner's
+    # work to executors (ExecutorBackend, member artifacts, worker options) and runs sweeps of runs.
+    ("skyduel.distributed",),
     ("skyduel.replay", "skyduel.scorecard"),
     ("skyduel.cli",),
 )
@@ -42,10 +44,7 @@ FORBIDDEN = {"skyduel.egta": ("skyduel.game", "skyduel.dynamics")}
 # to skyduel.reports (a helper of issue 14 does it), so its own imports are not checked here yet. Imports
 # *of* it are checked as imports of the reports layer.
 UNCHECKED = ("skyduel.egta.reports",)
-# TEMPORARY, outside the engine work of issue 14: skyduel.distributed still wraps the runner's backends and
-# runs sweeps of runs (artifacts, backend, cli_options, sweep import skyduel.runner); the runner rewrite of
-# issue 14 (the runner becomes the egta loop, distributed only the Ray executor) removes these edges.
-PENDING = (("skyduel.distributed", "skyduel.runner"),)
+PENDING: tuple[tuple[str, str], ...] = ()  # allowed upward edges (none)
 
 
 def _module_name(path: Path) -> str:

@@ -8,7 +8,6 @@ analytic stand-in used by tests; ``quadrotor`` wires the paper's game, PPO and h
 from __future__ import annotations
 
 import dataclasses
-import zlib
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, Protocol
@@ -16,11 +15,12 @@ from typing import Any, Protocol
 import numpy as np
 import pandas as pd
 
+from skyduel.egta.oracle import step_seed  # re-exported: the seed of one named step of a run
 from skyduel.policy import Role
 from skyduel.runner.config import RunConfig
 from skyduel.runner.members import Member
 
-__all__ = ["Backend", "Rollout", "TrainRequest", "make_backend", "matchup_seed", "step_seed", "train_all"]
+__all__ = ["Backend", "Rollout", "TrainRequest", "make_backend", "step_seed", "train_all"]
 
 Rollout = dict[str, Any]
 """One engagement for plots: ``pursuer`` (T,3), ``evader`` (T,3) positions, ``outcome`` int, labels."""
@@ -70,22 +70,6 @@ def train_all(backend: Backend, requests: Sequence[TrainRequest]) -> list[pd.Dat
         return list(many(requests))
     return [backend.train(r.role, list(r.opponents), r.probabilities, r.frames, r.warm_start, r.seed,
                           r.folder, oracle=r.oracle) for r in requests]
-
-
-def _crc(text: str) -> int:
-    """Stable 32-bit hash of a string (Python's ``hash`` is salted per process)."""
-    return zlib.crc32(text.encode("utf-8"))
-
-
-def step_seed(run_seed: int, step: str) -> int:
-    """Seed of one step of a run, stable across processes and resumes."""
-    return int(np.random.SeedSequence([run_seed, _crc(step)]).generate_state(1)[0])
-
-
-def matchup_seed(seed: int, pursuer: str, evader: str, condition: str) -> int:
-    """Seed of one matchup's episodes, independent of which other matchups are evaluated with it."""
-    return int(np.random.SeedSequence([seed, _crc(pursuer), _crc(evader), _crc(condition)])
-               .generate_state(1)[0])
 
 
 def make_backend(config: RunConfig, members_root: Path, progress: bool = False) -> Backend:

@@ -65,8 +65,8 @@ def cross_method_scores(outcomes: pd.DataFrame, runs: pd.DataFrame) -> pd.DataFr
         pursuer_rows = frame[frame["pursuer"] == run.pursuer]
         trajectories = pursuer_rows[pursuer_rows["evader"].isin(TRAJECTORY_EVADERS)]
         if not trajectories.empty:
-            wins = (trajectories["capture"] + trajectories["evader_oob"]).sum()
-            scores["P vs traj."] = float(wins / trajectories["episodes"].sum())
+            scores["P vs traj."] = float((pursuer_win_rate(trajectories) * trajectories["episodes"]).sum()
+                                         / trajectories["episodes"].sum())
         apf = pursuer_rows[pursuer_rows["evader"] == "apf"]
         if not apf.empty:
             scores["P vs APF"] = float(apf["win_rate"].mean())

@@ -14,7 +14,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from skyduel.game.outcome import WINNING_OUTCOMES
 from skyduel.io import DamagedFileError, atomic_write_with
+from skyduel.policy import Role
 
 __all__ = ["COUNT_COLUMNS", "EVALUATIONS_FIX", "MIXTURE_COLUMNS", "OUTCOME_COLUMNS", "MixtureTable",
            "OutcomeStore",
@@ -48,8 +50,9 @@ def _write_parquet(frame: pd.DataFrame, path: Path) -> None:
 
 
 def pursuer_win_rate(frame: pd.DataFrame) -> pd.Series:
-    """Pursuer win rate of outcome rows: (capture + evader out-of-bounds) / episodes (paper's definition)."""
-    return (frame["capture"] + frame["evader_oob"]) / frame["episodes"].clip(lower=1)
+    """Pursuer win rate of outcome rows: its winning outcomes (``skyduel.game.outcome``) / episodes."""
+    wins = sum(frame[outcome.name.lower()] for outcome in WINNING_OUTCOMES[Role.PURSUER])
+    return wins / frame["episodes"].clip(lower=1)
 
 
 class OutcomeStore:

@@ -16,8 +16,9 @@ import numpy as np
 import pandas as pd
 
 from skyduel.errors import UnknownNameError
+from skyduel.matchup import Matchup, matchup_rng
 from skyduel.policy import Role
-from skyduel.runner.backend import Rollout, matchup_seed
+from skyduel.runner.backend import Rollout
 from skyduel.runner.config import RunConfig
 from skyduel.runner.members import Member
 
@@ -88,7 +89,7 @@ class ToyBackend:
             skill_e, style_e = self._parameters(evader)
             probability = float(_sigmoid(np.array(skill_p - skill_e
                                                   + _STYLE_WEIGHT * np.cos(style_p - style_e))))
-            rng = np.random.default_rng(matchup_seed(seed, pursuer.name, evader.name, condition))
+            rng = matchup_rng(seed, Matchup(pursuer.name, evader.name, episodes))  # the engine's seeding
             wins = int(rng.binomial(episodes, probability))
             capture, evader_oob = rng.multinomial(wins, [0.9, 0.1])
             escape, pursuer_oob = rng.multinomial(episodes - wins, [0.8, 0.2])

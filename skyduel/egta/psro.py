@@ -333,8 +333,9 @@ class PSRO:
 
     # ----- the loop ----------------------------------------------------------------------------------
 
-    def _step(self, step: str, action: Callable[[], None]) -> None:
-        """Run ``action`` unless ``step`` is recorded, then record it."""
+    def step(self, step: str, action: Callable[[], None]) -> None:
+        """Run ``action`` unless ``step`` is recorded in the journal, then record it with its time (the
+        steps a caller adds around the generations, such as a final evaluation, resume like the loop's)."""
         if self.journal.done(step):
             return
         start = time.perf_counter()
@@ -348,7 +349,7 @@ class PSRO:
         for role in self.roles:
             prefix = f"gen{generation:02d}/{role}"
             opponents = self.opponents(generation, role)
-            self._step(f"{prefix}/mixture", lambda role=role, opponents=opponents:
+            self.step(f"{prefix}/mixture", lambda role=role, opponents=opponents:
                        self._solve(generation, role, opponents))
             if not parallel:
                 added.update(self._train(generation, [role]))

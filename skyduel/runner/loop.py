@@ -250,14 +250,6 @@ class GenerationLoop:
 
     # ----- the run -------------------------------------------------------------------------------
 
-    def _step(self, step: str, action: Callable[[], None]) -> None:
-        """Run ``action`` unless ``step`` is recorded, then record it with its time."""
-        if self.journal.done(step):
-            return
-        start = time.perf_counter()
-        action()
-        self.journal.complete(step, time.perf_counter() - start)
-
     def run(self, report: Callable[[], None] | None = None, bar: bool = False) -> None:
         """Run every remaining step; ``report`` (if given) builds the report as the last step."""
         from skyduel.progress import progress_bar as tqdm  # bars on a terminal, lines in a log
@@ -267,9 +259,9 @@ class GenerationLoop:
                                unit="gen"):
             self.psro.generation_steps(generation)
             self.directory.clear_staging()
-        self._step("final/evaluate", self.final_evaluation)
+        self.psro.step("final/evaluate", self.final_evaluation)
         if report is not None:
-            self._step("report", report)
+            self.psro.step("report", report)
 
     @property
     def finished(self) -> bool:

@@ -11,7 +11,7 @@ The velocity-level baselines of the paper (section "Baselines") "use a cascaded 
 Every array is batched ``(M, ...)``, numpy float32. The controller is stateful only through the integral of
 the velocity error (needed to hold altitude within centimetres when mass and thrust coefficient are
 randomized by Table I); that state is kept per game slot and addressed by ``index`` as in the ``Policy``
-protocol (``skyduel.policy``).
+protocol (``skyduel.policy``) through ``skyduel.slots.SlotState``.
 """
 
 from __future__ import annotations
@@ -26,6 +26,7 @@ from skyduel.dynamics.actions import command_to_action
 from skyduel.dynamics.params import GRAVITY, QuadrotorParams
 from skyduel.dynamics.state import QuadrotorState
 from skyduel.errors import ConfigError
+from skyduel.slots import SlotState
 
 __all__ = ["CascadeController", "CascadeGains", "rotation_from_quaternion"]
 
@@ -100,8 +101,10 @@ def rotation_from_quaternion(quat: np.ndarray) -> np.ndarray:
     )
 
 
-class CascadeController:
+class CascadeController(SlotState):
     """Batched position/velocity -> normalized-action cascade for ``num_slots`` drones at the policy rate."""
+
+    _integral: np.ndarray  # (N, 3) integral term [m/s^2], one row per slot (``SlotState``)
 
     def __init__(self, params: QuadrotorParams | None = None, gains: CascadeGains | None = None,
                  dt: float = 0.02, num_slots: int | None = None) -> None:
@@ -114,42 +117,16 @@ class CascadeController:
         self._position_kp = np.asarray(self.gains.position_kp, dtype=np.float32)
         self._velocity_kp = np.asarray(self.gains.velocity_kp, dtype=np.float32)
         self._velocity_ki = np.asarray(self.gains.velocity_ki, dtype=np.float32)
-        self._integral: np.ndarray | None = None  # (N, 3) integral term [m/s^2], one row per slot
-        if num_slots is not None:
-            self._integral = np.zeros((int(num_slots), 3), dtype=np.float32)
+        self._define_slots({"integral": ((3,), np.float32)}, size=num_slots or 0)
 
     @property
     def num_slots(self) -> int | None:
         """Number of slots the integral state is sized for (None until the first call)."""
-        return None if self._integral is None else int(self._integral.shape[0])
+        return self._size or None
 
     def reset(self, mask: Any | None = None) -> None:
         """Clear the integral of the slots where ``mask`` (N,) is true (None: all, resized on next use)."""
-        if mask is None:
-            self._integral = None
-            return
-        mask = np.asarray(mask, dtype=bool)
-        if self._integral is None or self._integral.shape[0] < mask.shape[0]:
-            grown = np.zeros((mask.shape[0], 3), dtype=np.float32)
-            if self._integral is not None:
-                grown[: self._integral.shape[0]] = self._integral
-            self._integral = grown
-        self._integral[: mask.shape[0]][mask] = 0.0
-
-    def _slots(self, count: int, index: Any | None) -> np.ndarray | slice:
-        """Size the integral state on first use and return the rows ``index`` addresses."""
-        if index is None:
-            if self._integral is None or self._integral.shape[0] != count:
-                self._integral = np.zeros((count, 3), dtype=np.float32)
-            return slice(None)
-        index = np.asarray(index, dtype=np.int64)
-        if self._integral is None:
-            self._integral = np.zeros((int(index.max()) + 1 if index.size else 0, 3), dtype=np.float32)
-        elif index.size and index.max() >= self._integral.shape[0]:
-            grown = np.zeros((int(index.max()) + 1, 3), dtype=np.float32)
-            grown[: self._integral.shape[0]] = self._integral
-            self._integral = grown
-        return index
+        self._reset_slots(mask)
 
     def hold_action(self, state: QuadrotorState, position_ref: np.ndarray,
                     velocity_ff: np.ndarray | None = None, yaw_ref: np.ndarray | None = None,
@@ -179,7 +156,7 @@ class CascadeController:
         """Track a world velocity reference (M, 3) [m/s]; returns actions (M, 4) in [-1, 1]."""
         rotation = np.asarray(rotation, dtype=np.float32)
         error = np.asarray(velocity_ref, dtype=np.float32) - np.asarray(velocity, dtype=np.float32)
-        rows = self._slots(rotation.shape[0], index)
+        rows = self._slot_rows(rotation.shape[0], index)
         limit = self.gains.integral_limit
         # Conditional integration: large transient errors (a step in the reference) are clipped before
         # they enter the integral, so it learns the steady biases (thrust, drag) and does not wind up.

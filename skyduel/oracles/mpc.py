@@ -34,6 +34,7 @@ from skyduel.dynamics.params import GRAVITY
 from skyduel.errors import ConfigError
 from skyduel.oracles.base import Arena, HandcraftedPolicy, ObservationView
 from skyduel.policy import Role
+from skyduel.slots import SlotState
 
 __all__ = ["SOLVERS", "MPCConfig", "MPCPolicy", "build_mpc_solver"]
 
@@ -340,7 +341,7 @@ def _build_canonical(role: Role, config: MPCConfig, arena: Arena, dt: float) -> 
                     np.concatenate(ubg), n)
 
 
-class MPCPolicy(HandcraftedPolicy):
+class MPCPolicy(HandcraftedPolicy, SlotState):
     """Batched CasADi MPC pursuer or evader with per-slot warm starts and a fallback plan."""
 
     def __init__(self, num_envs: int | None = None, config: Any | None = None, seed: int | None = None, *,
@@ -354,38 +355,19 @@ class MPCPolicy(HandcraftedPolicy):
         self._mapped: dict[int, ca.Function] = {}
         self._fallback_mapped: dict[int, ca.Function] = {}
         self.fallback_solves = 0  # games the structured solver failed and IPOPT solved again
-        self._size = 0
         self.solve_times: list[float] = []  # wall time per solved game of each batched call [s]
-        self._allocate(num_envs or 0)
+        # Per-slot warm start: the last plan, its multipliers, and whether the slot has one (new: cold).
+        plan, constraints = (self.problem.plan_size,), (self.problem.num_constraints,)
+        self._define_slots({"primal": (plan, np.float64), "dual_x": (plan, np.float64),
+                            "dual_g": (constraints, np.float64), "warm": ((), bool)}, size=num_envs or 0)
 
-    def _allocate(self, size: int) -> None:
-        """Resize the warm-start buffers to ``size`` slots, keeping the rows both sizes share (new: cold)."""
-        keep = min(self._size, size)
-        shapes = {"_primal": self.problem.plan_size, "_dual_x": self.problem.plan_size,
-                  "_dual_g": self.problem.num_constraints}
-        for name, width in shapes.items():
-            resized = np.zeros((size, width))
-            if keep:
-                resized[:keep] = getattr(self, name)[:keep]
-            setattr(self, name, resized)
-        warm = np.zeros(size, dtype=bool)
-        if keep:
-            warm[:keep] = self._warm[:keep]
-        self._warm = warm
-        self._size = size
+    def _start_slots(self, rows: np.ndarray, rng: np.random.Generator | None) -> None:
+        """New episodes start cold; their buffers stay until the first solve overwrites them."""
+        self._warm[rows] = False
 
     def _reset(self, mask: np.ndarray | None, rng: np.random.Generator) -> None:
-        """Reset slots start cold; ``None`` forgets every slot (the next ``act`` or mask sizes them).
-
-        As in ``CascadeController.reset``, a mask longer than the state grows it and a shorter one resets
-        only the first ``len(mask)`` slots.
-        """
-        if mask is None:
-            self._allocate(0)
-            return
-        if mask.shape[0] > self._size:
-            self._allocate(mask.shape[0])
-        self._warm[: mask.shape[0]][mask] = False
+        """Reset slots start cold; ``None`` forgets every slot (``SlotState``)."""
+        self._reset_slots(mask, rng)
 
     def _solver_for(self, count: int) -> ca.Function:
         """The solver mapped over ``count`` games (built once per batch size)."""
@@ -477,11 +459,7 @@ class MPCPolicy(HandcraftedPolicy):
 
     def _act(self, view: ObservationView, index: np.ndarray | None) -> np.ndarray:
         """Plan, then track the plan's next velocity with its first acceleration as feed-forward."""
-        count = view.position.shape[0]
-        rows = np.arange(count) if index is None else index
-        needed = int(rows.max()) + 1 if rows.size else 0
-        if needed > self._size:
-            self._allocate(needed)
+        rows = self._slot_rows(view.position.shape[0], index)
         velocity_ref, accel_ff = self.plan(view, rows)
         return self.controller.velocity_action(view.rotation, view.velocity, velocity_ref, accel_ff,
                                                index=index)

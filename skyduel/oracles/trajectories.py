@@ -20,6 +20,7 @@ import numpy as np
 
 from skyduel.oracles.base import HandcraftedPolicy, ObservationView
 from skyduel.policy import Role
+from skyduel.slots import SlotState
 
 __all__ = ["PathKind", "TrajectoryEvader"]
 
@@ -45,6 +46,13 @@ class PathKind(enum.IntEnum):
     LEMNISCATE = 2
 
 
+# Per-slot path state: (row shape, dtype) of each array ``TrajectoryEvader._<name>``.
+_PATH_FIELDS = {**dict.fromkeys(("radius", "aspect", "heading", "rate", "phase", "height", "time"),
+                                ((), np.float32)),
+                "kind": ((), np.int64), "anchored": ((), bool), "anchor": ((3,), np.float32),
+                "center": ((3,), np.float32)}
+
+
 def _smoothstep(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Quintic smoothstep s(tau) on [0, 1] and its first three derivatives with respect to tau."""
     t = np.clip(tau, 0.0, 1.0)
@@ -56,7 +64,7 @@ def _smoothstep(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np
     return s, ds, dds, ddds
 
 
-class TrajectoryEvader(HandcraftedPolicy):
+class TrajectoryEvader(HandcraftedPolicy, SlotState):
     """Evader flying a per-game sampled hover, circle or lemniscate path (``kinds`` picks the mix)."""
 
     role = Role.EVADER
@@ -70,38 +78,13 @@ class TrajectoryEvader(HandcraftedPolicy):
             raise ValueError("kinds must name at least one PathKind")
         self.kinds = np.asarray([PathKind(kind) for kind in kinds], dtype=np.int64)
         self.name = name or "+".join(PathKind(kind).name.lower() for kind in kinds)
-        self._size = 0
-        # Generator for slots created by growth (``act`` or a longer mask): that of the last reset(None).
-        self._growth_rng = self.rng
-        self._allocate(num_envs or 0)
+        # Slots created by growth (``act`` or a longer mask) draw from the generator of the last reset(None).
+        self._define_slots(_PATH_FIELDS, size=num_envs or 0, rng=self.rng)
 
     # ----------------------------------------------------------------------------------- per-slot state
-    def _allocate(self, size: int, sampled: np.ndarray | None = None) -> None:
-        """Resize the per-slot arrays to ``size``, keeping the rows both sizes share.
-
-        New rows get paths from the growth generator, except those in the bool mask ``sampled`` (rows the
-        caller samples itself right after).
-        """
-        old, keep = self._size, min(self._size, size)
-        fields = {"kind": np.int64, "radius": np.float32, "aspect": np.float32, "heading": np.float32,
-                  "rate": np.float32, "phase": np.float32, "height": np.float32, "time": np.float32,
-                  "anchored": bool}
-        shapes = {**dict.fromkeys(fields, (size,)), "anchor": (size, 3), "center": (size, 3)}
-        dtypes = {**fields, "anchor": np.float32, "center": np.float32}
-        for name, shape in shapes.items():
-            resized = np.zeros(shape, dtype=dtypes[name])
-            if keep:
-                resized[:keep] = getattr(self, f"_{name}")[:keep]
-            setattr(self, f"_{name}", resized)
-        self._size = size
-        fresh = np.arange(old, size)
-        if sampled is not None:
-            fresh = fresh[~sampled[fresh]]
-        if fresh.size:
-            self._sample(fresh, self._growth_rng)
-
-    def _sample(self, rows: np.ndarray, rng: np.random.Generator) -> None:
+    def _start_slots(self, rows: np.ndarray, rng: np.random.Generator | None) -> None:
         """Draw new paths for the slots ``rows`` (int indices) and restart their clocks."""
+        rng = self.rng if rng is None else rng
         count = int(rows.size)
         kind = self.kinds[rng.integers(0, len(self.kinds), size=count)]
         circle_radius = rng.uniform(*CIRCLE_RADIUS, size=count)
@@ -128,27 +111,8 @@ class TrajectoryEvader(HandcraftedPolicy):
             getattr(self, f"_{name}")[rows] = value
 
     def _reset(self, mask: np.ndarray | None, rng: np.random.Generator) -> None:
-        """Sample new paths for the slots in ``mask``; ``None`` forgets every slot (sized by the next use).
-
-        As in ``CascadeController.reset``, a mask longer than the state grows it and a shorter one resets
-        only the first ``len(mask)`` slots. After ``reset(None, rng)`` the slots that the next ``act`` or
-        mask creates draw their paths from ``rng``.
-        """
-        if mask is None:
-            self._allocate(0)
-            self._growth_rng = rng
-            return
-        if mask.shape[0] > self._size:
-            self._allocate(mask.shape[0], sampled=mask)
-        self._sample(np.flatnonzero(mask), rng)
-
-    def _rows(self, count: int, index: np.ndarray | None) -> np.ndarray:
-        """Slot indices of the rows of this call, growing the state if needed."""
-        rows = np.arange(count) if index is None else index
-        needed = int(rows.max()) + 1 if rows.size else 0
-        if needed > self._size:
-            self._allocate(needed)
-        return rows
+        """Sample new paths for the slots in ``mask``; ``None`` forgets every slot (``SlotState``)."""
+        self._reset_slots(mask, rng)
 
     # ----------------------------------------------------------------------------------- geometry
     def _local_extent(self, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -214,7 +178,7 @@ class TrajectoryEvader(HandcraftedPolicy):
     # ----------------------------------------------------------------------------------- policy
     def _act(self, view: ObservationView, index: np.ndarray | None) -> np.ndarray:
         """Track the reference at the current time of each slot, then advance the slots' clocks."""
-        rows = self._rows(view.position.shape[0], index)
+        rows = self._slot_rows(view.position.shape[0], index)
         fresh = ~self._anchored[rows]
         if fresh.any():
             self._fix_path(rows[fresh], view.position[fresh])

@@ -79,7 +79,7 @@ nav:
       - skyduel.oracles.ppo: reference/ppo.md
       - skyduel.meta_solvers: reference/meta_solvers.md
       - skyduel.egta: reference/egta.md
-      - skyduel.egta.reports: reference/reports.md
+      - skyduel.reports: reference/reports.md
       - skyduel.runner: reference/runner.md
       - skyduel.hardware: reference/hardware.md
       - skyduel.distributed: reference/distributed.md

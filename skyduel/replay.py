@@ -3,7 +3,7 @@
 ``simulate_engagement`` plays one game under the evaluation protocol (the spawn, the trajectory evader's
 path and any policy randomness drawn from ``matchup_rng(seed, ...)`` as in the evaluation engine), and
 records both drones' positions every policy step. ``trial_engagement`` reads a trial's parquet log
-(``skyduel.hardware.trial_log``) and keeps its engage-phase ticks. ``skyduel.egta.reports.replay`` draws
+(``skyduel.hardware.trial_log``) and keeps its engage-phase ticks. ``skyduel.reports.replay`` draws
 either.
 """
 
@@ -15,9 +15,9 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from skyduel.egta.reports.replay import Engagement
 from skyduel.errors import ConfigError
 from skyduel.policy import Policy
+from skyduel.reports.replay import Engagement
 
 __all__ = ["run_game_config", "run_member", "simulate_engagement", "trial_engagement"]
 

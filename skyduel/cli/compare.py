@@ -30,9 +30,9 @@ def run(args: argparse.Namespace) -> int:
     """Run the comparison and print the cross-method table."""
     from pathlib import Path
 
-    from skyduel.egta.reports import cross_method_summary
-    from skyduel.egta.reports.tables import summary_with_intervals
     from skyduel.errors import ConfigError
+    from skyduel.reports import cross_method_summary
+    from skyduel.reports.tables import summary_with_intervals
     from skyduel.runner import load_run_config
     from skyduel.runner.compare import compare_runs
 

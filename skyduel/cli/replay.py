@@ -42,9 +42,9 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 def _engagement(args: argparse.Namespace) -> tuple[Any, Any]:
     """The engagement and the arena to draw, from a log or a simulated game."""
-    from skyduel.egta.reports.replay import Arena
     from skyduel.game import GameConfig
     from skyduel.replay import run_game_config, run_member, simulate_engagement, trial_engagement
+    from skyduel.reports.replay import Arena
     from skyduel.scorecard import resolve_policy
 
     source = Path(args.source)
@@ -65,7 +65,7 @@ def _engagement(args: argparse.Namespace) -> tuple[Any, Any]:
 
 def run(args: argparse.Namespace) -> int:
     """Build the engagement, render it and print the file and timings."""
-    from skyduel.egta.reports.replay import OUTCOME_LABELS, render_replay
+    from skyduel.reports.replay import OUTCOME_LABELS, render_replay
 
     out = args.out or Path("replay.gif")
     if out.suffix.lower() not in (".gif", ".mp4"):

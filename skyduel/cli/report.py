@@ -30,7 +30,7 @@ def add_parser(subparsers: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Rebuild the report (holding the run's lock; damaged inputs named) and print its path."""
-    from skyduel.egta.reports import build_report
+    from skyduel.reports import build_report
     from skyduel.runner.lock import run_lock
     from skyduel.runner.rundir import RunDirectory
 

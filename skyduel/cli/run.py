@@ -108,8 +108,8 @@ def run(args: argparse.Namespace) -> int:
 
 def _print_summary(directory: Any, seconds: float) -> None:
     """Print the final learned members' win rates against the handcrafted opponents."""
-    from skyduel.egta.reports import baseline_scores
     from skyduel.policy import Role
+    from skyduel.reports import baseline_scores
     from skyduel.runner.members import learned_name
 
     final = directory.config.generations

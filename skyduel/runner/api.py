@@ -37,7 +37,7 @@ def _execute(directory: RunDirectory, backend: Backend, report: bool, bar: bool,
     loop = GenerationLoop(directory, backend, log=log)
 
     def build_report() -> None:
-        from skyduel.egta.reports import build_report as write_report
+        from skyduel.reports import build_report as write_report
 
         rollouts = representative_rollouts(loop, backend)
         atomic_write_with(directory.report_folder / "tables" / "rollouts.parquet",

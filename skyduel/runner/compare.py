@@ -136,7 +136,7 @@ def compare_runs(run_folders: Sequence[str | Path], out: str | Path, episodes: i
 
 def _write_outputs(out: Path, outcomes: pd.DataFrame, scores: pd.DataFrame, runs: pd.DataFrame) -> None:
     """Write tables, the cross-method figure and ``report.md``/``report.html``."""
-    from skyduel.egta.reports import (
+    from skyduel.reports import (
         Report,
         cross_method_figure,
         cross_method_summary,
@@ -144,7 +144,7 @@ def _write_outputs(out: Path, outcomes: pd.DataFrame, scores: pd.DataFrame, runs
         heatmaps_figure,
         write_report,
     )
-    from skyduel.egta.reports.tables import generation_intervals, interval_display
+    from skyduel.reports.tables import generation_intervals, interval_display
 
     atomic_write_text(out / _MARKER, json.dumps({"runs": runs.to_dict("records")}, indent=2))
     atomic_write_with(out / "outcomes.parquet", lambda path: outcomes.to_parquet(path, index=False))

@@ -10,17 +10,17 @@ import pytest
 from PIL import Image
 
 from skyduel.cli import main
-from skyduel.egta.reports.replay import (
+from skyduel.errors import ConfigError
+from skyduel.oracles import make_policy
+from skyduel.policy import Role
+from skyduel.replay import simulate_engagement, trial_engagement
+from skyduel.reports.replay import (
     Arena,
     Engagement,
     ReplayScene,
     engagements_from_rollouts,
     render_replay,
 )
-from skyduel.errors import ConfigError
-from skyduel.oracles import make_policy
-from skyduel.policy import Role
-from skyduel.replay import simulate_engagement, trial_engagement
 
 
 def _engagement(seconds: float = 2.0, dt: float = 0.02, outcome: int = 1) -> Engagement:

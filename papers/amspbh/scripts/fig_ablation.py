@@ -18,7 +18,7 @@ import numpy as np
 import pandas as pd
 from _common import parser, save
 
-from skyduel.egta.reports import ablation_figure
+from skyduel.reports import ablation_figure
 from skyduel.runner import RunDirectory
 from skyduel.runner.compare import compare_runs
 

@@ -13,8 +13,8 @@ from __future__ import annotations
 
 from _common import parser
 
-from skyduel.egta.reports import cross_method_summary
-from skyduel.egta.reports.tables import summary_with_intervals
+from skyduel.reports import cross_method_summary
+from skyduel.reports.tables import summary_with_intervals
 from skyduel.runner.compare import compare_runs
 
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from _common import labelled_runs, parser, read_outcomes, save
 
-from skyduel.egta.reports import generation_matrix, heatmaps_figure, triangularity
+from skyduel.reports import generation_matrix, heatmaps_figure, triangularity
 
 
 def main() -> None:

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from _common import parser, read_mixtures, save
 
-from skyduel.egta.reports import mixture_figure, mixture_matrix
+from skyduel.reports import mixture_figure, mixture_matrix
 
 
 def main() -> None:

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from _common import parser, save
 
-from skyduel.egta.reports import load_training_logs, training_curves_figure
+from skyduel.reports import load_training_logs, training_curves_figure
 
 
 def main() -> None:

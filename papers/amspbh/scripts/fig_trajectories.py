@@ -13,8 +13,8 @@ from pathlib import Path
 import pandas as pd
 from _common import parser, save
 
-from skyduel.egta.reports import trajectories_figure
 from skyduel.errors import ConfigError
+from skyduel.reports import trajectories_figure
 
 
 def main() -> None:

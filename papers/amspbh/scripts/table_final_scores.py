@@ -10,8 +10,8 @@ from pathlib import Path
 import pandas as pd
 from _common import labelled_runs, parser, read_outcomes
 
-from skyduel.egta.reports import baseline_scores, markdown_table
-from skyduel.egta.reports.tables import learned_generation
+from skyduel.reports import baseline_scores, markdown_table
+from skyduel.reports.tables import learned_generation
 
 
 def _final(outcomes: pd.DataFrame, role: str) -> str:

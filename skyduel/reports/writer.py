@@ -21,9 +21,9 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
-from skyduel.egta.reports import figures, tables
 from skyduel.errors import ConfigError
 from skyduel.io import atomic_write_bytes, atomic_write_text, atomic_write_with
+from skyduel.reports import figures, tables
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -179,7 +179,7 @@ def build_report(root: str | Path, *, scorecard_episodes: int | None = None, rep
                     + (" (PARTIAL: run not finished)" if notice else ""))
     if notice:
         report.section("Partial report", notice)
-    from skyduel.egta.reports import final
+    from skyduel.reports import final
 
     cards = final.run_scorecards(root, scorecard_episodes, int(config.get("seed", 0)))
     matrix = tables.generation_matrix(outcomes, "evaluation")
@@ -280,7 +280,7 @@ def _merged_scores(scores: pd.DataFrame) -> pd.DataFrame:
 
 def _final_section(report: Report, outcomes: pd.DataFrame, cards: dict[str, Any]) -> None:
     """Final members against the handcrafted opponents and each other: scorecards, then the run's rows."""
-    from skyduel.egta.reports.final import labelled_table
+    from skyduel.reports.final import labelled_table
 
     items: list[Any] = []
     if cards:
@@ -315,12 +315,12 @@ def _final_section(report: Report, outcomes: pd.DataFrame, cards: dict[str, Any]
 
 def _verdict(outcomes: pd.DataFrame, cards: dict[str, Any], matrix: pd.DataFrame) -> list[str]:
     """The verdict sentences from the scorecards (or the run's own final-evaluation rows) and the matrix."""
-    from skyduel.egta.reports.summary import verdict
+    from skyduel.reports.summary import verdict
 
     pursuer_name, evader_name = _final_names(outcomes, "pursuer"), _final_names(outcomes, "evader")
     pursuer_table, evader_rate, evader_refs = None, None, None
     if "pursuer" in cards:
-        from skyduel.egta.reports.final import labelled_table
+        from skyduel.reports.final import labelled_table
 
         pursuer_table = labelled_table(cards["pursuer"])
     if "evader" in cards and "frpn" in cards["evader"].table().columns:

@@ -1,6 +1,6 @@
-"""Run reports: pandas tables, matplotlib figures, report.md/report.html (import as skyduel.egta.reports)."""
+"""Run reports: pandas tables, matplotlib figures, report.md/report.html (import as skyduel.reports)."""
 
-from skyduel.egta.reports.figures import (
+from skyduel.reports.figures import (
     ablation_figure,
     cross_method_figure,
     heatmap_figure,
@@ -9,7 +9,7 @@ from skyduel.egta.reports.figures import (
     training_curves_figure,
     trajectories_figure,
 )
-from skyduel.egta.reports.tables import (
+from skyduel.reports.tables import (
     baseline_scores,
     cross_method_summary,
     generation_label,
@@ -18,7 +18,7 @@ from skyduel.egta.reports.tables import (
     triangularity,
     win_rate_matrix,
 )
-from skyduel.egta.reports.writer import Report, build_report, load_training_logs, markdown_table, write_report
+from skyduel.reports.writer import Report, build_report, load_training_logs, markdown_table, write_report
 
 __all__ = [
     "Report",

@@ -7,7 +7,7 @@ import base64
 import numpy as np
 import pandas as pd
 
-from skyduel.egta.reports import (
+from skyduel.reports import (
     Report,
     ablation_figure,
     cross_method_figure,

@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from skyduel.egta.reports import (
+from skyduel.reports import (
     baseline_scores,
     cross_method_summary,
     generation_label,

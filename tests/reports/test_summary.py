@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pandas as pd
 
-from skyduel.egta.reports.summary import evader_verdict, generations_verdict, pursuer_verdict, verdict
-from skyduel.egta.reports.writer import _merged_scores
+from skyduel.reports.summary import evader_verdict, generations_verdict, pursuer_verdict, verdict
+from skyduel.reports.writer import _merged_scores
 
 
 def test_pursuer_verdict_compares_with_the_best_reference_per_evader() -> None:

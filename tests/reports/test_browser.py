@@ -15,9 +15,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from skyduel.egta.reports import Report, heatmap_figure, trajectories_figure, write_report
-from skyduel.egta.reports.replay import Engagement, render_replay
-from skyduel.egta.reports.writer import Media, Verdict
+from skyduel.reports import Report, heatmap_figure, trajectories_figure, write_report
+from skyduel.reports.replay import Engagement, render_replay
+from skyduel.reports.writer import Media, Verdict
 
 _CANDIDATES = ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable")
 CHROMIUM = os.environ.get("CHROMIUM") or next((shutil.which(n) for n in _CANDIDATES if shutil.which(n)), None)

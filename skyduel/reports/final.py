@@ -16,8 +16,8 @@ from typing import Any
 
 import pandas as pd
 
-from skyduel.egta.reports import tables
 from skyduel.errors import ConfigError
+from skyduel.reports import tables
 
 __all__ = ["final_members", "labelled_table", "run_arena", "run_replays", "run_scorecards"]
 
@@ -26,7 +26,7 @@ _ROLES = ("pursuer", "evader")
 
 def run_arena(root: Path) -> Any:
     """The ``replay.Arena`` of a run (its game config), the paper's when the config cannot be read."""
-    from skyduel.egta.reports.replay import Arena
+    from skyduel.reports.replay import Arena
 
     try:
         from skyduel.replay import run_game_config
@@ -94,7 +94,7 @@ def labelled_table(card: Any) -> pd.DataFrame:
 
 def run_replays(root: Path, rollouts: pd.DataFrame, fps: float) -> list[tuple[str, bytes, str]]:
     """GIF replays of the recorded engagements, ``(file name, bytes, title)``; cached in report/replays."""
-    from skyduel.egta.reports.replay import engagements_from_rollouts, render_replay
+    from skyduel.reports.replay import engagements_from_rollouts, render_replay
 
     try:
         from skyduel.replay import run_game_config

@@ -9,7 +9,7 @@ from matplotlib.container import ErrorbarContainer
 from matplotlib.patches import Rectangle
 
 from skyduel.egta.intervals import wilson_interval
-from skyduel.egta.reports import (
+from skyduel.reports import (
     Report,
     baseline_scores,
     cross_method_figure,
@@ -19,7 +19,7 @@ from skyduel.egta.reports import (
     heatmaps_figure,
     write_report,
 )
-from skyduel.egta.reports.tables import (
+from skyduel.reports.tables import (
     format_interval,
     generation_intervals,
     interval_display,
@@ -104,7 +104,7 @@ def test_writer_renders_the_display_frame_and_keeps_numbers_in_the_csv(tmp_path)
 
 def test_summary_with_intervals_formats_mean_and_bootstrap_bounds() -> None:
     """The compare table prints "mean [low, high]", and the mean alone for a single seed."""
-    from skyduel.egta.reports.tables import summary_with_intervals
+    from skyduel.reports.tables import summary_with_intervals
 
     scores = pd.DataFrame({"method": ["a", "a", "b"], "seed": [0, 1, 0], "metric": "P vs APF",
                            "value": [0.5, 0.7, 0.9]})

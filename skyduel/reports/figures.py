@@ -231,7 +231,7 @@ def trajectories_figure(rollouts: pd.DataFrame, arena: Any | None = None) -> Fig
     (a little beyond), so a drone leaving it shows. Lighter colours are earlier positions; dots mark
     starts and crosses ends, as in the paper's figure.
     """
-    from skyduel.egta.reports.replay import Arena, draw_arena
+    from skyduel.reports.replay import Arena, draw_arena
 
     arena = arena or Arena()
     engagements = list(dict.fromkeys(rollouts["engagement"]))

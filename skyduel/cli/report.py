@@ -30,15 +30,16 @@ def add_parser(subparsers: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Rebuild the report (holding the run's lock; damaged inputs named) and print its path."""
-    from skyduel.reports import build_report
     from skyduel.runner.lock import run_lock
     from skyduel.runner.rundir import RunDirectory
+    from skyduel.runner.summary import write_run_report
 
     if args.scorecard is not None and args.scorecard < 1:
         raise ConfigError(f"--scorecard must be at least 1, got {args.scorecard}")
     directory = RunDirectory.open(args.directory)  # reads progress and outcomes: damage is named here
     with run_lock(directory.root, "skyduel report"):
-        path = build_report(directory.root, scorecard_episodes=args.scorecard, replays=not args.no_replays)
+        path = write_run_report(directory.root, scorecard_episodes=args.scorecard,
+                                replays=not args.no_replays)
     partial = "finished" if directory.progress.done("final/evaluate") else "PARTIAL (run not finished)"
     print(f"report: {path} (and {path.with_suffix('.html')}), {partial}")
     return 0

@@ -1,4 +1,8 @@
-"""Run reports: pandas tables, matplotlib figures, report.md/report.html (import as skyduel.reports)."""
+"""Run reports: pandas tables, matplotlib figures, report.md/report.html.
+
+A report reads a run's final-evaluation ``EmpiricalGame`` and a ``RunSummary``; the tables and figures are
+plain functions of DataFrames.
+"""
 
 from skyduel.reports.figures import (
     ablation_figure,
@@ -9,6 +13,7 @@ from skyduel.reports.figures import (
     training_curves_figure,
     trajectories_figure,
 )
+from skyduel.reports.run import RunMember, RunSummary
 from skyduel.reports.tables import (
     baseline_scores,
     cross_method_summary,
@@ -18,10 +23,12 @@ from skyduel.reports.tables import (
     triangularity,
     win_rate_matrix,
 )
-from skyduel.reports.writer import Report, build_report, load_training_logs, markdown_table, write_report
+from skyduel.reports.writer import Report, build_report, markdown_table, write_report
 
 __all__ = [
     "Report",
+    "RunMember",
+    "RunSummary",
     "ablation_figure",
     "baseline_scores",
     "build_report",
@@ -31,7 +38,6 @@ __all__ = [
     "generation_matrix",
     "heatmap_figure",
     "heatmaps_figure",
-    "load_training_logs",
     "markdown_table",
     "mixture_figure",
     "mixture_matrix",

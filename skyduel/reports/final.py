@@ -1,10 +1,10 @@
 """The report's simulated parts: scorecards of a run's final members and replays of its engagements.
 
-Both are cached under ``report/`` (``scorecard/<role>.csv``, ``replays/engagement<k>.gif``), so a report
+Both are cached in the report folder (``scorecard/<role>.csv``, ``replays/engagement<k>.gif``), so a report
 rebuilt later reads them instead of simulating again. Scorecards are computed only when asked for
 (``build_report(..., scorecard_episodes=N)`` or ``skyduel report DIR --scorecard N``): the MPC rows play
-every game with one nonlinear program per step. Replays are drawn from ``report/tables/rollouts.parquet``
-(the representative engagements the runner recorded), so they need no simulator.
+every game with one nonlinear program per step. Replays are drawn from the summary's recorded
+representative engagements, so they need no simulator.
 """
 
 from __future__ import annotations
@@ -18,43 +18,37 @@ import pandas as pd
 
 from skyduel.errors import ConfigError
 from skyduel.reports import tables
+from skyduel.reports.run import RunSummary
 
 __all__ = ["final_members", "labelled_table", "run_arena", "run_replays", "run_scorecards"]
 
 _ROLES = ("pursuer", "evader")
 
 
-def run_arena(root: Path) -> Any:
-    """The ``replay.Arena`` of a run (its game config), the paper's when the config cannot be read."""
+def run_arena(summary: RunSummary) -> Any:
+    """The ``replay.Arena`` of a run (its game config), the paper's when the run has none."""
     from skyduel.reports.replay import Arena
 
-    try:
-        from skyduel.replay import run_game_config
-
-        return Arena.of(run_game_config(root))
-    except (ConfigError, ImportError, TypeError):
-        return Arena()
+    return Arena() if summary.game_config is None else Arena.of(summary.game_config)
 
 
-def final_members(root: Path) -> dict[str, Path]:
-    """Folders of the newest learned member of each role that has one."""
-    from skyduel.replay import run_member
-
+def final_members(summary: RunSummary) -> dict[str, Path]:
+    """Checkpoint folders of the newest learned member of each role that has one."""
     found = {}
     for role in _ROLES:
-        try:
-            found[role] = Path(run_member(root, "final", role))
-        except ConfigError:
-            continue
+        member = summary.final_member(role)
+        if member is not None and member.folder is not None:
+            found[role] = Path(member.folder)
     return found
 
 
-def run_scorecards(root: Path, episodes: int | None = None, seed: int = 0) -> dict[str, Any]:
-    """Scorecards of the final pursuer and evader (each also against the other): cached, or computed when
-    ``episodes`` is given and the cache is missing or holds another episode count or seed."""
+def run_scorecards(folder: Path, summary: RunSummary, episodes: int | None = None) -> dict[str, Any]:
+    """Scorecards of the final pursuer and evader (each also against the other), seeded by the run's seed:
+    cached in ``folder``, or computed when ``episodes`` is given and the cache is missing or holds another
+    episode count or seed."""
     from skyduel.scorecard import read_scorecard, scorecard
 
-    folder = root / "report" / "scorecard"
+    seed = summary.seed
     cards: dict[str, Any] = {}
     for role in _ROLES:
         path = folder / f"{role}.csv"
@@ -63,12 +57,12 @@ def run_scorecards(root: Path, episodes: int | None = None, seed: int = 0) -> di
                 cards[role] = read_scorecard(path)
     if episodes is None:
         return cards
-    members = final_members(root)
+    members = final_members(summary)
     if len(members) < 2:
         return cards
-    from skyduel.replay import run_game_config
-
-    config = run_game_config(root)
+    if summary.game_config is None:
+        raise ConfigError(f"{summary.name}: the run's game config cannot be read, so its members cannot be "
+                          "scored")
     for role in _ROLES:
         cached = cards.get(role)
         if cached is not None and (cached.results["episodes"] == episodes).all() and (
@@ -76,40 +70,34 @@ def run_scorecards(root: Path, episodes: int | None = None, seed: int = 0) -> di
             continue
         other = "evader" if role == "pursuer" else "pursuer"
         card = scorecard(members[role], role, episodes=episodes, seed=seed, against=[members[other]],
-                         config=config, progress=lambda line: print(line, file=sys.stderr, flush=True))
+                         config=summary.game_config,
+                         progress=lambda line: print(line, file=sys.stderr, flush=True))
         card.write_csv(folder / f"{role}.csv")
         cards[role] = card
     return cards
 
 
-def labelled_table(card: Any) -> pd.DataFrame:
-    """A scorecard's wide table with learned names as generation labels (``P-gen02`` -> ``#2``)."""
+def labelled_table(card: Any, generations: dict[str, int] | None = None) -> pd.DataFrame:
+    """A scorecard's wide table with learned members as generation labels (``generation_label``)."""
     table = card.table()
-    table.index = [tables.generation_label(str(name)) for name in table.index]
+    table.index = [tables.generation_label(str(name), generations) for name in table.index]
     table.index.name = f"{card.role.value} win rate"
-    table.columns = [tables.generation_label(str(name)) for name in table.columns]
+    table.columns = [tables.generation_label(str(name), generations) for name in table.columns]
     table.attrs["name"] = f"scorecard_{card.role.value}"
     return table
 
 
-def run_replays(root: Path, rollouts: pd.DataFrame, fps: float) -> list[tuple[str, bytes, str]]:
-    """GIF replays of the recorded engagements, ``(file name, bytes, title)``; cached in report/replays."""
+def run_replays(folder: Path, summary: RunSummary, fps: float) -> list[tuple[str, bytes, str]]:
+    """GIF replays of the summary's recorded engagements, ``(name under the report, bytes, title)``; cached
+    in ``folder`` and drawn again when older than the recording."""
     from skyduel.reports.replay import engagements_from_rollouts, render_replay
 
-    try:
-        from skyduel.replay import run_game_config
-
-        dt = float(run_game_config(root).dt)
-    except (ConfigError, ImportError, TypeError):
-        dt = 0.02
-    arena = run_arena(root)
-    folder = root / "report" / "replays"
-    source = root / "report" / "tables" / "rollouts.parquet"
-    stamp = source.stat().st_mtime if source.is_file() else float("inf")
+    dt = 0.02 if summary.game_config is None else float(summary.game_config.dt)
+    arena = run_arena(summary)
     result = []
-    for index, engagement in enumerate(engagements_from_rollouts(rollouts, dt)):
+    for index, engagement in enumerate(engagements_from_rollouts(summary.rollouts, dt)):
         path = folder / f"engagement{index}.gif"
-        if not path.is_file() or path.stat().st_mtime < stamp:
+        if not path.is_file() or path.stat().st_mtime < summary.rollouts_time:
             render_replay(engagement, path, arena, fps=fps, dpi=64)
-        result.append((f"replays/{path.name}", path.read_bytes(), engagement.title))
+        result.append((f"{folder.name}/{path.name}", path.read_bytes(), engagement.title))
     return result

@@ -77,7 +77,7 @@ class Engagement:
 
 
 def engagements_from_rollouts(rollouts: pd.DataFrame, dt: float) -> list[Engagement]:
-    """The engagements of a ``report/tables/rollouts.parquet`` frame (one sample per policy step ``dt``)."""
+    """The engagements of a recorded-rollouts frame (``skyduel.runner.rollouts``), sampled every ``dt``."""
     result = []
     for _, frame in rollouts.groupby("engagement", sort=True):
         paths = {role: frame[frame["role"] == role].sort_values("step") for role in ("pursuer", "evader")}

@@ -1,8 +1,9 @@
 """Report tables as pandas DataFrames, computed from a run's outcome counts, mixtures and training logs.
 
-Every function takes DataFrames in the run-directory formats (``game/outcomes.parquet``: one row per
-pursuer, evader, condition with the counts ``capture, escape, pursuer_oob, evader_oob, episodes``;
-``mixtures.parquet``: generation, role, opponent, probability, win_rate) and returns a DataFrame.
+Every function takes DataFrames and returns one. Outcome rows: one per pursuer, evader, condition with
+the counts ``capture, escape, pursuer_oob, evader_oob, episodes`` (``EmpiricalGame.entries()`` plus a
+``condition`` column); mixture rows (``RunSummary.mixtures``): generation, role, opponent, probability,
+win_rate.
 
 Uncertainty: win rates carry 95% Wilson intervals from their counts (``win_rate_intervals``,
 ``generation_intervals``, the ``low``/``high`` columns of ``baseline_scores``), cross-method summaries
@@ -12,6 +13,7 @@ carry a seeded bootstrap interval over seeds, and ``interval_display`` renders "
 from __future__ import annotations
 
 import re
+from collections.abc import Callable, Mapping
 
 import numpy as np
 import pandas as pd
@@ -38,19 +40,31 @@ _GENERATION = re.compile(r"^(?:[PE]-)?gen(\d+)$")
 TRAJECTORY_EVADERS = ("hover", "circle", "lemniscate", "trajectories")
 
 
-def generation_label(name: str) -> str:
-    """``P-gen00`` -> ``Pre``, ``E-gen03`` -> ``#3``; handcrafted names stay as they are."""
-    match = _GENERATION.match(name)
-    if not match:
-        return name
-    generation = int(match.group(1))
-    return "Pre" if generation == 0 else f"#{generation}"
+Generations = Mapping[str, int]
+"""Generation of each learned member by name (``RunSummary.learned_generations``). The functions that
+label or order learned members take one; without it they read the generation from names of the runner's
+``P-gen03`` form, for frames built by hand."""
 
 
-def learned_generation(name: str) -> int | None:
-    """Generation number of a learned member name, None for handcrafted ones."""
+def learned_generation(name: str, generations: Generations | None = None) -> int | None:
+    """Generation number of a learned member, None for handcrafted ones."""
+    if generations is not None:
+        return generations.get(str(name))
     match = _GENERATION.match(name)
     return int(match.group(1)) if match else None
+
+
+def _generation_of(generations: Generations | None) -> Callable[[str], int | None]:
+    """``learned_generation`` bound to ``generations``."""
+    return lambda name: learned_generation(str(name), generations)
+
+
+def generation_label(name: str, generations: Generations | None = None) -> str:
+    """A learned member's label, ``Pre`` (generation 0) or ``#3``; handcrafted names stay as they are."""
+    generation = learned_generation(name, generations)
+    if generation is None:
+        return name
+    return "Pre" if generation == 0 else f"#{generation}"
 
 
 def pursuer_win_rates(outcomes: pd.DataFrame) -> pd.Series:
@@ -83,27 +97,29 @@ def win_rate_intervals(outcomes: pd.DataFrame, condition: str = "evaluation", le
                  for column in ("low", "high"))  # type: ignore[return-value]
 
 
-def _generation_view(matrix: pd.DataFrame) -> pd.DataFrame:
+def _generation_view(matrix: pd.DataFrame, generations: Generations | None = None) -> pd.DataFrame:
     """Keep learned members ordered by generation, labelled Pre, #1, ..."""
-    rows = sorted((n for n in matrix.index if learned_generation(n) is not None), key=learned_generation)
-    columns = sorted((n for n in matrix.columns if learned_generation(n) is not None), key=learned_generation)
+    generation = _generation_of(generations)
+    rows = sorted((n for n in matrix.index if generation(n) is not None), key=generation)
+    columns = sorted((n for n in matrix.columns if generation(n) is not None), key=generation)
     result = matrix.loc[rows, columns]
-    result.index = [generation_label(name) for name in rows]
-    result.columns = [generation_label(name) for name in columns]
+    result.index = [generation_label(name, generations) for name in rows]
+    result.columns = [generation_label(name, generations) for name in columns]
     result.index.name, result.columns.name = "pursuer", "evader"
     return result
 
 
-def generation_matrix(outcomes: pd.DataFrame, condition: str = "evaluation") -> pd.DataFrame:
+def generation_matrix(outcomes: pd.DataFrame, condition: str = "evaluation",
+                      generations: Generations | None = None) -> pd.DataFrame:
     """Learned pursuer generation i (rows) x learned evader generation j (columns) win rates, labelled."""
-    return _generation_view(win_rate_matrix(outcomes, condition))
+    return _generation_view(win_rate_matrix(outcomes, condition), generations)
 
 
-def generation_intervals(outcomes: pd.DataFrame, condition: str = "evaluation",
-                         level: float = 0.95) -> tuple[pd.DataFrame, pd.DataFrame]:
+def generation_intervals(outcomes: pd.DataFrame, condition: str = "evaluation", level: float = 0.95,
+                         generations: Generations | None = None) -> tuple[pd.DataFrame, pd.DataFrame]:
     """``(low, high)`` Wilson bounds of ``generation_matrix``'s cells, labelled the same way."""
     low, high = win_rate_intervals(outcomes, condition, level)
-    return _generation_view(low), _generation_view(high)
+    return _generation_view(low, generations), _generation_view(high, generations)
 
 
 def format_interval(point: float, low: float, high: float, digits: int = 2) -> str:
@@ -150,18 +166,18 @@ def triangularity(matrix: pd.DataFrame) -> float:
     return float(triangularity_index(values[:size, :size]))
 
 
-def mixture_matrix(mixtures: pd.DataFrame, role: str) -> pd.DataFrame:
+def mixture_matrix(mixtures: pd.DataFrame, role: str, generations: Generations | None = None) -> pd.DataFrame:
     """Opponent probabilities of ``role`` per generation (rows) x opponent (columns, first-seen order)."""
     frame = mixtures[mixtures["role"] == role]
     order = list(dict.fromkeys(frame["opponent"]))
     table = frame.pivot_table(index="generation", columns="opponent", values="probability",
                               aggfunc="sum").reindex(columns=order).fillna(0.0)
-    table.columns = [generation_label(name) for name in table.columns]
+    table.columns = [generation_label(name, generations) for name in table.columns]
     return table
 
 
-def baseline_scores(outcomes: pd.DataFrame, pursuer: str, evader: str,
-                    condition: str = "evaluation", level: float = 0.95) -> pd.DataFrame:
+def baseline_scores(outcomes: pd.DataFrame, pursuer: str, evader: str, condition: str = "evaluation",
+                    level: float = 0.95, generations: Generations | None = None) -> pd.DataFrame:
     """Win rates of one pursuer and one evader against every handcrafted opponent and each other.
 
     Rows: ``opponent``, ``role`` (whose win rate), ``win_rate``, ``episodes``, ``low`` and ``high`` (the
@@ -180,19 +196,19 @@ def baseline_scores(outcomes: pd.DataFrame, pursuer: str, evader: str,
 
     versus_evaders = frame[frame["pursuer"] == pursuer]
     for _, row in versus_evaders.iterrows():
-        if learned_generation(row["evader"]) is None:
+        if learned_generation(row["evader"], generations) is None:
             add("pursuer", row["evader"], row["capture"] + row["evader_oob"], row["episodes"])
     trajectories = versus_evaders[versus_evaders["evader"].isin(TRAJECTORY_EVADERS)]
     if not trajectories.empty:
         add("pursuer", "traj.", (trajectories["capture"] + trajectories["evader_oob"]).sum(),
             int(trajectories["episodes"].sum()))
     for _, row in frame[frame["evader"] == evader].iterrows():
-        if learned_generation(row["pursuer"]) is None:
+        if learned_generation(row["pursuer"], generations) is None:
             add("evader", row["pursuer"], row["escape"] + row["pursuer_oob"], row["episodes"])
     head = frame[(frame["pursuer"] == pursuer) & (frame["evader"] == evader)]
     if not head.empty:
         row = head.iloc[0]
-        add("pursuer", f"evader {generation_label(evader)}", row["capture"] + row["evader_oob"],
+        add("pursuer", f"evader {generation_label(evader, generations)}", row["capture"] + row["evader_oob"],
             row["episodes"])
     return pd.DataFrame(rows, columns=["role", "opponent", "win_rate", "episodes", "low", "high"])
 

@@ -37,12 +37,12 @@ def _execute(directory: RunDirectory, backend: Backend, report: bool, bar: bool,
     loop = GenerationLoop(directory, backend, log=log)
 
     def build_report() -> None:
-        from skyduel.reports import build_report as write_report
+        from skyduel.runner.summary import write_run_report
 
         rollouts = representative_rollouts(loop, backend)
         atomic_write_with(directory.report_folder / "tables" / "rollouts.parquet",
                           lambda path: rollouts.to_parquet(path, index=False))
-        write_report(directory.root)
+        write_run_report(directory.root)
 
     loop.run(report=build_report if report else None, bar=bar)
     return directory

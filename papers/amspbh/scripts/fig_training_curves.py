@@ -7,7 +7,8 @@ from __future__ import annotations
 
 from _common import parser, save
 
-from skyduel.reports import load_training_logs, training_curves_figure
+from skyduel.reports import training_curves_figure
+from skyduel.runner.summary import load_training_logs
 
 
 def main() -> None:

@@ -1,0 +1,111 @@
+"""A run directory as the report reads it: its ``RunSummary`` and its final-evaluation ``EmpiricalGame``.
+
+This module is the one place that knows which files of a run directory the report needs
+(``config.toml``, ``progress.json``, ``mixtures.parquet``, ``members/<role>/<member>/``, the
+``game/evaluation`` empirical game and the recorded engagements under ``report/tables``);
+``skyduel.reports`` gets plain objects and never opens a run's files.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pandas as pd
+
+from skyduel.config import read_toml
+from skyduel.egta import EmpiricalGame
+from skyduel.errors import ConfigError
+from skyduel.reports.run import RunMember, RunSummary
+from skyduel.runner.members import read_member
+
+__all__ = ["load_evaluation_game", "load_run_summary", "load_training_logs", "write_run_report"]
+
+_ROLES = ("pursuer", "evader")
+
+
+def load_training_logs(root: str | Path) -> pd.DataFrame:
+    """All complete members' ``train_log.csv`` stacked, with ``role`` and ``generation`` columns."""
+    frames = []
+    for path in sorted(Path(root).glob("members/*/*/train_log.csv")):
+        member = read_member(path.parent)
+        if member is None:
+            continue
+        frames.append(pd.read_csv(path).assign(role=member.role.value, generation=int(member.generation)))
+    return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+
+
+def load_evaluation_game(root: str | Path) -> EmpiricalGame:
+    """The run's final-evaluation empirical game (``game/evaluation``; empty before any evaluation)."""
+    root = Path(root)
+    if not (root / "game" / "outcomes.parquet").is_file():
+        raise ConfigError(f"{root} has no outcomes yet (game/outcomes.parquet); run it first")
+    folder = root / "game" / "evaluation"
+    return EmpiricalGame.load(folder) if (folder / "manifest.json").is_file() else EmpiricalGame()
+
+
+def _members(root: Path, game: EmpiricalGame | None) -> tuple[RunMember, ...]:
+    """Learned members from their folders (complete ones only), then the game's handcrafted members."""
+    members = []
+    for role in _ROLES:
+        folder = root / "members" / role
+        children = sorted(path for path in folder.iterdir() if path.is_dir()) if folder.is_dir() else []
+        for child in children:
+            member = read_member(child)
+            if member is not None and member.learned:
+                members.append(RunMember(member.name, role, member.generation, "learned", child))
+    if game is not None:
+        members += [RunMember(member.name, role, member.generation, "handcrafted")
+                    for role in _ROLES for member in game.members(role) if member.kind == "handcrafted"]
+    return tuple(members)
+
+
+def _game_config(root: Path) -> object | None:
+    """The run's ``GameConfig``, None when its ``[game]`` table cannot be read."""
+    from skyduel.replay import run_game_config
+
+    try:
+        return run_game_config(root)
+    except (ConfigError, ImportError, TypeError):
+        return None
+
+
+def load_run_summary(root: str | Path, game: EmpiricalGame | None = None) -> RunSummary:
+    """Read the summary of the run in ``root``; ``game`` (its evaluation game) adds handcrafted members."""
+    root = Path(root)
+    if not (root / "config.toml").is_file():
+        raise ConfigError(f"{root} is not a run directory (no config.toml)")
+    config = read_toml(root / "config.toml")
+    method = config.get("method", {})
+    progress_path = root / "progress.json"
+    progress = json.loads(progress_path.read_text(encoding="utf-8")) if progress_path.is_file() else {}
+    completed = tuple(progress.get("completed", []))
+    times = {str(step): float(seconds) for step, seconds in progress.get("times", {}).items()}
+    mixtures_path = root / "mixtures.parquet"
+    rollouts_path = root / "report" / "tables" / "rollouts.parquet"
+    return RunSummary(
+        name=str(root), method=str(method.get("name", "?")), seed=int(config.get("seed", 0)),
+        generations=int(config.get("generations", 0)), members=_members(root, game),
+        meta_solver=str(method.get("meta_solver")), meta_params=dict(method.get("params", {})),
+        opponents=str(method.get("opponents")), frames_per_oracle=int(config.get("frames_per_oracle", 0)),
+        num_envs=int(config.get("num_envs", 0)), backend=str(config.get("backend")),
+        mixtures=pd.read_parquet(mixtures_path) if mixtures_path.is_file() else pd.DataFrame(),
+        training_logs=load_training_logs(root), completed=completed, step_seconds=times,
+        wall_seconds=float(progress.get("wall_seconds", 0.0)) or sum(times.values()),
+        finished="final/evaluate" in completed, resume_command=f"skyduel run --resume {root}",
+        game_config=_game_config(root),
+        rollouts=pd.read_parquet(rollouts_path) if rollouts_path.is_file() else pd.DataFrame(),
+        rollouts_time=rollouts_path.stat().st_mtime if rollouts_path.is_file() else 0.0)
+
+
+def write_run_report(root: str | Path, *, scorecard_episodes: int | None = None,
+                     replays: bool = True) -> Path:
+    """Rebuild ``root/report`` from the run directory; return the path of ``report.md``."""
+    from skyduel.reports import build_report
+
+    root = Path(root)
+    if not (root / "config.toml").is_file():
+        raise ConfigError(f"{root} is not a run directory (no config.toml)")
+    game = load_evaluation_game(root)
+    return build_report(game, load_run_summary(root, game), root / "report",
+                        scorecard_episodes=scorecard_episodes, replays=replays)

@@ -1,4 +1,4 @@
-"""The GPU check of issue 10, as one prepared script (a few minutes on one CUDA GPU).
+"""The GPU throughput check, as one prepared script (a few minutes on one CUDA GPU).
 
 Prints, on the device given by ``--device`` (default ``cuda``):
 - simulator drone-steps/s (one drone, one 2 ms physics step, rate PID and allocation included) at
@@ -7,7 +7,7 @@ Prints, on the device given by ``--device`` (default ``cuda``):
   resets);
 - PPO frames/s of the ``paper`` preset (6144 games, [512, 256, 256, 128]): rollout, update, whole loop;
 - the numpy-vs-device agreement of a 500-step (policy-step) trajectory.
-Targets (issue 10): >= 300M drone-steps/s at N = 4096, >= 2G at N >= 65536, PPO >= 300k frames/s.
+Targets: >= 300M drone-steps/s at N = 4096, >= 2G at N >= 65536, PPO >= 300k frames/s.
 ``--device cpu --quick`` runs the same code on the CPU as a smoke test. Run:
 ``OMP_WAIT_POLICY=PASSIVE .venv/bin/python benchmarks/gpu.py [--device cuda] [--quick]``
 """

@@ -1,4 +1,4 @@
-"""The run directory (see DESIGN.md): config, empirical game, members, mixtures, report, progress.
+"""The run directory: config, empirical game, members, mixtures, report, progress.
 
 A run directory is created once for one config; it is never silently overwritten, and opening it with a
 different config is refused with the differing keys named. Opening one only reads it (``compare`` opens

@@ -7,13 +7,9 @@ import sys
 
 import pytest
 
-game = pytest.importorskip("skyduel.game")
-if not hasattr(game, "OpponentMixtureEnv"):
-    pytest.skip("skyduel.game.OpponentMixtureEnv is not available yet", allow_module_level=True)
-
-from skyduel.cli import main  # noqa: E402
-from skyduel.config import load_toml  # noqa: E402
-from skyduel.oracles.ppo import PPOConfig, load_policy  # noqa: E402
+from skyduel.cli import main
+from skyduel.config import load_toml
+from skyduel.oracles.ppo import PPOConfig, load_policy
 
 if sys.version_info >= (3, 11):
     import tomllib

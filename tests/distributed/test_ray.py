@@ -130,7 +130,7 @@ def test_sweep_runs_concurrently_on_ray_with_progress(ray_instance, tmp_path) ->
 
 
 def test_quadrotor_evaluation_through_ray_equals_the_local_table(ray_instance) -> None:
-    oracles = pytest.importorskip("skyduel.oracles")
+    from skyduel import oracles
     from skyduel.egta.evaluation import pursuit_evasion_setup
 
     factory, initial = pursuit_evasion_setup(condition="training")
@@ -167,7 +167,6 @@ def test_jobs_and_results_are_writable_and_in_order_with_progress(ray_instance) 
 
 
 def test_quadrotor_backend_chunks_through_ray_equal_the_local_backend(ray_instance, tmp_path) -> None:
-    pytest.importorskip("skyduel.oracles")
     from skyduel.runner import EvaluationConfig, quick_default
 
     config = quick_default().with_changes(evaluation=EvaluationConfig(num_envs=64, trajectory_plots=0))

@@ -5,11 +5,9 @@ from __future__ import annotations
 import pandas as pd
 import pytest
 
-pytest.importorskip("skyduel.game")
-oracles = pytest.importorskip("skyduel.oracles")
-
-from skyduel.egta import EmpiricalGame  # noqa: E402
-from skyduel.egta.evaluation import Matchup, evaluate_matchups, evaluate_missing, pursuit_evasion_setup  # noqa: E402
+from skyduel import oracles
+from skyduel.egta import EmpiricalGame
+from skyduel.egta.evaluation import Matchup, evaluate_matchups, evaluate_missing, pursuit_evasion_setup
 
 
 def _policies() -> dict:

@@ -159,5 +159,5 @@ def test_thrust_mapping_per_platform_round_trips_and_clamps():
     assert thrust_command(-1.0, Platform.CF21) == 0
     assert thrust_command(5.0, Platform.CF21, cap=60000) == 60000
     command = thrust_command(0.0393 * 9.81, Platform.CF21_BRUSHLESS)
-    assert 31000 < command < 32000  # FACTS: Brushless hover ~31.6k
+    assert 31000 < command < 32000  # 0.386 N of 4 x 0.2 N (platform_defaults_cf21bl.h): 31.6k
     assert thrust_newton(command, Platform.CF21_BRUSHLESS) == pytest.approx(0.0393 * 9.81, abs=2e-5)

@@ -8,14 +8,11 @@ import numpy as np
 import pytest
 import torch
 
-game = pytest.importorskip("skyduel.game")
-if not hasattr(game, "OpponentMixtureEnv"):
-    pytest.skip("skyduel.game.OpponentMixtureEnv is not available yet", allow_module_level=True)
-
-from skyduel.oracles import make_policy  # noqa: E402
-from skyduel.oracles.ppo import NeuralPolicy, PPOConfig, PPOOracle  # noqa: E402
-from skyduel.oracles.ppo.trainer import OUTCOME_NAMES, WINNING_OUTCOMES  # noqa: E402
-from skyduel.policy import Role  # noqa: E402
+from skyduel import game
+from skyduel.oracles import make_policy
+from skyduel.oracles.ppo import NeuralPolicy, PPOConfig, PPOOracle
+from skyduel.oracles.ppo.trainer import OUTCOME_NAMES, WINNING_OUTCOMES
+from skyduel.policy import Role
 
 
 def _tiny(device: str = "cpu") -> PPOConfig:

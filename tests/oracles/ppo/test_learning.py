@@ -20,8 +20,6 @@ import os
 
 import pytest
 
-pytest.importorskip("skyduel.game")
-
 from skyduel.oracles.ppo import PPOOracle, preset
 
 PURSUER_FRAMES = int(os.environ.get("SKYDUEL_PPO_PURSUER_FRAMES", 8_000_000))

@@ -12,7 +12,8 @@ from skyduel.hardware.mocap import MotionCaptureSource, PoseSample, PoseSource, 
 from skyduel.hardware.runner import ABORTED, REFUSED, TrialConfig, TrialResult, TrialRunner, classify_outcome
 from skyduel.hardware.safety import SafetyAction, SafetyConfig, SafetyEvent, SafetyMonitor
 from skyduel.hardware.session import MocapNoise, Session, hardware_session, resolve_policy, simulated_session
-from skyduel.hardware.sim_link import FirmwareConfig, SimulatedCrazyflie, SimulatedFleet
+from skyduel.hardware.sim_crazyflie import SimulatedCrazyflie
+from skyduel.hardware.sim_link import FirmwareConfig, SimulatedFleet
 from skyduel.hardware.summary import SUMMARY_COLUMNS, trials_summary
 from skyduel.hardware.thrust import Platform, thrust_command, thrust_newton
 from skyduel.hardware.trial_log import TrialLog, read_trial_log, write_trial_log

@@ -3,8 +3,9 @@
 A policy is batched: ``act`` maps observations ``(N, 24)`` to actions ``(N, 4)`` in ``[-1, 1]``
 (normalized body rates and collective thrust, see ``skyduel.dynamics``). Stateful policies (trajectory
 followers, MPC warm starts) keep state per game slot, address it with ``act(obs, index)`` and clear it in
-``reset(mask, rng)``. Given its seed (or the ``rng`` passed to ``reset``) a policy is deterministic.
-The module imports neither the game nor any oracle, so both can import it.
+``reset(mask, rng)`` (``skyduel.slots.SlotState`` holds those rules for all of them). Given its seed (or
+the ``rng`` passed to ``reset``) a policy is deterministic. The module imports neither the game nor any
+oracle, so both can import it.
 """
 
 from __future__ import annotations

@@ -19,10 +19,11 @@ PACKAGE = Path(skyduel.__file__).resolve().parent
 # The layer table of the design ("the shape of the house"), bottom first; a module may import its own
 # package, the base and any layer below its own. ``skyduel.matchup`` (matchup blocks, their seeding,
 # outcome schemes) joins the base so that both the game and the game-agnostic egta can share it;
-# ``skyduel.progress`` (progress bars) imports nothing of skyduel. ``skyduel.replay`` and
-# ``skyduel.scorecard`` are the helpers of the CLI verbs of the same names, just below ``skyduel.cli``.
+# ``skyduel.progress`` (progress bars) imports nothing of skyduel; ``skyduel.slots`` (per-game state of
+# stateful policies) serves the dynamics' cascade as much as the oracles. ``skyduel.scorecard``
+# scores policies for the reports and its verb; ``skyduel.replay`` reads a run's members or a trial log.
 BASE = ("skyduel", "skyduel.policy", "skyduel.errors", "skyduel.io", "skyduel.config", "skyduel.matchup",
-        "skyduel.progress")
+        "skyduel.progress", "skyduel.slots")
 LAYERS: tuple[tuple[str, ...], ...] = (
     ("skyduel.dynamics",),
     ("skyduel.game",),
@@ -30,20 +31,17 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("skyduel.egta",),
     ("skyduel.oracles",),
     ("skyduel.hardware",),  # uses game, dynamics, oracles
-    ("skyduel.reports", "skyduel.egta.reports"),
-    ("skyduel.runner",),
+    ("skyduel.scorecard",),  # the scorecard of a policy, for the reports and its verb
+    ("skyduel.reports",),
+    ("skyduel.runner", "skyduel.replay"),  # replay: engagements of a run's members or a trial log
     # Above the runner (the design sketch had it below): besides the Ray executor it ships the runner's
     # work to executors (ExecutorBackend, member artifacts, worker options) and runs sweeps of runs.
     ("skyduel.distributed",),
-    ("skyduel.replay", "skyduel.scorecard"),
     ("skyduel.cli",),
 )
 # Edges the design forbids although they point down the table: egta talks to games through protocols.
 FORBIDDEN = {"skyduel.egta": ("skyduel.game", "skyduel.dynamics")}
-# TEMPORARY: skyduel.egta.reports still parses the runner's run directory (an edge upward); it is moving
-# to skyduel.reports (a helper of issue 14 does it), so its own imports are not checked here yet. Imports
-# *of* it are checked as imports of the reports layer.
-UNCHECKED = ("skyduel.egta.reports",)
+UNCHECKED: tuple[str, ...] = ()  # modules whose own imports are not checked (none)
 PENDING: tuple[tuple[str, str], ...] = ()  # allowed upward edges (none)
 
 

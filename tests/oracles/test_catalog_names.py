@@ -20,7 +20,7 @@ def test_every_listed_trajectory_evader_is_a_registered_trajectory_evader() -> N
 
 
 def test_the_report_table_and_the_comparison_share_the_list() -> None:
-    from skyduel.egta.reports import tables
+    from skyduel.reports import tables
     from skyduel.runner import compare
 
     assert tables.TRAJECTORY_EVADERS is TRAJECTORY_EVADERS

@@ -109,7 +109,7 @@ def _check(loader, tmp_path: Path, example) -> None:
 def _run_base() -> dict[str, Any]:
     from tests.runner.conftest import build_toy_config
 
-    data = config_io.to_dict(build_toy_config().with_changes(backend="quadrotor"))
+    data = config_io.to_dict(build_toy_config().with_changes(world="quadrotor"))
     data["ppo"] = {"learning_rate": 3e-4}
     data["game"] = {"capture_radius": 0.1}
     return data

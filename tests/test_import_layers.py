@@ -35,7 +35,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("skyduel.reports",),
     ("skyduel.runner", "skyduel.replay"),  # replay: engagements of a run's members or a trial log
     # Above the runner (the design sketch had it below): besides the Ray executor it ships the runner's
-    # work to executors (ExecutorBackend, member artifacts, worker options) and runs sweeps of runs.
+    # work to executors (ExecutorWorld, member artifacts, worker options) and runs sweeps of runs.
     ("skyduel.distributed",),
     ("skyduel.cli",),
 )

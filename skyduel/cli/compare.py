@@ -34,10 +34,10 @@ def run(args: argparse.Namespace) -> int:
     from skyduel.reports import cross_method_summary
     from skyduel.reports.tables import summary_with_intervals
     from skyduel.runner import load_run_config
-    from skyduel.runner.compare import compare_runs
+    from skyduel.runner.cross_method import compare_runs
 
     first = Path(args.directories[0]) / "config.toml"
-    if first.is_file() and load_run_config(first).backend == "quadrotor":
+    if first.is_file() and load_run_config(first).world == "quadrotor":
         import torch
 
         torch.set_num_threads(1)  # one thread per process on the shared cores

@@ -31,7 +31,9 @@ def add_parser(subparsers: Any) -> None:
     parser.add_argument("--seed", type=int, help="run seed (overrides CONFIG)")
     parser.add_argument("--out", help="run directory to create (default runs/<method>-seed<seed>)")
     parser.add_argument("--resume", metavar="DIR", help="continue the run in DIR from its last step")
-    parser.add_argument("--backend", choices=("quadrotor", "toy"), help="override the config's backend")
+    parser.add_argument("--world", "--backend", dest="world", choices=("quadrotor", "toy"),
+                        help="override the config's world: the quadrotor game or the toy stand-in "
+                             "(--backend: the earlier name)")
     parser.add_argument("--device", help="torch device (overrides CONFIG), e.g. cuda")
     parser.add_argument("--no-report", action="store_true", help="skip building the report at the end")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
@@ -45,7 +47,7 @@ def _config_from_args(args: argparse.Namespace) -> Any:
     """Build the run config that the arguments describe (None when resuming without overrides)."""
     from skyduel.runner import load_run_config, method_preset, quick_default
 
-    overrides = any(value is not None for value in (args.config, args.method, args.seed, args.backend,
+    overrides = any(value is not None for value in (args.config, args.method, args.seed, args.world,
                                                     args.device))
     if args.resume and not overrides:
         return None
@@ -60,8 +62,8 @@ def _config_from_args(args: argparse.Namespace) -> Any:
         changes["method"] = method_preset(args.method)
     if args.seed is not None:
         changes["seed"] = args.seed
-    if args.backend:
-        changes["backend"] = args.backend
+    if args.world:
+        changes["world"] = args.world
     if args.device:
         changes["device"] = args.device
     return config.with_changes(**changes) if changes else config
@@ -69,7 +71,7 @@ def _config_from_args(args: argparse.Namespace) -> Any:
 
 def run(args: argparse.Namespace) -> int:
     """Start or resume a run; print where it is and the final win rates."""
-    from skyduel.distributed.cli_options import close_executor, executor_name, make_run_backend, worker_count
+    from skyduel.distributed.cli_options import close_executor, executor_name, make_run_world, worker_count
     from skyduel.runner import default_run_name, load_run_config, resume_run, start_run
 
     if args.resume and args.out:
@@ -77,8 +79,8 @@ def run(args: argparse.Namespace) -> int:
     if args.resume and not (Path(args.resume) / "config.toml").is_file():
         raise ConfigError(f"{args.resume} is not a run directory (no config.toml)")
     config = _config_from_args(args)
-    backend_name = (config or load_run_config(Path(args.resume) / "config.toml")).backend
-    if backend_name == "quadrotor":
+    world_name = (config or load_run_config(Path(args.resume) / "config.toml")).world
+    if world_name == "quadrotor":
         import torch
 
         torch.set_num_threads(1)  # one thread per process: two spinning threads on 2 cores collapse 4x
@@ -90,18 +92,18 @@ def run(args: argparse.Namespace) -> int:
     if not args.resume:
         print(f"skyduel run: {config.method.name} seed {config.seed} -> {out} (executor {executor}{workers})",
               flush=True)
-    # A new run's directory does not exist yet: the backend is given the config (it only needs the root).
-    backend = make_run_backend(args, out, config)
+    # A new run's directory does not exist yet: the world is given the config (it only needs the root).
+    world = make_run_world(args, out, config)
     try:
         if args.resume:
             directory = resume_run(args.resume, config, report=not args.no_report, bar=not args.quiet,
-                                   log=log, backend=backend)
+                                   log=log, world=world)
         else:
             directory = start_run(config, out, report=not args.no_report, bar=not args.quiet, log=log,
-                                  backend=backend)
+                                  world=world)
     finally:
-        if backend is not None:
-            close_executor(backend.executor)
+        if world is not None:
+            close_executor(world.executor)
     _print_summary(directory, time.perf_counter() - start)
     return 0
 

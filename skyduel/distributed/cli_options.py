@@ -1,8 +1,8 @@
 """Shared ``--executor local|process|ray`` / ``--ray-address`` options for the evaluate, run and sweep verbs.
 
 ``add_executor_arguments(parser)`` adds the options; ``make_executor(args)`` returns the executor they
-describe (Ray is imported only when asked for); ``make_run_backend(args, run_root, config)`` returns the
-backend ``skyduel run`` should pass to ``start_run``/``resume_run`` (None: the runner's own, in-process).
+describe (Ray is imported only when asked for); ``make_run_world(args, run_root, config)`` returns the
+world ``skyduel run`` should pass to ``start_run``/``resume_run`` (None: the runner's own, in-process).
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from skyduel.egta.executor import Executor, LocalExecutor, ProcessExecutor
 from skyduel.errors import ConfigError
 
 __all__ = ["EXECUTORS", "add_executor_arguments", "available_cores", "close_executor", "executor_name",
-           "make_executor", "make_run_backend", "worker_count"]
+           "make_executor", "make_run_world", "worker_count"]
 
 EXECUTORS = ("local", "process", "ray")
 
@@ -107,18 +107,18 @@ def close_executor(executor: Any) -> None:
         close()
 
 
-def make_run_backend(args: argparse.Namespace, run_root: str | Path, config: Any = None) -> Any:
-    """Backend for ``start_run``/``resume_run`` of the run in ``run_root``: None for ``--executor local``
-    (the runner builds its own), else an ``ExecutorBackend`` over the chosen executor; ``config`` None
-    means the config stored in ``run_root``. Close it with ``close_executor(backend.executor)``."""
+def make_run_world(args: argparse.Namespace, run_root: str | Path, config: Any = None) -> Any:
+    """World for ``start_run``/``resume_run`` of the run in ``run_root``: None for ``--executor local``
+    (the runner builds its own), else an ``ExecutorWorld`` over the chosen executor; ``config`` None
+    means the config stored in ``run_root``. Close it with ``close_executor(world.executor)``."""
     if executor_name(args) == "local":
         return None
-    from skyduel.distributed.backend import ExecutorBackend
+    from skyduel.distributed.executor_world import ExecutorWorld
     from skyduel.runner import load_run_config
 
     root = Path(run_root)
     if config is None:
         config = load_run_config(root / "config.toml")
-    return ExecutorBackend(config, root / "members", make_executor(args),
+    return ExecutorWorld(config, root / "members", make_executor(args),
                            chunk_size=getattr(args, "chunk_size", 4),
                            shared_filesystem=getattr(args, "shared_fs", False))

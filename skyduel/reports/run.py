@@ -50,7 +50,7 @@ class RunSummary:
     """Which opponents each oracle trains against (``population`` or ``latest``)."""
     frames_per_oracle: int = 0
     num_envs: int = 0
-    backend: str = ""
+    world: str = ""
     mixtures: pd.DataFrame = dataclasses.field(default_factory=pd.DataFrame)
     """Columns ``generation, role, opponent, probability, win_rate, episodes``: each training mixture."""
     training_logs: pd.DataFrame = dataclasses.field(default_factory=pd.DataFrame)

@@ -231,8 +231,8 @@ def _run_summary(summary: RunSummary) -> str:
                       if seconds >= 3.0)
     return (f"Method {summary.method} (meta-solver {summary.meta_solver} {dict(summary.meta_params)}, "
             f"opponents {summary.opponents}); {summary.generations} generations after pretraining, "
-            f"{summary.frames_per_oracle:,} frames per oracle on {summary.num_envs} environments, backend "
-            f"{summary.backend}. Wall time so far {summary.wall_seconds / 60:.1f} min. Time of each step in "
+            f"{summary.frames_per_oracle:,} frames per oracle on {summary.num_envs} environments, world "
+            f"{summary.world}. Wall time so far {summary.wall_seconds / 60:.1f} min. Time of each step in "
             "minutes (the two roles of a generation train at the same time, so these add up to more than "
             f"the wall time): {steps or 'none yet'}.")
 

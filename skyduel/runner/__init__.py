@@ -1,8 +1,7 @@
 """Population training (AMSPBH, AMSPB, AMSDRL as configs of one runner): config, run directory, loop."""
 
 from skyduel.runner.api import default_run_name, resume_run, start_run
-from skyduel.runner.backend import Backend, make_backend
-from skyduel.runner.compare import CompareResult, compare_runs
+from skyduel.runner.cross_method import CompareResult, compare_runs
 from skyduel.runner.config import (
     METHOD_PRESETS,
     EvaluationConfig,
@@ -17,10 +16,10 @@ from skyduel.runner.config import (
 from skyduel.runner.loop import GenerationLoop
 from skyduel.runner.members import Member
 from skyduel.runner.rundir import RunDirectory, config_differences
+from skyduel.runner.world import World, make_world
 
 __all__ = [
     "METHOD_PRESETS",
-    "Backend",
     "CompareResult",
     "EvaluationConfig",
     "GenerationLoop",
@@ -30,11 +29,12 @@ __all__ = [
     "PretrainConfig",
     "RunConfig",
     "RunDirectory",
+    "World",
     "compare_runs",
     "config_differences",
     "default_run_name",
     "load_run_config",
-    "make_backend",
+    "make_world",
     "method_preset",
     "quick_default",
     "resume_run",

@@ -2,7 +2,7 @@
 
 Both hold the run directory's write lock (``skyduel.runner.lock``) for the whole run, so a second writer
 is refused with the holder named. ``start_run`` checks everything the run needs first
-(``skyduel.runner.preflight``) and builds the backend before anything of the run is written: a run that
+(``skyduel.runner.preflight``) and builds the world before anything of the run is written: a run that
 cannot start leaves nothing behind. ``resume_run`` checks every file the remaining steps need
 (``skyduel.runner.integrity``) before it writes anything.
 """
@@ -14,7 +14,6 @@ from collections.abc import Callable
 from pathlib import Path
 
 from skyduel.io import atomic_write_with
-from skyduel.runner.backend import Backend, make_backend
 from skyduel.runner.config import RunConfig
 from skyduel.runner.integrity import check_run_files
 from skyduel.runner.lock import RunLock
@@ -22,6 +21,7 @@ from skyduel.runner.loop import GenerationLoop
 from skyduel.runner.preflight import check_run
 from skyduel.runner.rollouts import representative_rollouts
 from skyduel.runner.rundir import RunDirectory
+from skyduel.runner.world import World, make_world
 
 __all__ = ["default_run_name", "resume_run", "start_run"]
 
@@ -31,15 +31,15 @@ def default_run_name(config: RunConfig) -> Path:
     return Path("runs") / f"{config.method.name}-seed{config.seed}"
 
 
-def _execute(directory: RunDirectory, backend: Backend, report: bool, bar: bool,
+def _execute(directory: RunDirectory, world: World, report: bool, bar: bool,
              log: Callable[[str], None] | None) -> RunDirectory:
     """Run the remaining steps of ``directory``."""
-    loop = GenerationLoop(directory, backend, log=log)
+    loop = GenerationLoop(directory, world, log=log)
 
     def build_report() -> None:
         from skyduel.runner.summary import write_run_report
 
-        rollouts = representative_rollouts(loop, backend)
+        rollouts = representative_rollouts(loop, world)
         atomic_write_with(directory.report_folder / "tables" / "rollouts.parquet",
                           lambda path: rollouts.to_parquet(path, index=False))
         write_run_report(directory.root)
@@ -71,7 +71,7 @@ def _remove_created(root: Path, created: list[Path], before: set[Path]) -> None:
             folder.rmdir()
 
 
-def start_run(config: RunConfig, out: str | Path, *, backend: Backend | None = None, report: bool = True,
+def start_run(config: RunConfig, out: str | Path, *, world: World | None = None, report: bool = True,
               bar: bool = False, log: Callable[[str], None] | None = None) -> RunDirectory:
     """Create the run directory ``out`` for ``config`` (refusing an existing run) and run it to the end.
 
@@ -85,7 +85,7 @@ def start_run(config: RunConfig, out: str | Path, *, backend: Backend | None = N
     lock = RunLock(out, "skyduel run")
     try:
         lock.acquire()
-        backend = backend or make_backend(config, out / "members", progress=bar)
+        world = world or make_world(config, out / "members", progress=bar)
         directory = RunDirectory.create(out, config)
     except BaseException:
         if lock.info is not None:  # only a start that holds the lock removes what it created
@@ -93,12 +93,12 @@ def start_run(config: RunConfig, out: str | Path, *, backend: Backend | None = N
             _remove_created(out, created, before)
         raise
     try:
-        return _execute(directory, backend, report, bar, log)
+        return _execute(directory, world, report, bar, log)
     finally:
         lock.release()
 
 
-def resume_run(out: str | Path, config: RunConfig | None = None, *, backend: Backend | None = None,
+def resume_run(out: str | Path, config: RunConfig | None = None, *, world: World | None = None,
                report: bool = True, bar: bool = False,
                log: Callable[[str], None] | None = None) -> RunDirectory:
     """Continue the run in ``out`` from its last completed step (``config`` must match if given).
@@ -112,5 +112,5 @@ def resume_run(out: str | Path, config: RunConfig | None = None, *, backend: Bac
         directory = RunDirectory.open(out, config)  # read again under the lock
         check_run_files(directory)
         directory.clear_staging()
-        backend = backend or make_backend(directory.config, directory.root / "members", progress=bar)
-        return _execute(directory, backend, report, bar, log)
+        world = world or make_world(directory.config, directory.root / "members", progress=bar)
+        return _execute(directory, world, report, bar, log)

@@ -213,6 +213,16 @@ def _check_oracle(field: str, spec: str, role: str) -> None:
                               f"oracle makes {role} members")
 
 
+def _renamed(data: dict[str, Any], old: str, new: str) -> dict[str, Any]:
+    """Read a key under its earlier name ``old`` as ``new`` (both given: they must agree)."""
+    if old not in data:
+        return data
+    value = data.pop(old)
+    if new in data and data[new] != value:
+        raise ConfigError(f"{old} and {new} disagree; keep only {new}")
+    return {**data, new: value}
+
+
 _MOVED_KEYS = {"pursuer_oracle": "pursuer", "evader_oracle": "evader", "imitation": "imitation"}
 
 
@@ -282,8 +292,9 @@ class RunConfig(Checked):
     """Parallel environments of PPO training (paper: 6144); also ``ppo.num_envs``."""
     seed: int = bounded(0, 0)
     """Seed of the whole run; every step derives its own seed from it."""
-    backend: str = choice("quadrotor", "quadrotor", "toy")
-    """Environment backend: ``quadrotor`` (the paper's game) or ``toy`` (a fast stand-in for tests)."""
+    world: str = choice("quadrotor", "quadrotor", "toy")
+    """The world the run trains in: ``quadrotor`` (the paper's game) or ``toy`` (a fast analytic stand-in
+    for tests); the key was ``backend`` before."""
     device: str = "cpu"
     """Torch device of training and evaluation (``cpu``, ``cuda``); also ``ppo.device``."""
     pretrain: PretrainConfig = dataclasses.field(default_factory=PretrainConfig)
@@ -326,7 +337,7 @@ class RunConfig(Checked):
         at its top level (``ppo.num_envs``) is refused unless it repeats that value, as a saved config.toml
         (resolved, every default written out) does. Files written before ``[oracles]`` load too.
         """
-        data = _move_oracle_keys(dict(data))
+        data = _move_oracle_keys(_renamed(dict(data), "backend", "world"))
         method = data.get("method")
         if isinstance(method, str):
             data["method"] = config_io.to_dict(method_preset(method))

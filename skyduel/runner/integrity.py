@@ -8,7 +8,7 @@ resume again. What is checked, and the fix each message gives:
   as ``RunDirectory`` loads them; see ``skyduel.runner.progress`` and ``skyduel.runner.store``);
 - each recorded ``genXX/<role>/train`` step has its member folder (``members/<role>/<name>``);
 - every member folder has a readable ``member.json`` naming itself and a readable checkpoint
-  (``policy.pt``: a skyduel PPO checkpoint; ``policy.json``: the toy backend's parameters).
+  (``policy.pt``: a skyduel PPO checkpoint; ``policy.json``: the toy world's parameters).
 
 A member folder that is missing or broken is re-trained after deleting it, ``progress.json`` and
 ``game/outcomes.parquet``: the resume re-checks every step, trains only the absent member, reuses the

@@ -2,10 +2,10 @@
 
 ``GenerationLoop`` binds ``skyduel.egta.PSRO`` to a run directory: ``RunStore`` keeps the populations
 (handcrafted members first, then ``members/<role>/<name>/`` by generation) and ``mixtures.parquet``,
-``RunJournal`` is ``progress.json``, ``RunGame`` measures matchups with the backend into the run's outcome
+``RunJournal`` is ``progress.json``, ``RunGame`` measures matchups with the world into the run's outcome
 table and its training-condition ``EmpiricalGame``, and each role's oracle is the registered one the config
-names (``oracles.pursuer`` / ``oracles.evader``), trained through the backend (in worker processes or on
-Ray when the backend is an executor backend). AMSPBH, AMSPB and AMSDRL are configurations of the loop:
+names (``oracles.pursuer`` / ``oracles.evader``), trained through the world (in worker processes or on
+Ray when the world is an executor world). AMSPBH, AMSPB and AMSDRL are configurations of the loop:
 the meta-solver and the opponent mode (``population``: both roles of generation k against the
 populations after k-1; ``latest_sequential``: the pursuer against the newest evader, then the evader
 against that new pursuer).
@@ -29,37 +29,37 @@ from skyduel.egta.oracle import BestResponseRequest
 from skyduel.egta.psro import PSRO
 from skyduel.game.outcome import PURSUIT_EVASION
 from skyduel.policy import ROLES, Role
-from skyduel.runner.backend import Backend, TrainRequest, step_seed, train_all
 from skyduel.runner.members import Member, handcrafted_role
 from skyduel.runner.population import KILL_ENV, RunJournal, RunStore
 from skyduel.runner.rundir import RunDirectory
 from skyduel.runner.store import COUNT_COLUMNS, export_empirical_games, pursuer_win_rate
+from skyduel.runner.world import TrainRequest, World, step_seed, train_all
 
-__all__ = ["KILL_ENV", "BackendOracle", "GenerationLoop", "RunGame", "final_win_rates"]
+__all__ = ["KILL_ENV", "GenerationLoop", "RunGame", "WorldOracle", "final_win_rates"]
 
 TRAINING = "training"
 EVALUATION = "evaluation"
 
 
-class BackendOracle:
+class WorldOracle:
     """The runner's oracle for both roles: the registered oracle each role's config names, trained by the
-    backend (``Backend.train``), several requests at once (``train_all``: worker processes, Ray)."""
+    world (``World.train``), several requests at once (``train_all``: worker processes, Ray)."""
 
-    def __init__(self, backend: Backend, specs: Mapping[Role, str]) -> None:
+    def __init__(self, world: World, specs: Mapping[Role, str]) -> None:
         """``specs`` names each role's registered oracle (``ppo``, ``imitation:frpn``, ``frozen:apf``)."""
-        self.backend = backend
+        self.world = world
         self.specs = dict(specs)
 
     def _train_request(self, request: BestResponseRequest) -> TrainRequest:
-        """The backend's form of one oracle call."""
+        """The world's form of one oracle call."""
         role = Role(request.role)
         return TrainRequest(role, tuple(request.opponents), np.asarray(request.mixture),
                             int(request.budget or 0), request.warm_start, request.seed, request.folder,
                             self.specs[role])
 
     def best_responses(self, requests: Sequence[BestResponseRequest]) -> list[pd.DataFrame]:
-        """Train every request (in parallel where the backend can); return their training logs."""
-        return train_all(self.backend, [self._train_request(request) for request in requests])
+        """Train every request (in parallel where the world can); return their training logs."""
+        return train_all(self.world, [self._train_request(request) for request in requests])
 
     def best_response(self, role: str, opponents: Sequence[Any], mixture: np.ndarray, *,
                       budget: int | None = None, warm_start: Any | None = None, seed: int = 0,
@@ -71,10 +71,10 @@ class BackendOracle:
 
 
 class RunGame:
-    """The quadrotor game as the loop measures it: backend evaluation into the run's outcome table."""
+    """The quadrotor game as the loop measures it: world evaluation into the run's outcome table."""
 
     def __init__(self, loop: GenerationLoop) -> None:
-        """Measure for ``loop`` (its directory, backend and budgets)."""
+        """Measure for ``loop`` (its directory, world and budgets)."""
         self.loop = loop
 
     @property
@@ -139,19 +139,19 @@ def pooled_rows(game: EmpiricalGame, condition: str) -> pd.DataFrame:
 class GenerationLoop:
     """Runs (or resumes) one run directory to completion on the egta PSRO loop."""
 
-    def __init__(self, directory: RunDirectory, backend: Backend | None,
+    def __init__(self, directory: RunDirectory, world: World | None,
                  log: Callable[[str], None] | None = None) -> None:
-        """Bind the run directory and the backend; ``log`` receives one line per completed step."""
+        """Bind the run directory and the world; ``log`` receives one line per completed step."""
         self.directory = directory
         self.config = directory.config
-        self.backend = backend
+        self.world = world
         self.log = log or (lambda line: None)
         specs = {role: self.config.oracles.of(role) for role in ROLES}
         self.store = RunStore(directory, specs)
         self.handcrafted = self.store.handcrafted
         self.journal = RunJournal(directory, self.log)
         method = self.config.method
-        oracle = BackendOracle(backend, specs)
+        oracle = WorldOracle(world, specs)
         self.psro = PSRO(RunGame(self), dict.fromkeys((role.value for role in ROLES), oracle),
                          method.meta_solver, method=method.name,
                          opponents=method.opponents, pretrain=True, evaluation="needed", budgets=self._budget,
@@ -181,7 +181,7 @@ class GenerationLoop:
         size = chunk or max(len(todo), 1)
         frames = []
         for start in range(0, len(todo), size):
-            rows = self.backend.evaluate(todo[start:start + size], episodes, condition, seed)
+            rows = self.world.evaluate(todo[start:start + size], episodes, condition, seed)
             self.directory.outcomes.add(rows)
             frames.append(rows)
         self._export_games()
@@ -191,7 +191,7 @@ class GenerationLoop:
                            seed: int) -> pd.DataFrame:
         """Adaptive evaluation of the pursuers x evaders table of ``pairs`` (``skyduel.egta.adaptive``).
 
-        Rounds are played through the backend (one call per episode count and first episode, seeded by
+        Rounds are played through the world (one call per episode count and first episode, seeded by
         both, so a round never replays earlier episodes); the pooled counts are stored after every round,
         so a killed run resumes at the round it was in.
         """
@@ -207,7 +207,7 @@ class GenerationLoop:
         record_rows(game, frame[frame["condition"] == condition])  # the rounds a killed run finished
 
         def play(names: list[tuple[str, str]], episodes: int, block_seed: int) -> pd.DataFrame:
-            rows = self.backend.evaluate([(members[p], members[e]) for p, e in names], episodes, condition,
+            rows = self.world.evaluate([(members[p], members[e]) for p, e in names], episodes, condition,
                                          block_seed)
             return rows.drop(columns=["condition"])
 

@@ -4,10 +4,10 @@
 problem found, so a run that cannot start leaves nothing on disk:
 
 - the torch device exists here (``cuda`` without a CUDA build or GPU, ``cuda:3`` on a 1-GPU machine, ...);
-- the packages the backend and the opponents import are installed (PPO checkpoints are exported to ONNX,
-  so the quadrotor backend needs ``onnx``; MPC opponents need ``casadi``);
+- the packages the world and the opponents import are installed (PPO checkpoints are exported to ONNX,
+  so the quadrotor world needs ``onnx``; MPC opponents need ``casadi``);
 - every opponent name is a registered policy and plays the role it is listed for;
-- the backend accepts the ``game`` and ``ppo`` tables;
+- the config accepts the ``game`` and ``ppo`` tables;
 - the output folder can be created and written (and is not an existing non-empty folder).
 """
 
@@ -63,7 +63,7 @@ def check_device(device: str) -> None:
 def _needed_packages(config: RunConfig) -> list[str]:
     """The importable modules that the run's backend and opponents need."""
     needed = []
-    if config.backend == "quadrotor":
+    if config.world == "quadrotor":
         needed += ["torch", "onnx"]
     names = (*config.pretrain.pursuer_opponents, *config.pretrain.evader_opponents,
              *config.evaluation.final_opponents)
@@ -78,7 +78,7 @@ def check_packages(config: RunConfig) -> None:
         if importlib.util.find_spec(module) is None:
             extra = _PACKAGES.get(module, module)
             hint = f'pip install "skyduel[{extra}]"' if extra == "export" else extra
-            raise ConfigError(f"backend {config.backend!r} needs the package {module!r}, which is not "
+            raise ConfigError(f"world {config.world!r} needs the package {module!r}, which is not "
                               f"installed ({hint})")
 
 

@@ -1,4 +1,4 @@
-"""The paper's backend: PPO best responses in ``PursuitEvasionEnv`` and evaluation with the matchup engine.
+"""The paper's world: PPO best responses in ``PursuitEvasionEnv`` and evaluation with the matchup engine.
 
 Learned members are ``members/<role>/<name>/policy.pt`` (full PPO agent, loaded as a deterministic actor);
 handcrafted members come from ``skyduel.oracles.make_policy``. Evaluation runs every pair of a chunk in one
@@ -18,16 +18,16 @@ import pandas as pd
 from skyduel.oracles.registry import OracleContext, make_oracle
 from skyduel.oracles.stored import StoredMember, save_member_policy
 from skyduel.policy import Policy, Role
-from skyduel.runner.backend import Rollout
 from skyduel.runner.config import RunConfig
 from skyduel.runner.members import Member
 from skyduel.runner.store import COUNT_COLUMNS
+from skyduel.runner.world import Rollout
 
-__all__ = ["QuadrotorBackend"]
+__all__ = ["QuadrotorWorld"]
 
 
-class QuadrotorBackend:
-    """``Backend`` over the quadrotor game, the PPO oracle and the handcrafted oracles."""
+class QuadrotorWorld:
+    """``World`` over the quadrotor game, the PPO oracle and the handcrafted oracles."""
 
     def __init__(self, config: RunConfig, members_root: Path, progress: bool = False) -> None:
         """Bind the run's typed game and PPO settings (checked when the config was made)."""

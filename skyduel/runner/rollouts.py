@@ -10,9 +10,9 @@ import numpy as np
 import pandas as pd
 
 from skyduel.policy import Role
-from skyduel.runner.backend import Backend, step_seed
 from skyduel.runner.loop import GenerationLoop
 from skyduel.runner.members import Member, handcrafted_role, learned_name, read_member
+from skyduel.runner.world import World, step_seed
 
 __all__ = ["ROLLOUT_COLUMNS", "representative_rollouts", "rollouts_frame"]
 
@@ -33,7 +33,7 @@ def rollouts_frame(engagements: list[tuple[str, dict]]) -> pd.DataFrame:
     return pd.concat(frames, ignore_index=True)
 
 
-def representative_rollouts(loop: GenerationLoop, backend: Backend) -> pd.DataFrame:
+def representative_rollouts(loop: GenerationLoop, world: World) -> pd.DataFrame:
     """Roll out the representative engagements of the run (``evaluation.trajectory_plots`` of them)."""
     count = loop.config.evaluation.trajectory_plots
     final = loop.config.generations
@@ -50,7 +50,7 @@ def representative_rollouts(loop: GenerationLoop, backend: Backend) -> pd.DataFr
     engagements = []
     seed = step_seed(loop.config.seed, "report/rollouts")
     for pursuer_member, evader_member in matchups[:max(count, 1) + 1]:
-        for rollout in backend.rollouts(pursuer_member, evader_member, 1, seed):
+        for rollout in world.rollouts(pursuer_member, evader_member, 1, seed):
             title = f"P {pursuer_member.label} vs E {evader_member.label}"
             engagements.append((title, rollout))
     return rollouts_frame(engagements)

@@ -91,7 +91,7 @@ def load_run_summary(root: str | Path, game: EmpiricalGame | None = None) -> Run
         generations=int(config.get("generations", 0)), members=_members(root, game),
         meta_solver=str(method.get("meta_solver")), meta_params=dict(method.get("params", {})),
         opponents=str(method.get("opponents")), frames_per_oracle=int(config.get("frames_per_oracle", 0)),
-        num_envs=int(config.get("num_envs", 0)), backend=str(config.get("backend")),
+        num_envs=int(config.get("num_envs", 0)), world=str(config.get("world", config.get("backend"))),
         mixtures=pd.read_parquet(mixtures_path) if mixtures_path.is_file() else pd.DataFrame(),
         training_logs=load_training_logs(root), completed=completed, step_seconds=times,
         wall_seconds=float(progress.get("wall_seconds", 0.0)) or sum(times.values()),

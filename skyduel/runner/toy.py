@@ -18,11 +18,11 @@ import pandas as pd
 from skyduel.errors import UnknownNameError
 from skyduel.matchup import Matchup, matchup_rng
 from skyduel.policy import Role
-from skyduel.runner.backend import Rollout
 from skyduel.runner.config import RunConfig
 from skyduel.runner.members import Member
+from skyduel.runner.world import Rollout
 
-__all__ = ["TOY_HANDCRAFTED", "ToyBackend"]
+__all__ = ["TOY_HANDCRAFTED", "ToyWorld"]
 
 # (skill, style) of the handcrafted members: weak, fixed strategies.
 TOY_HANDCRAFTED: dict[str, tuple[float, float]] = {
@@ -39,8 +39,8 @@ def _sigmoid(x: np.ndarray) -> np.ndarray:
     return 1.0 / (1.0 + np.exp(-x))
 
 
-class ToyBackend:
-    """``Backend`` over the analytic toy game; checkpoints are ``policy.json`` files."""
+class ToyWorld:
+    """``World`` over the analytic toy game; checkpoints are ``policy.json`` files."""
 
     def __init__(self, config: RunConfig, members_root: Path) -> None:
         """Keep the config and where learned members live."""

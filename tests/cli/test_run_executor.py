@@ -1,4 +1,4 @@
-"""``skyduel run --executor process|ray`` on the toy backend: the same run directory as a local run."""
+"""``skyduel run --executor process|ray`` on the toy world: the same run directory as a local run."""
 
 from __future__ import annotations
 

@@ -1,7 +1,7 @@
 """Same seed, same counts: one matchup through every door that plays it gives identical outcome counts.
 
 The doors: ``skyduel evaluate`` (in-process, on a process pool and on Ray), the runner's evaluation
-(``QuadrotorBackend.evaluate``), egta's ``evaluate_missing`` with the quadrotor player, and the engine
+(``QuadrotorWorld.evaluate``), egta's ``evaluate_missing`` with the quadrotor player, and the engine
 itself. Under training conditions (random spawns, Table I randomization) the summed episode lengths differ
 for any other draw, so the comparison would catch a door that seeds its games differently even when every
 game ends in a capture.
@@ -25,7 +25,7 @@ from skyduel.game import (
 from skyduel.oracles import make_policy
 from skyduel.policy import Role
 from skyduel.runner import Member, RunConfig
-from skyduel.runner.quadrotor import QuadrotorBackend
+from skyduel.runner.quadrotor import QuadrotorWorld
 
 SEED = 4
 EPISODES = 5
@@ -62,9 +62,9 @@ def expected() -> dict[tuple[str, str], tuple]:
 
 
 def test_the_runner_and_egta_give_the_engine_counts(expected, tmp_path) -> None:
-    backend = QuadrotorBackend(RunConfig(seed=SEED), tmp_path)
+    world = QuadrotorWorld(RunConfig(seed=SEED), tmp_path)
     pairs = [(Member.handcrafted(Role.PURSUER, p), Member.handcrafted(Role.EVADER, e)) for p, e in PAIRS]
-    assert _by_pair(backend.evaluate(pairs, EPISODES, CONDITION, SEED)) == expected
+    assert _by_pair(world.evaluate(pairs, EPISODES, CONDITION, SEED)) == expected
 
     policies = {name: make_policy(name, 8, None, 99) for name in ("frpn", "apf", "circle")}
     game = EmpiricalGame(scheme=PURSUIT_EVASION)
@@ -75,7 +75,7 @@ def test_the_runner_and_egta_give_the_engine_counts(expected, tmp_path) -> None:
     table = game.entries()
     assert _by_pair(table[table[["pursuer", "evader"]].apply(tuple, axis=1).isin(PAIRS)]) == expected
 
-    other = QuadrotorBackend(RunConfig(seed=SEED), tmp_path).evaluate(pairs, EPISODES, CONDITION, SEED + 1)
+    other = QuadrotorWorld(RunConfig(seed=SEED), tmp_path).evaluate(pairs, EPISODES, CONDITION, SEED + 1)
     assert _by_pair(other) != expected  # the seed matters: the comparison can fail
 
 

@@ -18,9 +18,9 @@ EXAMPLE_SWEEP = Path(__file__).with_name("example_sweep.toml")
 
 
 def tiny_toy_config(method: str = "amspbh", generations: int = 2, seed: int = 0) -> RunConfig:
-    """A toy-backend run config that finishes in about a second."""
+    """A toy-world run config that finishes in about a second."""
     return RunConfig(method=method_preset(method), generations=generations, frames_per_oracle=200_000,
-                     num_envs=8, seed=seed, backend="toy", pretrain=PretrainConfig(frames=300_000),
+                     num_envs=8, seed=seed, world="toy", pretrain=PretrainConfig(frames=300_000),
                      evaluation=EvaluationConfig(training_episodes=64, final_episodes=128, num_envs=64,
                                                  trajectory_plots=1),
                      ppo_preset="cpu")

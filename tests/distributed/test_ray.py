@@ -9,9 +9,9 @@ import pytest
 
 ray = pytest.importorskip("ray")
 
-from skyduel.distributed import ExecutorBackend, RayExecutor, TrainRequest, train_all  # noqa: E402
+from skyduel.distributed import ExecutorWorld, RayExecutor, TrainRequest, train_all  # noqa: E402
 from skyduel.distributed.artifacts import pack_folder  # noqa: E402
-from skyduel.distributed.backend import evaluate_job  # noqa: E402
+from skyduel.distributed.executor_world import evaluate_job  # noqa: E402
 from skyduel.distributed.sweep import load_sweep  # noqa: E402
 from skyduel.distributed.sweep_runner import run_sweep  # noqa: E402
 from skyduel.distributed.testing import KillOnFirstAttempt  # noqa: E402
@@ -19,7 +19,7 @@ from skyduel.egta import EmpiricalGame  # noqa: E402
 from skyduel.egta.evaluation import evaluate_missing  # noqa: E402
 from skyduel.game import PURSUIT_EVASION, MatchupPlayer  # noqa: E402
 from skyduel.policy import Role  # noqa: E402
-from skyduel.runner import Member, RunDirectory, make_backend, start_run  # noqa: E402
+from skyduel.runner import Member, RunDirectory, make_world, start_run  # noqa: E402
 from tests.distributed.conftest import (  # noqa: E402
     EXAMPLE_SWEEP,
     as_empirical_game,
@@ -37,11 +37,11 @@ def _sorted(frame: pd.DataFrame) -> pd.DataFrame:
 def test_evaluation_through_ray_equals_the_local_table(ray_instance, tmp_path) -> None:
     config = tiny_toy_config()
     pairs = handcrafted_pairs()
-    local = make_backend(config, tmp_path).evaluate(pairs, 300, "training", 99)
+    local = make_world(config, tmp_path).evaluate(pairs, 300, "training", 99)
     executor = RayExecutor()
     assert not executor._owns_ray  # joined the fixture's instance
-    backend = ExecutorBackend(config, tmp_path, executor, chunk_size=5)
-    through_ray = backend.evaluate(pairs, 300, "training", 99)
+    world = ExecutorWorld(config, tmp_path, executor, chunk_size=5)
+    through_ray = world.evaluate(pairs, 300, "training", 99)
     pd.testing.assert_frame_equal(through_ray, local)
 
 
@@ -64,8 +64,8 @@ def test_egta_engine_through_ray_equals_the_local_table(ray_instance) -> None:
 def test_two_generation_run_through_ray_equals_the_local_run(ray_instance, tmp_path) -> None:
     config = tiny_toy_config(generations=2)
     local = start_run(config, tmp_path / "local", report=False)
-    backend = ExecutorBackend(config, tmp_path / "ray" / "members", RayExecutor(), chunk_size=3)
-    remote = start_run(config, tmp_path / "ray", report=False, backend=backend)
+    world = ExecutorWorld(config, tmp_path / "ray" / "members", RayExecutor(), chunk_size=3)
+    remote = start_run(config, tmp_path / "ray", report=False, world=world)
     local, remote = RunDirectory.open(local.root), RunDirectory.open(remote.root)
     pd.testing.assert_frame_equal(local.outcomes.frame, remote.outcomes.frame)
     pd.testing.assert_frame_equal(local.mixtures.frame, remote.mixtures.frame)
@@ -81,15 +81,15 @@ def test_two_generation_run_through_ray_equals_the_local_run(ray_instance, tmp_p
 def test_killed_worker_is_retried_and_nothing_is_counted_twice(ray_instance, tmp_path) -> None:
     config = tiny_toy_config()
     pairs = handcrafted_pairs()
-    backend = ExecutorBackend(config, tmp_path, chunk_size=4)
-    jobs = backend.evaluation_jobs(pairs, 250, "training", 3)
+    world = ExecutorWorld(config, tmp_path, chunk_size=4)
+    jobs = world.evaluation_jobs(pairs, 250, "training", 3)
     marker = tmp_path / "killed-once"
     executor = RayExecutor(max_retries=2)
     frames = executor.map(KillOnFirstAttempt(evaluate_job, str(marker)), jobs)
     killed_pid = int(marker.read_text())
     assert killed_pid != os.getpid()  # a worker process died after evaluating its chunk
     merged = as_empirical_game(pd.concat(frames, ignore_index=True))
-    expected = as_empirical_game(make_backend(config, tmp_path).evaluate(pairs, 250, "training", 3))
+    expected = as_empirical_game(make_world(config, tmp_path).evaluate(pairs, 250, "training", 3))
     pd.testing.assert_frame_equal(_sorted(merged.entries()), _sorted(expected.entries()))
     assert (merged.episode_counts().to_numpy() == 250).all()  # no chunk recorded twice
     # Without retries the same death is an error, so it was the retry that completed the table.
@@ -107,9 +107,9 @@ def test_both_roles_train_as_parallel_ray_tasks(ray_instance, tmp_path) -> None:
         return [TrainRequest(role, opponents[role], [1 / len(opponents[role])] * len(opponents[role]),
                              150_000, None, 21, root / role.value) for role in (Role.PURSUER, Role.EVADER)]
 
-    local = train_all(make_backend(config, tmp_path), requests(tmp_path / "local"))
+    local = train_all(make_world(config, tmp_path), requests(tmp_path / "local"))
     executor = RayExecutor().options(num_cpus=1)
-    remote = train_all(ExecutorBackend(config, tmp_path, executor), requests(tmp_path / "ray"))
+    remote = train_all(ExecutorWorld(config, tmp_path, executor), requests(tmp_path / "ray"))
     for left, right in zip(local, remote, strict=True):
         pd.testing.assert_frame_equal(left, right)
     for role in ("pursuer", "evader"):
@@ -172,7 +172,7 @@ def test_quadrotor_backend_chunks_through_ray_equal_the_local_backend(ray_instan
     config = quick_default().with_changes(evaluation=EvaluationConfig(num_envs=64, trajectory_plots=0))
     pairs = [(Member.handcrafted(Role.PURSUER, p), Member.handcrafted(Role.EVADER, e))
              for p in ("frpn", "pure_pursuit") for e in ("hover", "apf")]
-    local = make_backend(config, tmp_path).evaluate(pairs, 3, "training", 17)
-    remote = ExecutorBackend(config, tmp_path, RayExecutor(), chunk_size=1).evaluate(pairs, 3, "training", 17)
+    local = make_world(config, tmp_path).evaluate(pairs, 3, "training", 17)
+    remote = ExecutorWorld(config, tmp_path, RayExecutor(), chunk_size=1).evaluate(pairs, 3, "training", 17)
     pd.testing.assert_frame_equal(remote, local)
     assert (local["episodes"] == 3).all()

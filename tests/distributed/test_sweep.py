@@ -24,7 +24,7 @@ def test_example_grid_expands_with_hedge_parameters_for_hedge_methods_only(tmp_p
                      "amspbh-g0.7-e2-seed1", "amspb-seed0", "amspb-seed1"]
     point = sweep.points[1]
     assert point.config.method.meta_solver == Hedge(gamma=0.7, eta=2.0)
-    assert point.config.backend == "toy" and point.config.generations == 2
+    assert point.config.world == "toy" and point.config.generations == 2
     assert point.config.evaluation.training_episodes == 64
     assert point.out == tmp_path / "amspbh-g0.7-e2-seed0"
     assert sweep.points[-1].config.method.meta_solver == Uniform()

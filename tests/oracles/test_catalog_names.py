@@ -21,7 +21,7 @@ def test_every_listed_trajectory_evader_is_a_registered_trajectory_evader() -> N
 
 def test_the_report_table_and_the_comparison_share_the_list() -> None:
     from skyduel.reports import tables
-    from skyduel.runner import compare
+    from skyduel.runner import cross_method
 
     assert tables.TRAJECTORY_EVADERS is TRAJECTORY_EVADERS
-    assert compare.TRAJECTORY_EVADERS is TRAJECTORY_EVADERS
+    assert cross_method.TRAJECTORY_EVADERS is TRAJECTORY_EVADERS

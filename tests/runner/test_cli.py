@@ -1,4 +1,4 @@
-"""The run / report / compare verbs on the toy backend, and their refusals of bad input."""
+"""The run / report / compare verbs on the toy world, and their refusals of bad input."""
 
 from __future__ import annotations
 

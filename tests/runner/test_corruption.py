@@ -1,7 +1,7 @@
-"""Damaged run directories and interrupted writes (toy backend).
+"""Damaged run directories and interrupted writes (toy world).
 
 For each damage the resume refuses in one line naming the file and the fix, changes nothing on disk, and
-after the stated fix continues to a run equal to an undamaged one (the toy backend and every evaluation
+after the stated fix continues to a run equal to an undamaged one (the toy world and every evaluation
 are seeded, so "equal" is exact here). A full disk (ENOSPC injected into the atomic-write rename) stops a
 run with the file named, keeps every earlier file intact, and the resume then finishes it.
 """

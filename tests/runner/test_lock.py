@@ -1,5 +1,5 @@
 """One writer per run directory: a second writer is refused with the holder named, a dead holder's lock is
-taken over, and read-only verbs keep working while a run holds the lock (toy backend)."""
+taken over, and read-only verbs keep working while a run holds the lock (toy world)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The generation loop on the toy backend: populations, opponents per method, mixtures, final evaluation."""
+"""The generation loop on the toy world: populations, opponents per method, mixtures, final evaluation."""
 
 from __future__ import annotations
 
@@ -76,15 +76,15 @@ def test_same_seed_same_run(tmp_path) -> None:
 
 
 def test_progress_records_the_wall_time_of_each_train_step(tmp_path, monkeypatch) -> None:
-    from skyduel.runner.toy import ToyBackend
+    from skyduel.runner.toy import ToyWorld
 
-    original = ToyBackend.train
+    original = ToyWorld.train
 
     def slow_train(self, *args, **kwargs):
         time.sleep(0.05)
         return original(self, *args, **kwargs)
 
-    monkeypatch.setattr(ToyBackend, "train", slow_train)
+    monkeypatch.setattr(ToyWorld, "train", slow_train)
     directory = start_run(build_toy_config("amspbh", generations=1), tmp_path / "run", report=False)
     times = directory.progress.times
     train_steps = [step for step in directory.progress.completed if step.endswith("/train")]

@@ -50,7 +50,7 @@ def test_a_missing_extra_is_named(tmp_path, monkeypatch) -> None:
     real = preflight_module.importlib.util.find_spec
     monkeypatch.setattr(preflight_module.importlib.util, "find_spec",
                         lambda name, *args: None if name == "onnx" else real(name, *args))
-    config = build_toy_config().with_changes(backend="quadrotor")
+    config = build_toy_config().with_changes(world="quadrotor")
     with pytest.raises(ConfigError, match=r"needs the package 'onnx'.*skyduel\[export\]"):
         start_run(config, tmp_path / "run")
     assert not (tmp_path / "run").exists()
@@ -59,8 +59,8 @@ def test_a_missing_extra_is_named(tmp_path, monkeypatch) -> None:
 @pytest.mark.parametrize(("changes", "error", "needle"), [
     ({"pretrain": PretrainConfig(pursuer_opponents=("frpn",))}, ConfigError,
      "pretrain.pursuer_opponents: 'frpn' plays the pursuer"),
-    ({"backend": "quadrotor", "ppo": {"bogus": 1}}, ConfigError, "bogus"),
-    ({"backend": "quadrotor", "game": {"capture_radius": "far"}}, ConfigError, "capture_radius"),
+    ({"world": "quadrotor", "ppo": {"bogus": 1}}, ConfigError, "bogus"),
+    ({"world": "quadrotor", "game": {"capture_radius": "far"}}, ConfigError, "capture_radius"),
 ])
 def test_bad_opponents_and_backend_tables_fail_before_the_directory(tmp_path, changes, error, needle) -> None:
     with pytest.raises(error, match=needle):  # the typed game/ppo tables refuse it when the config is made
@@ -107,9 +107,9 @@ def test_a_full_disk_while_creating_the_directory_leaves_nothing(tmp_path, monke
 
 def test_a_failing_backend_leaves_nothing(tmp_path, monkeypatch) -> None:
     def broken(*args, **kwargs):
-        raise ConfigError("backend: broken on purpose")
+        raise ConfigError("world: broken on purpose")
 
-    monkeypatch.setattr("skyduel.runner.api.make_backend", broken)
+    monkeypatch.setattr("skyduel.runner.api.make_world", broken)
     with pytest.raises(ConfigError, match="broken on purpose"):
         start_run(build_toy_config(), tmp_path / "run")
     assert not (tmp_path / "run").exists()

@@ -11,7 +11,7 @@ import pandas as pd
 import pytest
 import torch
 
-from skyduel.distributed.backend import ExecutorBackend
+from skyduel.distributed.executor_world import ExecutorWorld
 from skyduel.egta.executor import ProcessExecutor
 from skyduel.oracles.imitation_config import ImitationConfig
 from skyduel.runner import EvaluationConfig, PretrainConfig, RunConfig, method_preset, start_run
@@ -38,9 +38,9 @@ def runs(tmp_path_factory: pytest.TempPathFactory) -> tuple:
     serial = start_run(config, tmp_path_factory.mktemp("serial") / "run", report=False)
     root = tmp_path_factory.mktemp("pool") / "run"
     with ProcessExecutor(max_workers=2) as pool:
-        backend = ExecutorBackend(config, root / "members", pool, chunk_size=2)
+        world = ExecutorWorld(config, root / "members", pool, chunk_size=2)
         start = time.perf_counter()
-        parallel = start_run(config, root, backend=backend, report=False)
+        parallel = start_run(config, root, world=world, report=False)
         parallel.elapsed = time.perf_counter() - start
     return serial, parallel
 

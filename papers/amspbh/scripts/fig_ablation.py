@@ -20,7 +20,7 @@ from _common import parser, save
 
 from skyduel.reports import ablation_figure
 from skyduel.runner import RunDirectory
-from skyduel.runner.compare import compare_runs
+from skyduel.runner.cross_method import compare_runs
 
 
 def ablation_table(result_outcomes: pd.DataFrame, scores: pd.DataFrame, runs: pd.DataFrame) -> pd.DataFrame:

@@ -15,7 +15,7 @@ from _common import parser
 
 from skyduel.reports import cross_method_summary
 from skyduel.reports.tables import summary_with_intervals
-from skyduel.runner.compare import compare_runs
+from skyduel.runner.cross_method import compare_runs
 
 
 def main() -> None:

@@ -1,6 +1,6 @@
 """The seam between the generation loop and the world it trains in: train, evaluate, roll out.
 
-The loop only handles ``Member`` records and folders; a ``Backend`` turns them into policies, trains
+The loop only handles ``Member`` records and folders; a ``World`` turns them into policies, trains
 best responses into a member folder, and evaluates matchups into outcome counts. ``toy`` is a fast
 analytic stand-in used by tests; ``quadrotor`` wires the paper's game, PPO and handcrafted oracles.
 """
@@ -20,13 +20,13 @@ from skyduel.policy import Role
 from skyduel.runner.config import RunConfig
 from skyduel.runner.members import Member
 
-__all__ = ["Backend", "Rollout", "TrainRequest", "make_backend", "step_seed", "train_all"]
+__all__ = ["Rollout", "TrainRequest", "World", "make_world", "step_seed", "train_all"]
 
 Rollout = dict[str, Any]
 """One engagement for plots: ``pursuer`` (T,3), ``evader`` (T,3) positions, ``outcome`` int, labels."""
 
 
-class Backend(Protocol):
+class World(Protocol):
     """What the generation loop needs from the environment, the oracle and the evaluation engine."""
 
     def train(self, role: Role, opponents: Sequence[Member], probabilities: np.ndarray, frames: int,
@@ -50,7 +50,7 @@ class Backend(Protocol):
 
 @dataclasses.dataclass(frozen=True)
 class TrainRequest:
-    """The arguments of one ``Backend.train`` call."""
+    """The arguments of one ``World.train`` call."""
 
     role: Role
     opponents: tuple[Member, ...]
@@ -63,21 +63,21 @@ class TrainRequest:
     """``ppo``, or ``imitation:<teacher>`` (a DAgger warm start, then PPO; generation 0 only)."""
 
 
-def train_all(backend: Backend, requests: Sequence[TrainRequest]) -> list[pd.DataFrame]:
-    """Train independent oracles: in parallel when ``backend`` has ``train_many``, else one by one."""
-    many = getattr(backend, "train_many", None)
+def train_all(world: World, requests: Sequence[TrainRequest]) -> list[pd.DataFrame]:
+    """Train independent oracles: in parallel when ``world`` has ``train_many``, else one by one."""
+    many = getattr(world, "train_many", None)
     if callable(many):
         return list(many(requests))
-    return [backend.train(r.role, list(r.opponents), r.probabilities, r.frames, r.warm_start, r.seed,
+    return [world.train(r.role, list(r.opponents), r.probabilities, r.frames, r.warm_start, r.seed,
                           r.folder, oracle=r.oracle) for r in requests]
 
 
-def make_backend(config: RunConfig, members_root: Path, progress: bool = False) -> Backend:
-    """Return the backend named by ``config.backend``, resolving learned members under ``members_root``."""
-    if config.backend == "toy":
-        from skyduel.runner.toy import ToyBackend
+def make_world(config: RunConfig, members_root: Path, progress: bool = False) -> World:
+    """Return the world named by ``config.world``, resolving learned members under ``members_root``."""
+    if config.world == "toy":
+        from skyduel.runner.toy import ToyWorld
 
-        return ToyBackend(config, members_root)
-    from skyduel.runner.quadrotor import QuadrotorBackend
+        return ToyWorld(config, members_root)
+    from skyduel.runner.quadrotor import QuadrotorWorld
 
-    return QuadrotorBackend(config, members_root, progress=progress)
+    return QuadrotorWorld(config, members_root, progress=progress)

@@ -1,6 +1,6 @@
-"""``ExecutorBackend``: the runner's ``Backend`` with training and evaluation run as executor jobs.
+"""``ExecutorWorld``: the runner's ``World`` with training and evaluation run as executor jobs.
 
-Evaluation is split into chunks of matchups; each chunk is one job that builds the configured backend
+Evaluation is split into chunks of matchups; each chunk is one job that builds the configured world
 on the worker and evaluates its pairs. Matchup seeds depend only on the step seed and the pair names, so
 the concatenated rows equal a local evaluation exactly, whatever the chunking or the worker. Training
 jobs return the files they wrote; the driver writes them into the run directory, so a retried job
@@ -28,11 +28,11 @@ from skyduel.distributed.artifacts import (
 from skyduel.egta.executor import Executor, LocalExecutor
 from skyduel.errors import ConfigError
 from skyduel.policy import Role
-from skyduel.runner.backend import Backend, Rollout, TrainRequest, make_backend, train_all  # re-exported
 from skyduel.runner.config import RunConfig
 from skyduel.runner.members import Member
+from skyduel.runner.world import Rollout, TrainRequest, World, make_world, train_all  # re-exported
 
-__all__ = ["EvaluateJob", "ExecutorBackend", "TrainJob", "TrainRequest", "evaluate_job", "train_all",
+__all__ = ["EvaluateJob", "ExecutorWorld", "TrainJob", "TrainRequest", "evaluate_job", "train_all",
            "train_job"]
 
 
@@ -59,20 +59,20 @@ class TrainJob:
     members_root: str | None = None
 
 
-def _worker_backend(config: RunConfig, members: MemberFiles, members_root: str | None,
-                    scratch: Path) -> Backend:
-    """Build the configured backend on a worker over shipped (or shared) member folders."""
+def _worker_world(config: RunConfig, members: MemberFiles, members_root: str | None,
+                    scratch: Path) -> World:
+    """Build the configured world on a worker over shipped (or shared) member folders."""
     if members_root is not None:
-        return make_backend(config, Path(members_root))
+        return make_world(config, Path(members_root))
     unpack_members(members, scratch / "members")
-    return make_backend(config, scratch / "members")
+    return make_world(config, scratch / "members")
 
 
 def evaluate_job(job: EvaluateJob) -> pd.DataFrame:
     """Evaluate one chunk on this worker and return its outcome rows (no side effects)."""
     with tempfile.TemporaryDirectory(prefix="skyduel-eval-") as scratch:
-        backend = _worker_backend(job.config, job.members, job.members_root, Path(scratch))
-        return backend.evaluate(list(job.pairs), job.episodes, job.condition, job.seed)
+        world = _worker_world(job.config, job.members, job.members_root, Path(scratch))
+        return world.evaluate(list(job.pairs), job.episodes, job.condition, job.seed)
 
 
 def train_job(job: TrainJob) -> tuple[pd.DataFrame, FolderFiles]:
@@ -81,16 +81,16 @@ def train_job(job: TrainJob) -> tuple[pd.DataFrame, FolderFiles]:
 
     request = job.request
     with tempfile.TemporaryDirectory(prefix="skyduel-train-") as scratch:
-        backend = _worker_backend(job.config, job.members, job.members_root, Path(scratch))
+        world = _worker_world(job.config, job.members, job.members_root, Path(scratch))
         out = Path(scratch) / "out"
         out.mkdir()
-        log = backend.train(request.role, list(request.opponents), request.probabilities, request.frames,
+        log = world.train(request.role, list(request.opponents), request.probabilities, request.frames,
                             request.warm_start, request.seed, out, oracle=request.oracle)
         return log, pack_folder(out)
 
 
-class ExecutorBackend:
-    """A ``Backend`` whose ``evaluate`` and ``train`` run as jobs of an ``Executor`` (local, Ray, ...)."""
+class ExecutorWorld:
+    """A ``World`` whose ``evaluate`` and ``train`` run as jobs of an ``Executor`` (local, Ray, ...)."""
 
     def __init__(self, config: RunConfig, members_root: Path, executor: Executor | None = None, *,
                  train_executor: Executor | None = None, chunk_size: int = 4,
@@ -107,7 +107,7 @@ class ExecutorBackend:
         self.chunk_size = chunk_size
         self.shared_filesystem = shared_filesystem
         self._packed: dict[tuple[str, str], FolderFiles] = {}
-        self._local: Backend | None = None
+        self._local: World | None = None
 
     def _ship(self, members: Sequence[Member | None]) -> tuple[MemberFiles, str | None]:
         """What a job carries to find ``members``: their files, or the shared members root."""
@@ -131,7 +131,7 @@ class ExecutorBackend:
         """Evaluate the pairs as chunk jobs and concatenate the rows in pair order."""
         jobs = self.evaluation_jobs(list(pairs), episodes, condition, seed)
         if not jobs:
-            return self._local_backend().evaluate([], episodes, condition, seed)
+            return self._local_world().evaluate([], episodes, condition, seed)
         return pd.concat(self.executor.map(evaluate_job, jobs), ignore_index=True)
 
     def train_many(self, requests: Sequence[TrainRequest]) -> list[pd.DataFrame]:
@@ -154,12 +154,12 @@ class ExecutorBackend:
                                seed, Path(folder), oracle)
         return self.train_many([request])[0]
 
-    def _local_backend(self) -> Backend:
-        """The configured backend in this process (for rollouts and empty evaluations)."""
+    def _local_world(self) -> World:
+        """The configured world in this process (for rollouts and empty evaluations)."""
         if self._local is None:
-            self._local = make_backend(self.config, self.members_root)
+            self._local = make_world(self.config, self.members_root)
         return self._local
 
     def rollouts(self, pursuer: Member, evader: Member, count: int, seed: int) -> list[Rollout]:
         """Representative engagements, drawn in this process (a handful, for plots)."""
-        return self._local_backend().rollouts(pursuer, evader, count, seed)
+        return self._local_world().rollouts(pursuer, evader, count, seed)

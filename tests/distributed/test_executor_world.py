@@ -1,4 +1,4 @@
-"""ExecutorBackend without Ray: chunked evaluation and job-based training equal the in-process backend."""
+"""ExecutorWorld without Ray: chunked evaluation and job-based training equal the in-process world."""
 
 from __future__ import annotations
 
@@ -8,12 +8,12 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from skyduel.distributed import ExecutorBackend, TrainRequest, train_all
+from skyduel.distributed import ExecutorWorld, TrainRequest, train_all
 from skyduel.distributed.artifacts import pack_folder, pack_members, unpack_folder
 from skyduel.egta.executor import LocalExecutor
 from skyduel.errors import ConfigError
 from skyduel.policy import Role
-from skyduel.runner import Member, make_backend, start_run
+from skyduel.runner import Member, make_world, start_run
 from tests.distributed.conftest import handcrafted_pairs, tiny_toy_config
 
 
@@ -21,17 +21,17 @@ from tests.distributed.conftest import handcrafted_pairs, tiny_toy_config
 def test_chunked_evaluation_equals_one_call(tmp_path, chunk_size: int) -> None:
     config = tiny_toy_config()
     pairs = handcrafted_pairs()
-    expected = make_backend(config, tmp_path).evaluate(pairs, 200, "training", 1234)
-    backend = ExecutorBackend(config, tmp_path, LocalExecutor(), chunk_size=chunk_size)
-    assert len(backend.evaluation_jobs(pairs, 200, "training", 1234)) == -(-len(pairs) // chunk_size)
-    pd.testing.assert_frame_equal(backend.evaluate(pairs, 200, "training", 1234), expected)
+    expected = make_world(config, tmp_path).evaluate(pairs, 200, "training", 1234)
+    world = ExecutorWorld(config, tmp_path, LocalExecutor(), chunk_size=chunk_size)
+    assert len(world.evaluation_jobs(pairs, 200, "training", 1234)) == -(-len(pairs) // chunk_size)
+    pd.testing.assert_frame_equal(world.evaluate(pairs, 200, "training", 1234), expected)
 
 
 def test_run_through_executor_backend_equals_local_run(tmp_path) -> None:
     config = tiny_toy_config(generations=2)
     local = start_run(config, tmp_path / "local", report=False)
-    backend = ExecutorBackend(config, tmp_path / "jobs" / "members", LocalExecutor(), chunk_size=2)
-    jobs = start_run(config, tmp_path / "jobs", report=False, backend=backend)
+    world = ExecutorWorld(config, tmp_path / "jobs" / "members", LocalExecutor(), chunk_size=2)
+    jobs = start_run(config, tmp_path / "jobs", report=False, world=world)
     pd.testing.assert_frame_equal(local.outcomes.frame, jobs.outcomes.frame)
     pd.testing.assert_frame_equal(local.mixtures.frame, jobs.mixtures.frame)
     for role in ("pursuer", "evader"):
@@ -44,8 +44,8 @@ def test_shared_filesystem_mode_reads_members_in_place(tmp_path) -> None:
     directory = start_run(config, tmp_path / "run", report=False)
     members = directory.root / "members"
     pairs = [(Member(Role.PURSUER, "P-gen01", "learned", 1), Member.handcrafted(Role.EVADER, "apf"))]
-    shipped = ExecutorBackend(config, members, chunk_size=1).evaluate(pairs, 50, "evaluation", 7)
-    shared = ExecutorBackend(config, members, chunk_size=1, shared_filesystem=True)
+    shipped = ExecutorWorld(config, members, chunk_size=1).evaluate(pairs, 50, "evaluation", 7)
+    shared = ExecutorWorld(config, members, chunk_size=1, shared_filesystem=True)
     assert shared.evaluation_jobs(pairs, 50, "evaluation", 7)[0].members == {}
     pd.testing.assert_frame_equal(shared.evaluate(pairs, 50, "evaluation", 7), shipped)
 
@@ -59,8 +59,8 @@ def test_train_all_trains_both_roles_like_sequential_calls(tmp_path) -> None:
         return [TrainRequest(role, opponents[role], np.full(len(opponents[role]), 1 / len(opponents[role])),
                              100_000, None, 11 + index, root / role.value)
                 for index, role in enumerate((Role.PURSUER, Role.EVADER))]
-    sequential = train_all(make_backend(config, tmp_path), requests(tmp_path / "a"))
-    parallel = train_all(ExecutorBackend(config, tmp_path), requests(tmp_path / "b"))
+    sequential = train_all(make_world(config, tmp_path), requests(tmp_path / "a"))
+    parallel = train_all(ExecutorWorld(config, tmp_path), requests(tmp_path / "b"))
     for left, right in zip(sequential, parallel, strict=True):
         pd.testing.assert_frame_equal(left, right)
     for role in ("pursuer", "evader"):
@@ -86,4 +86,4 @@ def test_artifacts_round_trip_and_refuse_escaping_paths(tmp_path) -> None:
 
 def test_bad_chunk_size_is_a_config_error(tmp_path) -> None:
     with pytest.raises(ConfigError, match="chunk_size"):
-        ExecutorBackend(tiny_toy_config(), tmp_path, chunk_size=0)
+        ExecutorWorld(tiny_toy_config(), tmp_path, chunk_size=0)

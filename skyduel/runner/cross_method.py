@@ -22,10 +22,10 @@ from skyduel.errors import ConfigError
 from skyduel.io import atomic_write_text, atomic_write_with
 from skyduel.oracles.catalog import TRAJECTORY_EVADERS, TRAJECTORY_PATH_EVADERS
 from skyduel.policy import Role
-from skyduel.runner.backend import make_backend
 from skyduel.runner.members import Member, learned_name, read_member
 from skyduel.runner.rundir import RunDirectory, config_differences
 from skyduel.runner.store import pursuer_win_rate
+from skyduel.runner.world import make_world
 
 __all__ = ["CompareResult", "compare_runs", "cross_method_scores"]
 
@@ -98,7 +98,7 @@ def compare_runs(run_folders: Sequence[str | Path], out: str | Path, episodes: i
     base = directories[0].config
     for directory in directories[1:]:
         different = [d for d in config_differences(base, directory.config)
-                     if d.split(":")[0].startswith(("game.", "backend"))]
+                     if d.split(":")[0].startswith(("game.", "world"))]
         if different:
             raise ConfigError(f"{directory.root} was trained on another game ({'; '.join(different)})")
     out = Path(out)
@@ -127,9 +127,9 @@ def compare_runs(run_folders: Sequence[str | Path], out: str | Path, episodes: i
                            for name in (*TRAJECTORY_PATH_EVADERS, "apf")]
     pairs = [(p, e) for p in pursuers for e in [*evaders, *handcrafted_evaders]]
     pairs += [(Member.handcrafted(Role.PURSUER, "frpn"), e) for e in evaders]
-    backend = make_backend(base, members_root, progress=bar)
+    world = make_world(base, members_root, progress=bar)
     episodes = episodes or base.evaluation.final_episodes
-    outcomes = backend.evaluate(pairs, episodes, "evaluation", seed=base.seed)
+    outcomes = world.evaluate(pairs, episodes, "evaluation", seed=base.seed)
     scores = cross_method_scores(outcomes, runs_frame)
     _write_outputs(out, outcomes, scores, runs_frame)
     return CompareResult(outcomes, scores, out)

@@ -1,7 +1,6 @@
 """Population training (AMSPBH, AMSPB, AMSDRL as configs of one runner): config, run directory, loop."""
 
 from skyduel.runner.api import default_run_name, resume_run, start_run
-from skyduel.runner.cross_method import CompareResult, compare_runs
 from skyduel.runner.config import (
     METHOD_PRESETS,
     EvaluationConfig,
@@ -13,6 +12,7 @@ from skyduel.runner.config import (
     method_preset,
     quick_default,
 )
+from skyduel.runner.cross_method import CompareResult, compare_runs
 from skyduel.runner.loop import GenerationLoop
 from skyduel.runner.members import Member
 from skyduel.runner.rundir import RunDirectory, config_differences

@@ -18,7 +18,9 @@ from collections.abc import Callable, Mapping
 import numpy as np
 import pandas as pd
 
+from skyduel.game.outcome import WINNING_OUTCOMES
 from skyduel.oracles.catalog import TRAJECTORY_EVADERS
+from skyduel.policy import Role
 
 __all__ = [
     "baseline_scores",
@@ -68,9 +70,14 @@ def generation_label(name: str, generations: Generations | None = None) -> str:
     return "Pre" if generation == 0 else f"#{generation}"
 
 
+def wins_of(outcomes: pd.DataFrame | pd.Series, role: Role | str) -> pd.Series:
+    """Wins of ``role`` per row of outcome counts: its winning outcomes (``skyduel.game.outcome``)."""
+    return sum(outcomes[outcome.name.lower()] for outcome in WINNING_OUTCOMES[Role(role)])
+
+
 def pursuer_win_rates(outcomes: pd.DataFrame) -> pd.Series:
-    """Pursuer win rate per row: (capture + evader out-of-bounds) / episodes (the paper's definition)."""
-    return (outcomes["capture"] + outcomes["evader_oob"]) / outcomes["episodes"].clip(lower=1)
+    """Pursuer win rate per row: its wins (capture or evader out of bounds, the paper's) / episodes."""
+    return wins_of(outcomes, Role.PURSUER) / outcomes["episodes"].clip(lower=1)
 
 
 def win_rate_matrix(outcomes: pd.DataFrame, condition: str = "evaluation") -> pd.DataFrame:
@@ -80,17 +87,12 @@ def win_rate_matrix(outcomes: pd.DataFrame, condition: str = "evaluation") -> pd
         index="pursuer", columns="evader", values="win_rate", aggfunc="mean")
 
 
-def _pursuer_wins(outcomes: pd.DataFrame) -> pd.Series:
-    """Pursuer wins per row: captures plus evader out-of-bounds."""
-    return outcomes["capture"] + outcomes["evader_oob"]
-
-
 def win_rate_intervals(outcomes: pd.DataFrame, condition: str = "evaluation", level: float = 0.95,
                        method: str = "wilson") -> tuple[pd.DataFrame, pd.DataFrame]:
     """``(low, high)`` matrices shaped like ``win_rate_matrix``: binomial intervals of the pooled counts."""
     from skyduel.egta.intervals import binomial_interval
 
-    frame = outcomes[outcomes["condition"] == condition].assign(wins=lambda f: _pursuer_wins(f))
+    frame = outcomes[outcomes["condition"] == condition].assign(wins=lambda f: wins_of(f, Role.PURSUER))
     pooled = frame.groupby(["pursuer", "evader"])[["wins", "episodes"]].sum().reset_index()
     low, high = binomial_interval(pooled["wins"].to_numpy(), pooled["episodes"].to_numpy(), level, method)
     pooled = pooled.assign(low=low, high=high)
@@ -198,18 +200,18 @@ def baseline_scores(outcomes: pd.DataFrame, pursuer: str, evader: str, condition
     versus_evaders = frame[frame["pursuer"] == pursuer]
     for _, row in versus_evaders.iterrows():
         if learned_generation(row["evader"], generations) is None:
-            add("pursuer", row["evader"], row["capture"] + row["evader_oob"], row["episodes"])
+            add("pursuer", row["evader"], wins_of(row, Role.PURSUER), row["episodes"])
     trajectories = versus_evaders[versus_evaders["evader"].isin(TRAJECTORY_EVADERS)]
     if not trajectories.empty:
-        add("pursuer", "traj.", (trajectories["capture"] + trajectories["evader_oob"]).sum(),
+        add("pursuer", "traj.", wins_of(trajectories, Role.PURSUER).sum(),
             int(trajectories["episodes"].sum()))
     for _, row in frame[frame["evader"] == evader].iterrows():
         if learned_generation(row["pursuer"], generations) is None:
-            add("evader", row["pursuer"], row["escape"] + row["pursuer_oob"], row["episodes"])
+            add("evader", row["pursuer"], wins_of(row, Role.EVADER), row["episodes"])
     head = frame[(frame["pursuer"] == pursuer) & (frame["evader"] == evader)]
     if not head.empty:
         row = head.iloc[0]
-        add("pursuer", f"evader {generation_label(evader, generations)}", row["capture"] + row["evader_oob"],
+        add("pursuer", f"evader {generation_label(evader, generations)}", wins_of(row, Role.PURSUER),
             row["episodes"])
     return pd.DataFrame(rows, columns=["role", "opponent", "win_rate", "episodes", "low", "high"])
 

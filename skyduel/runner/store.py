@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from skyduel.game.outcome import WINNING_OUTCOMES
+from skyduel.game.outcome import OUTCOME_NAMES, WINNING_OUTCOMES
 from skyduel.io import DamagedFileError, atomic_write_with
 from skyduel.policy import Role
 
@@ -22,7 +22,7 @@ __all__ = ["COUNT_COLUMNS", "EVALUATIONS_FIX", "MIXTURE_COLUMNS", "OUTCOME_COLUM
            "OutcomeStore",
            "export_empirical_games", "pursuer_win_rate"]
 
-COUNT_COLUMNS = ("capture", "escape", "pursuer_oob", "evader_oob")
+COUNT_COLUMNS = tuple(OUTCOME_NAMES.values())  # capture, escape, pursuer_oob, evader_oob
 """Outcome counts per matchup (``skyduel.game.Outcome`` 1..4, in that order)."""
 OUTCOME_COLUMNS = ("pursuer", "evader", "condition", *COUNT_COLUMNS, "episodes")
 MIXTURE_COLUMNS = ("generation", "role", "opponent", "probability", "win_rate", "episodes")

@@ -1,4 +1,4 @@
-"""Population training (AMSPBH, AMSPB, AMSDRL as configs of one runner): config, run directory, loop."""
+"""Population training (AMSPBH, AMSPB, AMSDRL as configs of the egta PSRO loop): config, run directory, loop."""
 
 from skyduel.runner.api import default_run_name, resume_run, start_run
 from skyduel.runner.config import (
@@ -13,8 +13,9 @@ from skyduel.runner.config import (
     quick_default,
 )
 from skyduel.runner.cross_method import CompareResult, compare_runs
-from skyduel.runner.loop import GenerationLoop
+from skyduel.runner.loop import GenerationLoop, final_win_rates
 from skyduel.runner.members import Member
+from skyduel.runner.oracle_config import OracleConfig
 from skyduel.runner.rundir import RunDirectory, config_differences
 from skyduel.runner.world import World, make_world
 
@@ -26,6 +27,7 @@ __all__ = [
     "Member",
     "MethodConfig",
     "OpponentMode",
+    "OracleConfig",
     "PretrainConfig",
     "RunConfig",
     "RunDirectory",
@@ -33,6 +35,7 @@ __all__ = [
     "compare_runs",
     "config_differences",
     "default_run_name",
+    "final_win_rates",
     "load_run_config",
     "make_world",
     "method_preset",

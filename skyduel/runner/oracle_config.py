@@ -1,0 +1,85 @@
+"""Which registered oracle makes each role's members (``[oracles]`` of a run config), and reading the keys
+that configs written before ``[oracles]`` and ``world`` used."""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+from skyduel.errors import ConfigError, UnknownNameError
+from skyduel.oracles.imitation_config import ImitationConfig
+
+__all__ = ["OracleConfig", "move_oracle_keys", "renamed"]
+
+
+@dataclasses.dataclass(frozen=True)
+class OracleConfig:
+    """Which registered oracle makes each role's members (``skyduel.oracles.make_oracle``), every generation.
+
+    ``ppo`` (the paper), ``imitation:<teacher>`` (a DAgger clone of a handcrafted ``teacher`` for the first
+    member, then PPO kickstarted by it), ``frozen:<policy>`` (a handcrafted policy as a fixed member), or any
+    oracle registered with ``skyduel.oracles.register_oracle``.
+    """
+
+    pursuer: str = "ppo"
+    """The pursuer's oracle."""
+    evader: str = "ppo"
+    """The evader's oracle."""
+    imitation: ImitationConfig = dataclasses.field(default_factory=ImitationConfig)
+    """Settings of the ``imitation`` oracle (DAgger rounds, kickstarting)."""
+
+    def of(self, role: str) -> str:
+        """The oracle spec of ``role`` (``pursuer`` or ``evader``)."""
+        return self.pursuer if str(role) == "pursuer" else self.evader
+
+    def __post_init__(self) -> None:
+        """Refuse unknown oracles and teachers or fixed policies of the other role."""
+        for role in ("pursuer", "evader"):
+            _check_oracle(f"oracles.{role}", getattr(self, role), role)
+
+
+def _check_oracle(field: str, spec: str, role: str) -> None:
+    """Refuse an unregistered oracle, or a handcrafted argument that plays the other role."""
+    from skyduel.oracles import oracle_entry, policy_entry
+
+    try:
+        entry, argument = oracle_entry(spec)
+    except UnknownNameError as error:
+        raise UnknownNameError(f"{field}: {error}") from None
+    if entry.argument in ("teacher", "policy") and argument is not None:
+        try:
+            policy_role = policy_entry(argument).role.value
+        except UnknownNameError as error:
+            raise UnknownNameError(f"{field}: {error}") from None
+        if policy_role != role:
+            raise ConfigError(f"{field}: the {entry.argument} {argument!r} plays the {policy_role}, but this "
+                              f"oracle makes {role} members")
+
+
+def renamed(data: dict[str, Any], old: str, new: str) -> dict[str, Any]:
+    """Read a key under its earlier name ``old`` as ``new`` (both given: they must agree)."""
+    if old not in data:
+        return data
+    value = data.pop(old)
+    if new in data and data[new] != value:
+        raise ConfigError(f"{old} and {new} disagree; keep only {new}")
+    return {**data, new: value}
+
+
+_MOVED_KEYS = {"pursuer_oracle": "pursuer", "evader_oracle": "evader", "imitation": "imitation"}
+
+
+def move_oracle_keys(data: dict[str, Any]) -> dict[str, Any]:
+    """Read configs written before ``[oracles]``: ``pretrain.pursuer_oracle``, ``pretrain.evader_oracle``
+    and ``pretrain.imitation`` become ``oracles.pursuer``, ``oracles.evader`` and ``oracles.imitation``."""
+    pretrain = data.get("pretrain")
+    if not isinstance(pretrain, dict) or not set(pretrain) & set(_MOVED_KEYS):
+        return data
+    pretrain, oracles = dict(pretrain), dict(data.get("oracles") or {})
+    for old, new in _MOVED_KEYS.items():
+        if old in pretrain:
+            value = pretrain.pop(old)
+            if new in oracles and oracles[new] != value:
+                raise ConfigError(f"pretrain.{old} and oracles.{new} disagree; keep only oracles.{new}")
+            oracles[new] = value
+    return {**data, "pretrain": pretrain, "oracles": oracles}

@@ -1,4 +1,4 @@
-"""Population training (AMSPBH, AMSPB, AMSDRL as configs of the egta PSRO loop): config, run directory, loop."""
+"""Population training (AMSPBH, AMSPB, AMSDRL as configs of the egta PSRO loop): configs, run directory."""
 
 from skyduel.runner.api import default_run_name, resume_run, start_run
 from skyduel.runner.config import (

@@ -58,6 +58,7 @@ nav:
       - Oracles: concepts/oracles.md
       - The population run: concepts/population-run.md
       - Configs: concepts/configs.md
+      - How the pieces fit: concepts/architecture.md
   - Tutorials:
       - PSRO on a matrix game and Kuhn poker: tutorials/psro-matrix-and-kuhn.md
       - Meta-solvers on the quadrotor game: tutorials/quadrotor-meta-solvers.md

@@ -136,8 +136,9 @@ class ImitationThenPPO(PPOBestResponse):
             start = self._clone(role, opponents, mixture, seed, folder)
             return self._train(role, opponents, mixture, budget, start, seed, folder, mode="policy",
                                select_start=True, kickstart=self._kickstart(seed))
+        kickstart = self._kickstart(seed) if self.imitation.kickstart_members == "all" else None
         return self._train(role, opponents, mixture, budget, _checkpoint(warm_start), seed, folder,
-                           kickstart=self._kickstart(seed))
+                           kickstart=kickstart)
 
 
 class FrozenOracle:

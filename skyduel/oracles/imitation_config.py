@@ -7,7 +7,7 @@ from __future__ import annotations
 import dataclasses
 from typing import ClassVar
 
-from skyduel.config import Checked, bounded, positive
+from skyduel.config import Checked, bounded, choice, positive
 from skyduel.errors import ConfigError
 
 __all__ = ["ImitationConfig"]
@@ -46,6 +46,9 @@ class ImitationConfig(Checked):
     each update with N distillation steps towards the teacher (``skyduel.oracles.ppo.kickstart``)."""
     kickstart_learning_rate: float = positive(3e-4)
     """Adam learning rate of those distillation steps."""
+    kickstart_members: str = choice("all", "all", "first")
+    """Which members are kickstarted: ``all`` (every generation) or ``first`` (only the clone's PPO
+    fine-tuning; later members are plain PPO from their predecessor)."""
 
     def __post_init__(self) -> None:
         """Check the declared ranges, then that the value tail is shorter than a round."""

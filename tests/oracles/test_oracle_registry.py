@@ -96,3 +96,32 @@ def test_an_unpicklable_result_is_refused_with_the_alternative(tmp_path: Path) -
     with pytest.raises(ConfigError, match=r"cannot be pickled.*policy\.pt or handcrafted\.json"):
         save_member_policy(tmp_path / "P-gen00", Local())
     assert not (tmp_path / "P-gen00" / "policy.pkl").exists()
+
+
+def test_imitation_oracle_kickstarts_all_members_or_only_the_first(monkeypatch) -> None:
+    """``kickstart_members``: ``all`` distils the teacher into every member, ``first`` only into the clone."""
+    import dataclasses
+
+    from skyduel.oracles.best_responses import ImitationThenPPO
+    from skyduel.oracles.imitation_config import ImitationConfig
+
+    calls = []
+    monkeypatch.setattr(ImitationThenPPO, "_clone", lambda self, *args: {"clone": True})
+    monkeypatch.setattr(ImitationThenPPO, "_train",
+                        lambda self, role, opponents, mixture, budget, start, seed, folder, **options:
+                        calls.append((start, options.get("kickstart") is not None)))
+    import types
+
+    previous = types.SimpleNamespace(name="P-gen00", checkpoint=Path("P-gen00/policy.pt"))  # a PPO member
+    for members in ("all", "first"):
+        imitation = dataclasses.replace(ImitationConfig(kickstart_steps=4), kickstart_members=members)
+        oracle = make_oracle("imitation:frpn", OracleContext(imitation=imitation))
+        oracle.best_response("pursuer", [make_policy("hover")], np.array([1.0]))
+        oracle.best_response("pursuer", [make_policy("hover")], np.array([1.0]), warm_start=previous)
+    clone, continued = {"clone": True}, Path("P-gen00/policy.pt")
+    assert calls == [(clone, True), (continued, True), (clone, True), (continued, False)]
+    with pytest.raises(ConfigError, match="not a PPO member"):  # a warm start without policy.pt
+        make_oracle("imitation:frpn").best_response("pursuer", [make_policy("hover")], np.array([1.0]),
+                                                    warm_start=StoredMember("x", Role.PURSUER, "learned"))
+    with pytest.raises(ConfigError, match="kickstart_members"):
+        ImitationConfig(kickstart_members="some")

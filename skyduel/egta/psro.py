@@ -89,6 +89,7 @@ class _SubGame:
 
     def __init__(self, empirical: EmpiricalGame, role: str, trainees: Sequence[str],
                  opponents: Sequence[str]) -> None:
+        """Copy the ``trainees`` x ``opponents`` block of ``empirical``'s tables."""
         self._roles = (role, empirical.other(role))
         own = {name: index for index, name in enumerate(empirical.names(role))}
         theirs = {name: index for index, name in enumerate(empirical.names(self._roles[1]))}
@@ -98,15 +99,19 @@ class _SubGame:
 
     @property
     def roles(self) -> tuple[str, str]:
+        """The trainee role first."""
         return self._roles
 
     def population_size(self, role: str) -> int:
+        """Trainees for the trainee role, opponents for the other."""
         return self._win.shape[0] if role == self._roles[0] else self._win.shape[1]
 
     def win_rate_array(self, role: str) -> np.ndarray:
+        """``role``'s win rates, shaped (its members here, the other role's members here)."""
         return self._win if role == self._roles[0] else 1.0 - self._win.T
 
     def payoff_array(self, role: str) -> np.ndarray:
+        """``role``'s mean payoff (zero-sum), same shape as ``win_rate_array(role)``."""
         return self._payoff if role == self._roles[0] else -self._payoff.T
 
 

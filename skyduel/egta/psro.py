@@ -39,6 +39,7 @@ from skyduel.egta.oracle import (
     PopulationStore,
     step_seed,
 )
+from skyduel.egta.subgame import SubGame, reads_newest_row
 from skyduel.meta_solvers import MetaSolver, check_probabilities, nash_conv
 
 __all__ = ["PSRO", "OpponentMode", "Oracle", "PSROGame", "PSROIteration", "step_seed"]
@@ -82,42 +83,6 @@ class PSROIteration:
 def _role_name(role: Any) -> str:
     """A role as a plain string (``Role`` enums included)."""
     return str(getattr(role, "value", role))
-
-
-class _SubGame:
-    """The ``MetaGame`` of some trainee members (rows of ``role``) against some opponents."""
-
-    def __init__(self, empirical: EmpiricalGame, role: str, trainees: Sequence[str],
-                 opponents: Sequence[str]) -> None:
-        """Copy the ``trainees`` x ``opponents`` block of ``empirical``'s tables."""
-        self._roles = (role, empirical.other(role))
-        own = {name: index for index, name in enumerate(empirical.names(role))}
-        theirs = {name: index for index, name in enumerate(empirical.names(self._roles[1]))}
-        rows, cols = [own[name] for name in trainees], [theirs[name] for name in opponents]
-        self._win = empirical.win_rate_array(role)[np.ix_(rows, cols)]
-        self._payoff = empirical.payoff_array(role)[np.ix_(rows, cols)]
-
-    @property
-    def roles(self) -> tuple[str, str]:
-        """The trainee role first."""
-        return self._roles
-
-    def population_size(self, role: str) -> int:
-        """Trainees for the trainee role, opponents for the other."""
-        return self._win.shape[0] if role == self._roles[0] else self._win.shape[1]
-
-    def win_rate_array(self, role: str) -> np.ndarray:
-        """``role``'s win rates, shaped (its members here, the other role's members here)."""
-        return self._win if role == self._roles[0] else 1.0 - self._win.T
-
-    def payoff_array(self, role: str) -> np.ndarray:
-        """``role``'s mean payoff (zero-sum), same shape as ``win_rate_array(role)``."""
-        return self._payoff if role == self._roles[0] else -self._payoff.T
-
-
-def reads_newest_row(meta_solver: MetaSolver) -> bool:
-    """True when ``meta_solver`` reads only the newest member's row (Hedge, uniform, latest)."""
-    return bool(getattr(meta_solver, "reads_newest_row", False))
 
 
 class PSRO:
@@ -251,7 +216,7 @@ class PSRO:
             trainees = trainees[-1:]
         pairs = [(t, o) if role == self.roles[0] else (o, t) for t in trainees for o in opponents]
         self._evaluate(pairs, step_seed(self.seed, f"{step}/evaluate"))
-        table = _SubGame(self.empirical, role, [t.name for t in trainees], [o.name for o in opponents])
+        table = SubGame(self.empirical, role, [t.name for t in trainees], [o.name for o in opponents])
         probabilities = check_probabilities(self.meta_solver(table, role), count,
                                             f"{self.meta_solver.name} mixture for {role}")
         probabilities = np.clip(np.asarray(probabilities, dtype=np.float64), 0.0, None)

@@ -298,7 +298,8 @@ class PSRO:
         self._sync_members(generation)
         elapsed = time.perf_counter() - start
         for role in todo:
-            self.journal.complete(steps[role], own.get(role) or elapsed)
+            seconds = own.get(role)
+            self.journal.complete(steps[role], elapsed if seconds is None else seconds)
         return {role: self.store.produced(role, generation).name for role in roles}
 
     # ----- the loop ----------------------------------------------------------------------------------

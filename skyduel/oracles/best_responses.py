@@ -5,7 +5,8 @@
 - ``imitation:<teacher>``: the first member clones the handcrafted ``teacher`` by DAgger against the
   mixture (``ImitationOracle``), then fine-tunes it with PPO and keeps the checkpoint that wins most
   against the mixture, the clone included; every later member is PPO from the previous one. Every PPO
-  update is kickstarted by the teacher when ``imitation.kickstart_steps`` > 0 (Schmitt et al. 2018).
+  update is kickstarted by the teacher when ``imitation.kickstart_steps`` > 0 (Schmitt et al. 2018), in
+  every member (``kickstart_members = "all"``) or in the clone's fine-tuning only (``"first"``).
 - ``frozen:<policy>``: the registered handcrafted ``policy`` itself, whatever the mixture (a fixed
   member; for baselines and for a population that should not learn).
 

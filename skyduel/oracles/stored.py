@@ -4,6 +4,8 @@ A best response written into a folder is one of
 - ``policy.pt``: a PPO checkpoint (full agent; loaded as its deterministic actor),
 - ``handcrafted.json``: ``{"policy": "<registered name>"}`` (a frozen handcrafted member),
 - ``policy.pkl``: any other ``Policy`` object, pickled (a user's own oracle; its class must be importable).
+  It is loaded as it was saved, whatever ``num_envs``: a stateful policy must size its per-game state by
+  use (``skyduel.slots.SlotState`` does) rather than by the slot count it was trained with.
 
 Oracles receive their opponents (and warm start) as ``StoredMember`` objects: the member's name, role and
 ``policy(num_envs, seed)``, which builds a fresh instance for that many game slots (stateful policies keep

@@ -27,6 +27,7 @@ from skyduel.egta import EmpiricalGame
 from skyduel.egta.executor import Executor
 from skyduel.egta.oracle import BestResponseRequest
 from skyduel.egta.psro import PSRO
+from skyduel.errors import ConfigError
 from skyduel.game.outcome import PURSUIT_EVASION
 from skyduel.policy import ROLES, Role
 from skyduel.runner.members import Member, handcrafted_role
@@ -53,9 +54,11 @@ class WorldOracle:
     def _train_request(self, request: BestResponseRequest) -> TrainRequest:
         """The world's form of one oracle call."""
         role = Role(request.role)
-        return TrainRequest(role, tuple(request.opponents), np.asarray(request.mixture),
-                            int(request.budget or 0), request.warm_start, request.seed, request.folder,
-                            self.specs[role])
+        if request.budget is None:
+            raise ConfigError(f"gen{request.generation:02d}/{role.value}/train: the run gives every oracle a "
+                              "frame budget, got none")
+        return TrainRequest(role, tuple(request.opponents), np.asarray(request.mixture), int(request.budget),
+                            request.warm_start, request.seed, request.folder, self.specs[role])
 
     def best_responses(self, requests: Sequence[BestResponseRequest]) -> list[pd.DataFrame]:
         """Train every request (in parallel where the world can); return their training logs."""
@@ -83,7 +86,7 @@ class RunGame:
         return Role.PURSUER.value, Role.EVADER.value
 
     def new_empirical_game(self) -> EmpiricalGame:
-        """The training-condition game, with every outcome the run has stored for it."""
+        """An empty training-condition game (the loop adds the members and the stored outcomes)."""
         return EmpiricalGame(self.roles, scheme=PURSUIT_EVASION)
 
     def evaluate_pairs(self, empirical: EmpiricalGame, pairs: Sequence[tuple[Member, Member]],
@@ -92,9 +95,8 @@ class RunGame:
         totals (an adaptive evaluation may have added episodes to a pair measured before)."""
         self.loop.evaluate(pairs, self.loop.config.evaluation.training_episodes, TRAINING, seed)
         frame = self.loop.directory.outcomes.frame
-        wanted = {(p.name, e.name) for p, e in pairs}
-        keys = list(zip(frame["pursuer"], frame["evader"], strict=True))
-        chosen = np.array([key in wanted for key in keys], dtype=bool)
+        wanted = pd.MultiIndex.from_tuples([(p.name, e.name) for p, e in pairs], names=["pursuer", "evader"])
+        chosen = pd.MultiIndex.from_frame(frame[["pursuer", "evader"]]).isin(wanted)
         rows = frame[(frame["condition"] == TRAINING).to_numpy() & chosen]
         record_rows(empirical, rows, top_up=True)
 
@@ -193,7 +195,9 @@ class GenerationLoop:
 
         Rounds are played through the world (one call per episode count and first episode, seeded by
         both, so a round never replays earlier episodes); the pooled counts are stored after every round,
-        so a killed run resumes at the round it was in.
+        so a killed run resumes at the round it was in (``max_rounds`` counts the rounds of one call:
+        resume is exact whenever the budget, the target or ``max_episodes`` stops the evaluation, as with
+        the defaults).
         """
         from skyduel.egta.adaptive import evaluate_adaptive, grouped_player
 
@@ -254,11 +258,14 @@ class GenerationLoop:
         """Run every remaining step; ``report`` (if given) builds the report as the last step."""
         from skyduel.progress import progress_bar as tqdm  # bars on a terminal, lines in a log
 
+        if self.world is None:
+            raise ConfigError("GenerationLoop.run needs a world (skyduel.runner.make_world(config, ...))")
         self.journal.clock = time.perf_counter()
         for generation in tqdm(range(self.config.generations + 1), desc="generations", disable=not bar,
                                unit="gen"):
             self.psro.generation_steps(generation)
             self.directory.clear_staging()
+            self.store.write_members_table()  # also after a kill between a member's move and this table
         self.psro.step("final/evaluate", self.final_evaluation)
         if report is not None:
             self.psro.step("report", report)

@@ -8,6 +8,7 @@ from typing import Any
 
 from skyduel.errors import ConfigError, UnknownNameError
 from skyduel.oracles.imitation_config import ImitationConfig
+from skyduel.policy import Role
 
 __all__ = ["OracleConfig", "move_oracle_keys", "renamed"]
 
@@ -30,7 +31,7 @@ class OracleConfig:
 
     def of(self, role: str) -> str:
         """The oracle spec of ``role`` (``pursuer`` or ``evader``)."""
-        return self.pursuer if str(role) == "pursuer" else self.evader
+        return self.pursuer if Role(role) is Role.PURSUER else self.evader  # Role names a bad role
 
     def __post_init__(self) -> None:
         """Refuse unknown oracles and teachers or fixed policies of the other role."""

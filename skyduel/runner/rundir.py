@@ -100,7 +100,7 @@ class RunDirectory:
 
     def staging_folder(self, role: Role, name: str) -> Path:
         """An empty scratch folder where a member is written before it is moved into place."""
-        folder = self.root / "members" / _STAGING / f"{Role(role).value}-{name}"
+        folder = self.root / "members" / _STAGING / Role(role).value / name  # folder.name is the member's
         if folder.exists():
             shutil.rmtree(folder)
         folder.mkdir(parents=True)

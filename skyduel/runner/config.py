@@ -332,12 +332,12 @@ def load_run_config(path: str | Path) -> RunConfig:
 
 
 def quick_default(method: str = "amspbh", seed: int = 0) -> RunConfig:
-    """Return the embedded quick default: small nets, two generations, ~15 minutes on 2 CPU cores.
+    """Return the embedded quick default: small nets, two generations, ~10 minutes on 2 CPU cores.
 
     Budgets: the ``cpu`` PPO preset ([128, 128] nets) on 512 games x 24 steps per rollout; generation 0 is
     the pursuer cloned from FRPN by DAgger against the trajectory and APF evaders (``imitation:frpn``,
-    ~30 s) and the evader trained by PPO against FRPN, each then 5M frames of PPO; two generations of 4M
-    frames per role follow (13M frames per role). The two roles of a generation train at the same time in
+    ~30 s) and fine-tuned by PPO kickstarted by FRPN, and the evader trained by PPO against FRPN, each 5M
+    frames of PPO; two generations of 4M frames per role of plain PPO follow (13M frames per role). The two roles of a generation train at the same time in
     two worker processes (``skyduel run --workers``). 128 episodes per matchup before each generation
     and 256 in the final evaluation. Why these choices, and the three-seed results they give, are in
     papers/amspbh/README.md.
@@ -349,7 +349,8 @@ def quick_default(method: str = "amspbh", seed: int = 0) -> RunConfig:
         num_envs=512,
         seed=seed,
         pretrain=PretrainConfig(pursuer_opponents=("trajectories", "apf"), frames=5_000_000),
-        oracles=OracleConfig(pursuer="imitation:frpn", imitation=ImitationConfig(kickstart_steps=8)),
+        oracles=OracleConfig(pursuer="imitation:frpn",
+                             imitation=ImitationConfig(kickstart_steps=8, kickstart_members="first")),
         evaluation=EvaluationConfig(training_episodes=128, final_episodes=256, num_envs=4096),
         ppo_preset="cpu",
         ppo=dataclasses.replace(PPOConfig.cpu(), selection_points=4, selection_games=128,

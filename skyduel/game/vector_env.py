@@ -23,13 +23,13 @@ from gymnasium import spaces
 from gymnasium.vector import AutoresetMode, VectorEnv
 
 from skyduel.dynamics.backend import to_numpy
+from skyduel.game.env import ACTION_DIM
 from skyduel.game.mixture import OpponentMixtureEnv
+from skyduel.game.observation import OBS_DIM
 from skyduel.policy import Role, as_policy
 
 __all__ = ["MixtureVectorEnv", "mixture_vector_env"]
 
-OBS_DIM = 24  # paper eq. (obs)
-ACTION_DIM = 4  # body rates and collective thrust, normalized to [-1, 1]
 
 
 class MixtureVectorEnv(VectorEnv):

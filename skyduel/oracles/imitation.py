@@ -33,6 +33,8 @@ import pandas as pd
 import torch
 
 from skyduel.errors import ConfigError
+from skyduel.game.env import ACTION_DIM as ACTION_SIZE
+from skyduel.game.observation import OBS_DIM as OBS_SIZE
 from skyduel.io import atomic_write_with
 from skyduel.oracles.imitation_config import ImitationConfig
 from skyduel.oracles.ppo.algorithm import PPO
@@ -44,8 +46,6 @@ from skyduel.policy import Policy, Role
 
 __all__ = ["ImitationConfig", "ImitationOracle"]
 
-OBS_SIZE = 24  # paper eq. (obs)
-ACTION_SIZE = 4  # three body rates and collective thrust
 
 
 class ImitationOracle:

@@ -33,7 +33,7 @@ from skyduel.policy import ROLES, Role
 from skyduel.runner.members import Member, handcrafted_role
 from skyduel.runner.population import KILL_ENV, RunJournal, RunStore
 from skyduel.runner.rundir import RunDirectory
-from skyduel.runner.store import COUNT_COLUMNS, export_empirical_games, pursuer_win_rate
+from skyduel.runner.store import COUNT_COLUMNS, export_empirical_games, pursuer_win_rate, record_rows
 from skyduel.runner.world import TrainRequest, World, step_seed, train_all
 
 __all__ = ["KILL_ENV", "GenerationLoop", "RunGame", "WorldOracle", "final_win_rates"]
@@ -106,26 +106,6 @@ class RunGame:
         evaders = [m for m in policies.values() if Role(m.role) is Role.EVADER]
         seed = step_seed(self.loop.config.seed, "evaluate")
         self.evaluate_pairs(empirical, [(p, e) for p in pursuers for e in evaders], seed)
-
-
-def record_rows(empirical: EmpiricalGame, rows: pd.DataFrame, top_up: bool = False) -> None:
-    """Add outcome rows (``OUTCOME_COLUMNS``) of members ``empirical`` holds to it; with ``top_up`` the rows
-    are totals and only what ``empirical`` does not hold yet is added."""
-    held: dict[tuple[str, str], np.ndarray] = {}
-    if top_up and empirical.revision:
-        entries = empirical.entries()
-        columns = ["episodes", *COUNT_COLUMNS]
-        held = {(p, e): values for p, e, values in zip(entries["pursuer"], entries["evader"],
-                                                       entries[columns].to_numpy(np.int64), strict=True)}
-    for row in rows.itertuples(index=False):
-        if row.pursuer not in empirical or row.evader not in empirical:
-            continue
-        totals = np.array([row.episodes, *(getattr(row, name) for name in COUNT_COLUMNS)], dtype=np.int64)
-        delta = totals - held.get((row.pursuer, row.evader), np.zeros_like(totals))
-        if delta[0] > 0:
-            empirical.record(row.pursuer, row.evader, episodes=int(delta[0]),
-                             outcomes={name: int(count) for name, count in zip(COUNT_COLUMNS, delta[1:],
-                                                                                  strict=True)})
 
 
 def pooled_rows(game: EmpiricalGame, condition: str) -> pd.DataFrame:

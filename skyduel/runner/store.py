@@ -10,6 +10,7 @@ back (truncated, garbage, missing columns) raises ``DamagedFileError`` with what
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pandas as pd
@@ -18,9 +19,12 @@ from skyduel.game.outcome import OUTCOME_NAMES, WINNING_OUTCOMES
 from skyduel.io import DamagedFileError, atomic_write_with
 from skyduel.policy import Role
 
+if TYPE_CHECKING:
+    from skyduel.egta import EmpiricalGame
+
 __all__ = ["COUNT_COLUMNS", "EVALUATIONS_FIX", "MIXTURE_COLUMNS", "OUTCOME_COLUMNS", "MixtureTable",
            "OutcomeStore",
-           "export_empirical_games", "pursuer_win_rate"]
+           "export_empirical_games", "pursuer_win_rate", "record_rows"]
 
 COUNT_COLUMNS = tuple(OUTCOME_NAMES.values())  # capture, escape, pursuer_oob, evader_oob
 """Outcome counts per matchup (``skyduel.game.Outcome`` 1..4, in that order)."""
@@ -156,7 +160,25 @@ def export_empirical_games(outcomes: pd.DataFrame, members: list, folder: Path, 
                                        else "", seed=seed if member.learned else None, kind=member.kind,
                                        checkpoint=f"members/{member.role.value}/{member.name}"
                                        if member.learned else None))
-        for row in frame.itertuples(index=False):
-            game.record(row.pursuer, row.evader, episodes=int(row.episodes),
-                        outcomes={name: int(getattr(row, name)) for name in COUNT_COLUMNS})
+        record_rows(game, frame)
         game.save(folder / str(condition))
+
+
+def record_rows(empirical: EmpiricalGame, rows: pd.DataFrame, top_up: bool = False) -> None:
+    """Add outcome rows (``OUTCOME_COLUMNS``) of members ``empirical`` holds to it; with ``top_up`` the rows
+    are totals and only what ``empirical`` does not hold yet is added."""
+    held: dict[tuple[str, str], np.ndarray] = {}
+    if top_up and empirical.revision:
+        entries = empirical.entries()
+        columns = ["episodes", *COUNT_COLUMNS]
+        held = {(p, e): values for p, e, values in zip(entries["pursuer"], entries["evader"],
+                                                       entries[columns].to_numpy(np.int64), strict=True)}
+    for row in rows.itertuples(index=False):
+        if row.pursuer not in empirical or row.evader not in empirical:
+            continue
+        totals = np.array([row.episodes, *(getattr(row, name) for name in COUNT_COLUMNS)], dtype=np.int64)
+        delta = totals - held.get((row.pursuer, row.evader), np.zeros_like(totals))
+        if delta[0] > 0:
+            empirical.record(row.pursuer, row.evader, episodes=int(delta[0]),
+                             outcomes={name: int(count) for name, count in zip(COUNT_COLUMNS, delta[1:],
+                                                                                  strict=True)})

@@ -77,7 +77,7 @@ def known_policies() -> tuple[str, ...]:
 
 
 @dataclasses.dataclass(frozen=True)
-class MethodConfig:
+class MethodConfig(Checked):
     """How opponent mixtures are formed: the meta-solver (with its parameters) and the opponent mode.
 
     TOML: ``[method]`` ``name = "amspbh"`` alone is that preset; ``[method.meta_solver]`` holds the
@@ -86,12 +86,16 @@ class MethodConfig:
     ``params`` table beside it) load as before.
     """
 
+    config_label: ClassVar[str] = "method."
+
     name: str = "amspbh"
     """Label of the method (a preset name or a custom one), used in reports."""
     meta_solver: MetaSolver = dataclasses.field(default_factory=Hedge, metadata=named(meta_solver_class))
     """The registered meta-solver turning win rates into an opponent mixture (default: Hedge(0.7, 2))."""
     opponents: OpponentMode = OpponentMode.POPULATION
     """Population (AMSPBH, AMSPB) or latest opponent incl. the same generation (AMSDRL)."""
+    anchor_weight: float = bounded(0.0, 0.0, 1.0)
+    """Least total weight of the handcrafted opponents in every mixture after pretraining (0: the paper)."""
 
     @classmethod
     def resolve_table(cls, data: Mapping[str, Any], path: str = "method") -> dict[str, Any]:

@@ -137,7 +137,8 @@ class GenerationLoop:
         self.psro = PSRO(RunGame(self), dict.fromkeys((role.value for role in ROLES), oracle),
                          method.meta_solver, method=method.name,
                          opponents=method.opponents, pretrain=True, evaluation="needed", budgets=self._budget,
-                         seed=self.config.seed, store=self.store, journal=self.journal)
+                         seed=self.config.seed, store=self.store, journal=self.journal,
+                         anchor_weight=method.anchor_weight)
         frame = directory.outcomes.frame
         record_rows(self.psro.empirical, frame[frame["condition"] == TRAINING])
 

@@ -33,9 +33,9 @@ os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 import torch
 
+from skyduel.game.env import ACTION_DIM as ACTION_SIZE
+from skyduel.game.observation import OBS_DIM as OBS_SIZE
 from skyduel.oracles.ppo import PPO, PPOConfig, RolloutStorage, Trainer, preset
-
-OBS_SIZE, ACTION_SIZE = 24, 4
 
 
 def _mixture_env(config: PPOConfig, role: str, opponent: str, seed: int = 0):
@@ -51,7 +51,7 @@ def _mixture_env(config: PPOConfig, role: str, opponent: str, seed: int = 0):
 
 def rollout_rate(config: PPOConfig, rollouts: int = 3) -> float:
     """Learner frames/s of collecting rollouts (act + game step + bookkeeping), pursuer vs hover."""
-    agent = PPO(24, 4, config, seed=0)
+    agent = PPO(OBS_SIZE, ACTION_SIZE, config, seed=0)
     trainer = Trainer(_mixture_env(config, "pursuer", "hover"), agent, "pursuer", env_seed=0, progress=False)
     trainer._reset()
     trainer._rollout()  # warm-up

@@ -133,7 +133,8 @@ class PSRO:
                  pretrain: bool = False, evaluation: str = "full",
                  budgets: Callable[[str, int], int | None] | None = None, seed: int = 0,
                  store: PopulationStore | None = None, journal: Journal | None = None,
-                 first_generation: int | None = None, anchor_weight: float | Mapping[str, float] = 0.0) -> None:
+                 first_generation: int | None = None,
+                 anchor_weight: float | Mapping[str, float] = 0.0) -> None:
         """Bind the parts; ``initial_policies`` seed a ``MemoryStore`` when no ``store`` is given.
 
         ``anchor_weight`` (one value or one per role) is the least total probability the initial opponents

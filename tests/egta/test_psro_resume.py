@@ -9,7 +9,7 @@ import pytest
 from skyduel.egta import EmpiricalGameError
 from skyduel.egta.matrix_game import biased_rps, rps
 from skyduel.egta.oracle import MemoryJournal, MemoryStore, OpponentMode
-from skyduel.egta.psro import PSRO
+from skyduel.egta.psro import PSRO, with_anchor_floor
 from skyduel.meta_solvers import get
 
 
@@ -93,3 +93,36 @@ def test_bad_options_are_refused() -> None:
         _loop(game, evaluation="some")
     with pytest.raises(EmpiricalGameError, match="needs initial policies or a store"):
         PSRO(game, dict.fromkeys(game.roles, game.oracle()), get("nash"))
+
+
+def test_the_anchor_floor_scales_the_initial_members_up_and_keeps_the_proportions() -> None:
+    floored = with_anchor_floor(np.array([0.1, 0.1, 0.2, 0.6]), 2, 0.5)
+    np.testing.assert_allclose(floored, [0.25, 0.25, 0.125, 0.375])
+    np.testing.assert_allclose(with_anchor_floor(np.array([0.0, 0.0, 1.0]), 2, 0.4), [0.2, 0.2, 0.6])
+    above = np.array([0.5, 0.2, 0.3])
+    np.testing.assert_array_equal(with_anchor_floor(above, 2, 0.5), above)  # 0.7 >= 0.5: unchanged
+    np.testing.assert_array_equal(with_anchor_floor(np.array([0.3, 0.7]), 2, 0.5), [0.3, 0.7])  # anchors only
+
+
+def test_an_anchor_weight_keeps_the_initial_members_in_every_later_mixture() -> None:
+    game = biased_rps()
+    plain = _loop(game, pretrain=True, evaluation="needed")
+    anchored = _loop(game, pretrain=True, evaluation="needed", anchor_weight={"row": 0.6})
+    plain.run_until(3)
+    anchored.run_until(3)
+    for generation in (1, 2, 3):
+        names, probabilities = anchored.store.mixture(generation, "row")
+        assert names[0] == "col:rock@0" and probabilities[0] >= 0.6 - 1e-12
+        assert abs(probabilities.sum() - 1.0) < 1e-12
+        # the column role has no floor: its mixture is the meta-solver's, as without anchors
+        if generation == 1:
+            np.testing.assert_allclose(anchored.store.mixture(1, "col")[1], plain.store.mixture(1, "col")[1])
+    assert plain.store.mixture(3, "row")[1][0] < 0.6  # the floor changed something
+
+
+def test_a_bad_anchor_weight_is_refused_by_name() -> None:
+    game = rps()
+    with pytest.raises(EmpiricalGameError, match="anchor_weight for row must be a number in"):
+        _loop(game, anchor_weight=1.5)
+    with pytest.raises(EmpiricalGameError, match="anchor_weight: unknown roles pursuer"):
+        _loop(game, anchor_weight={"pursuer": 0.5})

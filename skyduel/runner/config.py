@@ -217,8 +217,8 @@ class RunConfig(Checked):
     method: MethodConfig = dataclasses.field(default_factory=MethodConfig)
     """Meta-solver and opponent mode (see ``method_preset``)."""
     generations: int = bounded(13, 0)
-    """Generations K after generation 0 (paper: K = 13); 0 runs the pretraining alone (both roles' oracles against
-    the handcrafted opponents, then the final evaluation: a learning test per role)."""
+    """Generations K after generation 0 (paper: K = 13); 0 runs the pretraining alone (both roles' oracles
+    against the handcrafted opponents, then the final evaluation: a learning test per role)."""
     frames_per_oracle: int = bounded(50_000_000, 1)
     """Environment frames of PPO per oracle and generation (paper: 50M)."""
     num_envs: int = bounded(6144, 1)

@@ -53,7 +53,7 @@ def test_dotted_grid_keys_and_base_file(tmp_path) -> None:
     ("[grids]\nseed = [0]\n", "unknown tables grids"),
     ("[sweep]\n", r"\[grid\]"),
     ('[grid]\nmethod = ["nope"]\n', "nope"),
-    ("[grid]\ngenerations = [0]\n", "generations"),
+    ("[grid]\ngenerations = [-1]\n", "generations"),
     ('[sweep]\nbase = "missing.toml"\n[grid]\nseed = [0]\n', "missing.toml"),
 ])
 def test_bad_sweep_files_name_the_problem(tmp_path, text: str, message: str) -> None:

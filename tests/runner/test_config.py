@@ -91,7 +91,7 @@ def test_method_given_as_a_preset_name(tmp_path) -> None:
     ('[oracles.imitation]\nrounds = 0\n', r"oracles\.imitation\.rounds: must be >= 1, got 0"),
     ('[evaluation]\nfinal_opponents = ["hover", "ghost"]\n', "ghost"),
     ('[evaluation]\nepisodes = 3\n', "evaluation.episodes"),
-    ('generations = 0\n', "generations: must be >= 1, got 0"),
+    ('generations = -1\n', "generations: must be >= 0, got -1"),
     ('backend = "mujoco"\n', "mujoco"),
     ('ppo_preset = "gpu"\n', "ppo_preset: unknown value 'gpu'"),
     ('[game]\ncapture_radus = 0.2\n', "capture_radus"),

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import time
 
@@ -91,3 +92,24 @@ def test_progress_records_the_wall_time_of_each_train_step(tmp_path, monkeypatch
     assert train_steps
     # Both roles of a generation train in one call: each records at least its own 0.05 s of training.
     assert all(times[step] >= 0.05 for step in train_steps), {step: times[step] for step in train_steps}
+
+
+def test_zero_generations_run_the_pretraining_alone_and_evaluate_it(tmp_path) -> None:
+    directory = start_run(build_toy_config("amspbh", generations=0), tmp_path / "run", report=False)
+    assert list(directory.progress.completed) == ["gen00/pursuer/mixture", "gen00/evader/mixture",
+                                                  "gen00/pursuer/train", "gen00/evader/train", "final/evaluate"]
+    final = directory.outcomes.frame[directory.outcomes.frame["condition"] == "evaluation"]
+    assert {"P-gen00", "frpn"} <= set(final["pursuer"]) and "E-gen00" in set(final["evader"])
+    assert not (directory.root / "members" / "pursuer" / "P-gen01").exists()
+
+
+def test_an_anchor_weight_keeps_the_handcrafted_opponents_weight_in_the_run(tmp_path) -> None:
+    config = build_toy_config("amspbh", generations=2)
+    config = dataclasses.replace(config, method=dataclasses.replace(config.method, anchor_weight=0.6))
+    directory = start_run(config, tmp_path / "run", report=False)
+    for generation in (1, 2):
+        for role, anchor in (("pursuer", "trajectories"), ("evader", "frpn")):
+            mixture = directory.mixtures.get(generation, role).set_index("opponent")["probability"]
+            assert mixture[anchor] >= 0.6 - 1e-9 and abs(mixture.sum() - 1.0) < 1e-9
+    member = _member_json(directory.root, "evader", "E-gen02")
+    assert member["probabilities"][0] >= 0.6 - 1e-9  # the member trained against the floored mixture

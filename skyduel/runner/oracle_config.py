@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 from typing import Any
 
+from skyduel.config import Checked, bounded
 from skyduel.errors import ConfigError, UnknownNameError
 from skyduel.oracles.imitation_config import ImitationConfig
 from skyduel.policy import Role
@@ -14,7 +15,7 @@ __all__ = ["OracleConfig", "move_oracle_keys", "renamed"]
 
 
 @dataclasses.dataclass(frozen=True)
-class OracleConfig:
+class OracleConfig(Checked):
     """Which registered oracle makes each role's members (``skyduel.oracles.make_oracle``), every generation.
 
     ``ppo`` (the paper), ``imitation:<teacher>`` (a DAgger clone of a handcrafted ``teacher`` for the first
@@ -28,13 +29,24 @@ class OracleConfig:
     """The evader's oracle."""
     imitation: ImitationConfig = dataclasses.field(default_factory=ImitationConfig)
     """Settings of the ``imitation`` oracle (DAgger rounds, kickstarting)."""
+    pursuer_num_envs: int = bounded(0, 0)
+    """Games per PPO rollout of the pursuer's oracle; 0: the run's ``num_envs``."""
+    evader_num_envs: int = bounded(0, 0)
+    """Games per PPO rollout of the evader's oracle; 0: the run's ``num_envs``."""
 
     def of(self, role: str) -> str:
         """The oracle spec of ``role`` (``pursuer`` or ``evader``)."""
         return self.pursuer if Role(role) is Role.PURSUER else self.evader  # Role names a bad role
 
+    def num_envs(self, role: str, default: int) -> int:
+        """Games per PPO rollout of ``role``'s oracle (``default``: the run's ``num_envs``)."""
+        own = self.pursuer_num_envs if Role(role) is Role.PURSUER else self.evader_num_envs
+        return own or default
+
     def __post_init__(self) -> None:
-        """Refuse unknown oracles and teachers or fixed policies of the other role."""
+        """Check the declared ranges; refuse unknown oracles and teachers or fixed policies of the other
+        role."""
+        super().__post_init__()
         for role in ("pursuer", "evader"):
             _check_oracle(f"oracles.{role}", getattr(self, role), role)
 

@@ -9,6 +9,8 @@ vectorized pass of the matchup engine (``skyduel.game.pursuit_evasion_player``, 
 
 from __future__ import annotations
 
+import dataclasses
+
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -51,10 +53,15 @@ class QuadrotorWorld:
 
     # ----- training ------------------------------------------------------------------------------
 
-    def oracle_context(self) -> OracleContext:
-        """What the registered oracles get from this run: game, PPO and imitation settings, device."""
-        return OracleContext(self.game_config, self.ppo_config, self.config.oracles.imitation,
-                             self.config.device, self.progress)
+    def oracle_context(self, role: Role | None = None) -> OracleContext:
+        """What the registered oracles get from this run: game, PPO and imitation settings, device; for a
+        ``role``, its PPO settings use that role's game count (``oracles.<role>_num_envs``)."""
+        ppo = self.ppo_config
+        if role is not None and ppo is not None:
+            count = self.config.oracles.num_envs(role.value, ppo.num_envs)
+            ppo = dataclasses.replace(ppo, num_envs=count) if count != ppo.num_envs else ppo
+        return OracleContext(self.game_config, ppo, self.config.oracles.imitation, self.config.device,
+                             self.progress)
 
     def train(self, role: Role, opponents: Sequence[Member], probabilities: np.ndarray, frames: int,
               warm_start: Member | None, seed: int, folder: Path, oracle: str = "ppo") -> pd.DataFrame:
@@ -63,7 +70,7 @@ class QuadrotorWorld:
         The oracle gets the opponents and the warm start as ``StoredMember`` objects; what it returns is
         stored in ``folder`` unless it wrote its own member files there (``skyduel.oracles.stored``).
         """
-        learner = make_oracle(oracle, self.oracle_context())
+        learner = make_oracle(oracle, self.oracle_context(role))
         result = learner.best_response(role.value, [self.stored(member) for member in opponents],
                                        np.asarray(probabilities, dtype=np.float64), budget=frames,
                                        warm_start=self.stored(warm_start) if warm_start is not None else None,

@@ -55,3 +55,37 @@ def test_configs_written_before_the_oracles_table_keep_loading(tmp_path: Path) -
 def test_bad_oracles_are_refused_by_key(tmp_path: Path, text: str, error: type, needle: str) -> None:
     with pytest.raises(error, match=needle):
         load_run_config(_write(tmp_path, text))
+
+
+def test_a_role_can_train_on_its_own_game_count(tmp_path: Path) -> None:
+    """``oracles.evader_num_envs`` sizes the evader's PPO rollouts; the pursuer keeps the run's count."""
+    from skyduel.policy import Role
+    from skyduel.runner.quadrotor import QuadrotorWorld
+
+    config = load_run_config(_write(tmp_path, 'num_envs = 32\nppo_preset = "cpu"\n'
+                                              '[oracles]\nevader_num_envs = 16\n'))
+    assert load_run_config(_write(tmp_path, config.to_toml())) == config
+    world = QuadrotorWorld(config, tmp_path / "members")
+    assert world.oracle_context(Role.EVADER).ppo.num_envs == 16
+    assert world.oracle_context(Role.PURSUER).ppo.num_envs == 32
+    assert world.oracle_context().ppo.num_envs == 32
+    with pytest.raises(ConfigError, match="oracles.evader_num_envs: must be >= 0, got -1"):
+        load_run_config(_write(tmp_path, '[oracles]\nevader_num_envs = -1\n'))
+
+
+def test_the_evader_trains_on_its_own_game_count_in_a_run(tmp_path: Path) -> None:
+    """A tiny real-game pretraining run: the evader's rollouts hold 16 games x 8 steps, the pursuer's 32 x 8."""
+    import pandas as pd
+
+    from skyduel.runner import start_run
+
+    config = load_run_config(_write(tmp_path, (
+        'generations = 0\nframes_per_oracle = 512\nnum_envs = 32\nppo_preset = "cpu"\n'
+        '[pretrain]\nframes = 512\n[oracles]\nevader_num_envs = 16\n'
+        '[evaluation]\ntraining_episodes = 4\nfinal_episodes = 4\nnum_envs = 64\ntrajectory_plots = 0\n'
+        'final_opponents = ["hover", "frpn"]\n'
+        '[ppo]\nactor_hidden = [16]\ncritic_hidden = [16]\nrollout_steps = 8\nnum_mini_batches = 2\n')))
+    directory = start_run(config, tmp_path / "run", report=False)
+    for role, name, games in (("pursuer", "P-gen00", 32), ("evader", "E-gen00", 16)):
+        log = pd.read_csv(directory.root / "members" / role / name / "train_log.csv")
+        assert log["frames"].iloc[0] == games * 8, (role, log["frames"].tolist())

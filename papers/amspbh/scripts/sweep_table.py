@@ -32,7 +32,7 @@ def run_row(folder: Path) -> dict[str, object]:
     """Settings, final-evaluation win rates and step times of one finished pretraining-only run."""
     config = load_run_config(folder / "config.toml")
     row: dict[str, object] = {"run": folder.name, "seed": config.seed}
-    row.update({name: getattr(config.ppo, name) for name in SETTINGS})
+    row.update({name: str(getattr(config.ppo, name)) for name in SETTINGS})  # settings print as given
     frame = pd.read_parquet(folder / "game" / "outcomes.parquet")
     frame = frame[frame["condition"] == "evaluation"]
     rates = frame.assign(win=pursuer_win_rate(frame)).pivot(index="pursuer", columns="evader", values="win")
@@ -42,7 +42,7 @@ def run_row(folder: Path) -> dict[str, object]:
     times = json.loads((folder / "progress.json").read_text())["times"]
     row["P train min"] = times["gen00/pursuer/train"] / 60.0
     row["E train min"] = times["gen00/evader/train"] / 60.0
-    row["frames"] = config.pretrain_frames
+    row["frames"] = str(config.pretrain_frames)
     return row
 
 

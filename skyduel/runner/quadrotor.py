@@ -10,7 +10,6 @@ vectorized pass of the matchup engine (``skyduel.game.pursuit_evasion_player``, 
 from __future__ import annotations
 
 import dataclasses
-
 from collections.abc import Sequence
 from pathlib import Path
 

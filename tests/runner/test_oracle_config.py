@@ -69,12 +69,13 @@ def test_a_role_can_train_on_its_own_game_count(tmp_path: Path) -> None:
     assert world.oracle_context(Role.EVADER).ppo.num_envs == 16
     assert world.oracle_context(Role.PURSUER).ppo.num_envs == 32
     assert world.oracle_context().ppo.num_envs == 32
-    with pytest.raises(ConfigError, match="oracles.evader_num_envs: must be >= 0, got -1"):
+    with pytest.raises(ConfigError, match=r"oracles\.evader_num_envs: must be >= 0, got -1"):
         load_run_config(_write(tmp_path, '[oracles]\nevader_num_envs = -1\n'))
 
 
 def test_the_evader_trains_on_its_own_game_count_in_a_run(tmp_path: Path) -> None:
-    """A tiny real-game pretraining run: the evader's rollouts hold 16 games x 8 steps, the pursuer's 32 x 8."""
+    """A tiny real-game pretraining run: the evader's rollouts hold 16 games x 8 steps, the pursuer's
+    32 x 8."""
     import pandas as pd
 
     from skyduel.runner import start_run

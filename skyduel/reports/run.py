@@ -50,6 +50,8 @@ class RunSummary:
     """Which opponents each oracle trains against (``population`` or ``latest``)."""
     frames_per_oracle: int = 0
     num_envs: int = 0
+    role_num_envs: Mapping[str, int] = dataclasses.field(default_factory=dict)
+    """A role's own PPO game count where it differs from ``num_envs`` (``oracles.<role>_num_envs``)."""
     world: str = ""
     mixtures: pd.DataFrame = dataclasses.field(default_factory=pd.DataFrame)
     """Columns ``generation, role, opponent, probability, win_rate, episodes``: each training mixture."""

@@ -229,9 +229,11 @@ def _run_summary(summary: RunSummary) -> str:
     """One paragraph: method, budgets, the run's wall time and each step's own time."""
     steps = "; ".join(f"{step} {seconds / 60:.1f}" for step, seconds in summary.step_seconds.items()
                       if seconds >= 3.0)
-    return (f"Method {summary.method} (meta-solver {summary.meta_solver} {dict(summary.meta_params)}, "
+    params = ", ".join(f"{key} {value}" for key, value in summary.meta_params.items())
+    own = "".join(f", the {role}'s on {count}" for role, count in summary.role_num_envs.items())
+    return (f"Method {summary.method} (meta-solver {summary.meta_solver}{f' ({params})' if params else ''}, "
             f"opponents {summary.opponents}); {summary.generations} generations after pretraining, "
-            f"{summary.frames_per_oracle:,} frames per oracle on {summary.num_envs} environments, world "
+            f"{summary.frames_per_oracle:,} frames per oracle on {summary.num_envs} environments{own}, world "
             f"{summary.world}. Wall time so far {summary.wall_seconds / 60:.1f} min. Time of each step in "
             "minutes (the two roles of a generation train at the same time, so these add up to more than "
             f"the wall time): {steps or 'none yet'}.")

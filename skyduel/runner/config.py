@@ -337,9 +337,10 @@ def load_run_config(path: str | Path) -> RunConfig:
 
 
 def quick_default(method: str = "amspbh", seed: int = 0) -> RunConfig:
-    """Return the embedded quick default: small nets, two generations, ~10 minutes on 2 CPU cores.
+    """Return the embedded quick default: small nets, two generations, ~12 minutes on 2 CPU cores.
 
-    Budgets: the ``cpu`` PPO preset ([128, 128] nets) on 512 games x 24 steps per rollout; generation 0 is
+    Budgets: the ``cpu`` PPO preset ([128, 128] nets) on 512 games x 24 steps per rollout for the pursuer and
+    256 games for the evader (``oracles.evader_num_envs``: twice the updates per frame); generation 0 is
     the pursuer cloned from FRPN by DAgger against the trajectory and APF evaders (``imitation:frpn``,
     ~30 s) and fine-tuned by PPO kickstarted by FRPN, and the evader trained by PPO against FRPN, each 5M
     frames of PPO; two generations of 4M frames per role of plain PPO follow (13M frames per role). The two
@@ -354,7 +355,7 @@ def quick_default(method: str = "amspbh", seed: int = 0) -> RunConfig:
         num_envs=512,
         seed=seed,
         pretrain=PretrainConfig(pursuer_opponents=("trajectories", "apf"), frames=5_000_000),
-        oracles=OracleConfig(pursuer="imitation:frpn",
+        oracles=OracleConfig(pursuer="imitation:frpn", evader_num_envs=256,
                              imitation=ImitationConfig(kickstart_steps=8, kickstart_members="first")),
         evaluation=EvaluationConfig(training_episodes=128, final_episodes=256, num_envs=4096),
         ppo_preset="cpu",

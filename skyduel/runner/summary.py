@@ -73,6 +73,26 @@ def _game_config(root: Path) -> object | None:
         return None
 
 
+def _solver_name(solver: object) -> str:
+    """The meta-solver's name from a saved ``[method]`` table (a table with ``name``, or an older string)."""
+    return str(solver.get("name", "?")) if isinstance(solver, dict) else str(solver)
+
+
+def _solver_params(method: dict) -> dict:
+    """The meta-solver's parameters: the ``[method.meta_solver]`` table less its name, or older ``params``."""
+    solver = method.get("meta_solver")
+    if isinstance(solver, dict):
+        return {key: value for key, value in solver.items() if key != "name"}
+    return dict(method.get("params", {}))
+
+
+def _role_num_envs(config: dict) -> dict[str, int]:
+    """Each role's own PPO game count (``oracles.<role>_num_envs``) where it differs from ``num_envs``."""
+    oracles = config.get("oracles", {})
+    counts = {role: int(oracles.get(f"{role}_num_envs", 0) or 0) for role in ("pursuer", "evader")}
+    return {role: count for role, count in counts.items() if count and count != config.get("num_envs")}
+
+
 def load_run_summary(root: str | Path, game: EmpiricalGame | None = None) -> RunSummary:
     """Read the summary of the run in ``root``; ``game`` (its evaluation game) adds handcrafted members."""
     root = Path(root)
@@ -89,9 +109,10 @@ def load_run_summary(root: str | Path, game: EmpiricalGame | None = None) -> Run
     return RunSummary(
         name=str(root), method=str(method.get("name", "?")), seed=int(config.get("seed", 0)),
         generations=int(config.get("generations", 0)), members=_members(root, game),
-        meta_solver=str(method.get("meta_solver")), meta_params=dict(method.get("params", {})),
+        meta_solver=_solver_name(method.get("meta_solver")), meta_params=_solver_params(method),
         opponents=str(method.get("opponents")), frames_per_oracle=int(config.get("frames_per_oracle", 0)),
-        num_envs=int(config.get("num_envs", 0)), world=str(config.get("world", config.get("backend"))),
+        num_envs=int(config.get("num_envs", 0)), role_num_envs=_role_num_envs(config),
+        world=str(config.get("world", config.get("backend"))),
         mixtures=pd.read_parquet(mixtures_path) if mixtures_path.is_file() else pd.DataFrame(),
         training_logs=load_training_logs(root), completed=completed, step_seconds=times,
         wall_seconds=float(progress.get("wall_seconds", 0.0)) or sum(times.values()),

@@ -31,6 +31,20 @@ def test_summary_of_a_toy_run(tmp_path) -> None:
     path = write_run_report(root, replays=False)
     assert path == root / "report" / "report.md"
     assert (root / "report" / "tables" / "final_scores.csv").is_file()
+    assert (summary.meta_solver, dict(summary.meta_params)) == ("hedge", {"gamma": 0.7, "eta": 2.0})
+    assert "meta-solver hedge (gamma 0.7, eta 2.0)" in path.read_text(encoding="utf-8")
+
+
+def test_the_report_names_a_role_that_trains_on_its_own_game_count(tmp_path) -> None:
+    config = tmp_path / "toy.toml"
+    text = build_toy_config("amspbh", generations=0, seed=4).to_toml()
+    config.write_text(text.replace("evader_num_envs = 0", "evader_num_envs = 4"), encoding="utf-8")
+    root = tmp_path / "run"
+    assert main(["run", str(config), "--out", str(root), "--quiet", "--no-report"]) == 0
+    summary = load_run_summary(root)
+    assert summary.role_num_envs == {"evader": 4}
+    report = write_run_report(root, replays=False).read_text(encoding="utf-8")
+    assert "frames per oracle on 8 environments, the evader's on 4" in report
 
 
 def test_a_folder_that_is_no_run_is_named(tmp_path) -> None:

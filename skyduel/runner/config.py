@@ -342,7 +342,7 @@ def quick_default(method: str = "amspbh", seed: int = 0) -> RunConfig:
     Budgets: the ``cpu`` PPO preset ([128, 128] nets) on 512 games x 24 steps per rollout for the pursuer and
     256 games for the evader (``oracles.evader_num_envs``: twice the updates per frame); generation 0 is
     the pursuer cloned from FRPN by DAgger against the trajectory and APF evaders (``imitation:frpn``,
-    ~30 s) and fine-tuned by PPO kickstarted by FRPN, and the evader trained by PPO against FRPN, each 5M
+    ~40 s) and fine-tuned by PPO kickstarted by FRPN, and the evader trained by PPO against FRPN, each 5M
     frames of PPO; two generations of 4M frames per role of plain PPO follow (13M frames per role). The two
     roles of a generation train at the same time in two worker processes (``skyduel run --workers``). 128
     episodes per matchup before each generation and 256 in the final evaluation. Why these choices, and the

@@ -12,9 +12,8 @@ population run (``skyduel.runner``), whose AMSPBH / AMSPB / AMSDRL methods are c
 - ``evaluation``: ``"full"`` measures every matchup each iteration (psro_v2); ``"needed"`` measures only
   what the meta-solver reads (the newest member's row for Hedge, uniform and latest: the paper's cost).
 - ``anchor_weight``: a floor on the total probability of the initial opponents (the handcrafted anchors)
-  in every later training mixture, like the lower bound of projected replicator dynamics (Lanctot et al.
-  2017, "A Unified Game-Theoretic Approach to Multiagent Reinforcement Learning"); 0 keeps the
-  meta-solver's mixture as it is (the paper).
+  in every later training mixture (``skyduel.egta.anchors``); 0 keeps the meta-solver's mixture as it is
+  (the paper).
 
 Every step has a stable id (``gen03/pursuer/mixture``, ``gen03/pursuer/train``) and is recorded in the
 journal only after its results are in the store, so a loop killed at any moment resumes at its first
@@ -30,6 +29,7 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
+from skyduel.egta.anchors import anchor_weights, with_anchor_floor
 from skyduel.egta.empirical_game import EmpiricalGame
 from skyduel.egta.executor import Executor, LocalExecutor
 from skyduel.egta.members import EmpiricalGameError, Member
@@ -46,7 +46,7 @@ from skyduel.egta.oracle import (
 from skyduel.egta.subgame import SubGame, reads_newest_row
 from skyduel.meta_solvers import MetaSolver, check_probabilities, nash_conv
 
-__all__ = ["PSRO", "OpponentMode", "Oracle", "PSROGame", "PSROIteration", "step_seed", "with_anchor_floor"]
+__all__ = ["PSRO", "OpponentMode", "Oracle", "PSROGame", "PSROIteration", "step_seed"]
 
 EVALUATION_MODES = ("full", "needed")
 
@@ -82,40 +82,6 @@ class PSROIteration:
     mixtures: dict[str, np.ndarray]  # role -> probabilities over the opponents it trained against
     added: dict[str, str]  # role -> name of the new member
     empirical_nash_conv: float  # NashConv of the meta-strategy profile (NaN: not measured)
-
-
-def with_anchor_floor(probabilities: np.ndarray, anchors: int, weight: float) -> np.ndarray:
-    """Raise the total probability of the first ``anchors`` entries to at least ``weight``.
-
-    Below the floor, the anchors' probabilities are scaled up to sum to ``weight`` (uniform over them if
-    they are all 0) and the others scaled down to ``1 - weight``, keeping the proportions within each part;
-    a mixture already at or above the floor, or one over anchors only, is returned unchanged.
-    """
-    probabilities = np.asarray(probabilities, dtype=np.float64)
-    anchored = probabilities[:anchors].sum()
-    rest = probabilities[anchors:].sum()
-    if weight <= 0.0 or anchors == 0 or anchored >= weight or rest <= 0.0:
-        return probabilities
-    floored = probabilities.copy()
-    floored[:anchors] = probabilities[:anchors] * (weight / anchored) if anchored > 0 else weight / anchors
-    floored[anchors:] = probabilities[anchors:] * ((1.0 - weight) / rest)
-    return floored
-
-
-def _anchor_weights(weight: float | Mapping[str, float], roles: tuple[str, ...]) -> dict[str, float]:
-    """One anchor weight per role from a single value or a role mapping; each in [0, 1]."""
-    if isinstance(weight, Mapping):
-        unknown = set(weight) - set(roles)
-        if unknown:
-            raise EmpiricalGameError(f"anchor_weight: unknown roles {', '.join(sorted(map(str, unknown)))} "
-                                     f"(roles: {', '.join(roles)})")
-        weights = {role: weight.get(role, 0.0) for role in roles}
-    else:
-        weights = dict.fromkeys(roles, weight)
-    for role, value in weights.items():
-        if not isinstance(value, (int, float)) or isinstance(value, bool) or not 0.0 <= float(value) <= 1.0:
-            raise EmpiricalGameError(f"anchor_weight for {role} must be a number in [0, 1], got {value!r}")
-    return {role: float(value) for role, value in weights.items()}
 
 
 def _role_name(role: Any) -> str:
@@ -171,7 +137,7 @@ class PSRO:
         self.budgets = budgets
         self.seed = int(seed)
         self.initial_kind = initial_kind
-        self.anchor_weight = _anchor_weights(anchor_weight, self.roles)
+        self.anchor_weight = anchor_weights(anchor_weight, self.roles)
         self.first_generation = (0 if pretrain else 1) if first_generation is None else first_generation
         self.empirical = empirical if empirical is not None else game.new_empirical_game()
         self.history: list[PSROIteration] = []
@@ -264,8 +230,10 @@ class PSRO:
                                             f"{self.meta_solver.name} mixture for {role}")
         probabilities = np.clip(np.asarray(probabilities, dtype=np.float64), 0.0, None)
         probabilities /= probabilities.sum()
-        anchors = len(self.store.population(self.empirical.other(role), self.first_generation - 1))
-        probabilities = with_anchor_floor(probabilities, anchors, self.anchor_weight[role])
+        initial = {member.name for member in self.store.population(self.empirical.other(role),
+                                                                   self.first_generation - 1)}
+        anchored = np.array([opponent.name in initial for opponent in opponents], dtype=bool)
+        probabilities = with_anchor_floor(probabilities, anchored, self.anchor_weight[role])
         episodes = np.array([self.empirical.episodes_of(*((trainees[-1].name, o.name) if role == self.roles[0]
                                                           else (o.name, trainees[-1].name)))
                              for o in opponents], dtype=np.int64)

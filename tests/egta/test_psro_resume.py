@@ -7,9 +7,10 @@ import numpy as np
 import pytest
 
 from skyduel.egta import EmpiricalGameError
+from skyduel.egta.anchors import with_anchor_floor
 from skyduel.egta.matrix_game import biased_rps, rps
 from skyduel.egta.oracle import MemoryJournal, MemoryStore, OpponentMode
-from skyduel.egta.psro import PSRO, with_anchor_floor
+from skyduel.egta.psro import PSRO
 from skyduel.meta_solvers import get
 
 
@@ -95,13 +96,23 @@ def test_bad_options_are_refused() -> None:
         PSRO(game, dict.fromkeys(game.roles, game.oracle()), get("nash"))
 
 
+FIRST_TWO = {size: np.arange(size) < 2 for size in (2, 3, 4)}  # masks: the first two entries are anchors
+
+
 def test_the_anchor_floor_scales_the_initial_members_up_and_keeps_the_proportions() -> None:
-    floored = with_anchor_floor(np.array([0.1, 0.1, 0.2, 0.6]), 2, 0.5)
+    floored = with_anchor_floor(np.array([0.1, 0.1, 0.2, 0.6]), FIRST_TWO[4], 0.5)
     np.testing.assert_allclose(floored, [0.25, 0.25, 0.125, 0.375])
-    np.testing.assert_allclose(with_anchor_floor(np.array([0.0, 0.0, 1.0]), 2, 0.4), [0.2, 0.2, 0.6])
+    zero = with_anchor_floor(np.array([0.0, 0.0, 1.0]), FIRST_TWO[3], 0.4)
+    np.testing.assert_allclose(zero, [0.2, 0.2, 0.6])
     above = np.array([0.5, 0.2, 0.3])
-    np.testing.assert_array_equal(with_anchor_floor(above, 2, 0.5), above)  # 0.7 >= 0.5: unchanged
-    np.testing.assert_array_equal(with_anchor_floor(np.array([0.3, 0.7]), 2, 0.5), [0.3, 0.7])  # anchors only
+    np.testing.assert_array_equal(with_anchor_floor(above, FIRST_TWO[3], 0.5), above)  # 0.7 >= 0.5: unchanged
+    only = with_anchor_floor(np.array([0.3, 0.7]), FIRST_TWO[2], 0.5)
+    np.testing.assert_array_equal(only, [0.3, 0.7])  # anchors only
+    # anchors need not come first: the mask names them wherever they are
+    middle = with_anchor_floor(np.array([0.6, 0.1, 0.3]), np.array([False, True, False]), 0.5)
+    np.testing.assert_allclose(middle, [1 / 3, 0.5, 1 / 6])
+    with pytest.raises(EmpiricalGameError, match="anchor mask of shape"):
+        with_anchor_floor(np.array([0.5, 0.5]), FIRST_TWO[3], 0.5)
 
 
 def test_an_anchor_weight_keeps_the_initial_members_in_every_later_mixture() -> None:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
@@ -17,6 +18,30 @@ def read_outcomes(run: str | Path) -> pd.DataFrame:
     if not path.is_file():
         raise ConfigError(f"{run}: no game/outcomes.parquet (not a run directory, or not started)")
     return pd.read_parquet(path)
+
+
+def evaluation_win_rates(run: str | Path) -> pd.DataFrame:
+    """Final-evaluation pursuer win rates of a run directory: pursuers as rows, evaders as columns."""
+    from skyduel.runner.store import pursuer_win_rate
+
+    frame = read_outcomes(run)
+    frame = frame[frame["condition"] == "evaluation"]
+    return frame.assign(win=pursuer_win_rate(frame)).pivot(index="pursuer", columns="evader", values="win")
+
+
+def markdown_table(frame: pd.DataFrame, index: bool = True) -> str:
+    """A markdown table of ``frame``: floats with two decimals (blank when missing), other values as text;
+    with ``index`` the row labels form a first, unnamed column."""
+    def cell(value: object) -> str:
+        if isinstance(value, float):
+            return f"{value:.2f}" if np.isfinite(value) else ""
+        return str(value)
+
+    lines = [("| | " if index else "| ") + " | ".join(map(str, frame.columns)) + " |",
+             "|---" * (len(frame.columns) + int(index)) + "|"]
+    for label, row in zip(frame.index, frame.itertuples(index=False), strict=True):
+        lines.append("| " + " | ".join([*([str(label)] if index else []), *map(cell, row)]) + " |")
+    return "\n".join(lines)
 
 
 def read_mixtures(run: str | Path) -> pd.DataFrame:

@@ -21,12 +21,11 @@ import subprocess
 import sys
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
+from _common import evaluation_win_rates, markdown_table
 
 from skyduel.meta_solvers import triangularity_index
 from skyduel.runner import load_run_config
-from skyduel.runner.store import pursuer_win_rate
 
 EVADERS = ("hover", "circle", "lemniscate", "apf")
 GOALS = {"P vs hover": 0.98, "P vs circle": 0.95, "P vs lemniscate": 0.90, "P vs apf": 0.80,
@@ -48,9 +47,7 @@ def run_seed(out: Path, seed: int, config: str | None) -> None:
 
 def seed_row(folder: Path) -> dict[str, float]:
     """The goal metrics of one finished run directory."""
-    frame = pd.read_parquet(folder / "game" / "outcomes.parquet")
-    frame = frame[frame["condition"] == "evaluation"]
-    rates = frame.assign(win=pursuer_win_rate(frame)).pivot(index="pursuer", columns="evader", values="win")
+    rates = evaluation_win_rates(folder)
     generations = load_run_config(folder / "config.toml").generations
     pursuers = [f"P-gen{g:02d}" for g in range(generations + 1)]
     evaders = [f"E-gen{g:02d}" for g in range(generations + 1)]
@@ -76,15 +73,6 @@ def table(out: Path, seeds: list[int]) -> pd.DataFrame:
     return frame
 
 
-def markdown(frame: pd.DataFrame) -> str:
-    """A markdown table of ``frame`` with two decimals (blank where a value is missing)."""
-    lines = ["| | " + " | ".join(frame.columns) + " |", "|---" * (len(frame.columns) + 1) + "|"]
-    for label, values in frame.iterrows():
-        cells = ["" if not np.isfinite(value) else f"{value:.2f}" for value in values]
-        lines.append(f"| {label} | " + " | ".join(cells) + " |")
-    return "\n".join(lines)
-
-
 def main() -> int:
     """Run the seeds and print the table."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -101,7 +89,7 @@ def main() -> int:
     frame = table(out, args.seeds)
     frame.to_csv(out / "quick_seeds.csv")
     machine = f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
-    text = markdown(frame)
+    text = markdown_table(frame)
     (out / "quick_seeds.md").write_text(f"Machine: {machine}\n\n{text}\n")
     print(f"Machine: {machine}")
     print(text)

@@ -19,38 +19,40 @@ import platform
 from pathlib import Path
 
 import pandas as pd
+from _common import evaluation_win_rates, markdown_table
 
 from skyduel.runner import load_run_config
-from skyduel.runner.store import pursuer_win_rate
 
 EVADERS = ("hover", "circle", "lemniscate", "apf")
 SETTINGS = ("num_envs", "desired_kl", "rollout_steps", "num_mini_batches", "learning_rate", "init_std",
             "entropy_coef", "gamma")
 
 
-def run_row(folder: Path) -> dict[str, object]:
-    """Settings, final-evaluation win rates and step times of one finished pretraining-only run."""
-    config = load_run_config(folder / "config.toml")
+def run_row(folder: Path) -> dict[str, object] | None:
+    """Settings, final-evaluation win rates and step times of one finished pretraining-only run (None: not
+    a finished run)."""
+    progress, config_path = folder / "progress.json", folder / "config.toml"
+    if not progress.is_file() or not config_path.is_file():
+        return None
+    times = json.loads(progress.read_text())["times"]
+    if "final/evaluate" not in times:
+        return None
+    config = load_run_config(config_path)
     row: dict[str, object] = {"run": folder.name, "seed": config.seed}
-    row.update({name: str(getattr(config.ppo, name)) for name in SETTINGS})  # settings print as given
-    frame = pd.read_parquet(folder / "game" / "outcomes.parquet")
-    frame = frame[frame["condition"] == "evaluation"]
-    rates = frame.assign(win=pursuer_win_rate(frame)).pivot(index="pursuer", columns="evader", values="win")
+    row.update({name: getattr(config.ppo, name) for name in SETTINGS})
+    rates = evaluation_win_rates(folder)
     for name in EVADERS:
         row[f"P vs {name}"] = float(rates.loc["P-gen00", name])
     row["E vs frpn"] = 1.0 - float(rates.loc["frpn", "E-gen00"])
-    times = json.loads((folder / "progress.json").read_text())["times"]
     row["P train min"] = times["gen00/pursuer/train"] / 60.0
     row["E train min"] = times["gen00/evader/train"] / 60.0
-    row["frames"] = str(config.pretrain_frames)
+    row["frames"] = config.pretrain_frames
     return row
 
 
 def table(runs: Path, group: list[str]) -> pd.DataFrame:
     """One row per finished run under ``runs``; with ``group``, min and mean rows per setting."""
-    rows = [run_row(folder) for folder in sorted(runs.iterdir())
-            if (folder / "progress.json").is_file() and (folder / "config.toml").is_file()
-            and "final/evaluate" in json.loads((folder / "progress.json").read_text()).get("times", {})]
+    rows = [row for folder in sorted(runs.iterdir()) if (row := run_row(folder)) is not None]
     if not rows:
         raise SystemExit(f"{runs}: no finished run directories")
     frame = pd.DataFrame(rows)
@@ -64,16 +66,6 @@ def table(runs: Path, group: list[str]) -> pd.DataFrame:
     return frame.sort_values([*varying, "seed"]).reset_index(drop=True)
 
 
-def markdown(frame: pd.DataFrame) -> str:
-    """A markdown table of ``frame``: floats with two decimals, other values as text."""
-    def cell(value: object) -> str:
-        return f"{value:.2f}" if isinstance(value, float) else str(value)
-
-    lines = ["| " + " | ".join(map(str, frame.columns)) + " |", "|---" * len(frame.columns) + "|"]
-    lines += ["| " + " | ".join(cell(value) for value in row) + " |" for row in frame.itertuples(index=False)]
-    return "\n".join(lines)
-
-
 def main() -> int:
     """Print and write the sweep's table."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -82,7 +74,9 @@ def main() -> int:
     args = parser.parse_args()
     frame = table(args.runs, args.group)
     machine = f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
-    text = markdown(frame)
+    settings = [name for name in SETTINGS if name in frame.columns]  # print as given, not as 2-decimal rates
+    text = markdown_table(frame.astype({name: str for name in [*settings, "frames"] if name in frame}),
+                          index=False)
     (args.runs / "sweep_table.md").write_text(f"Machine: {machine}\n\n{text}\n")
     frame.to_csv(args.runs / "sweep_table.csv", index=False)
     print(f"Machine: {machine}")

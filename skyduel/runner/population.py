@@ -148,7 +148,11 @@ class RunStore:
 
 
 def _training_seconds(log: pd.DataFrame) -> float | None:
-    """A best response's own training time: the last ``time/total_s`` of its log (None without one)."""
+    """A best response's own training time: the wall seconds its world measured around the whole oracle
+    call (``log.attrs["seconds"]``), else the last ``time/total_s`` of its log (None without either)."""
+    seconds = log.attrs.get("seconds")
+    if isinstance(seconds, int | float) and np.isfinite(seconds):
+        return float(seconds)
     if "time/total_s" not in log or log.empty:
         return None
     value = float(log["time/total_s"].iloc[-1])

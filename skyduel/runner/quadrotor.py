@@ -10,6 +10,7 @@ vectorized pass of the matchup engine (``skyduel.game.pursuit_evasion_player``, 
 from __future__ import annotations
 
 import dataclasses
+import time
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -69,6 +70,7 @@ class QuadrotorWorld:
         The oracle gets the opponents and the warm start as ``StoredMember`` objects; what it returns is
         stored in ``folder`` unless it wrote its own member files there (``skyduel.oracles.stored``).
         """
+        start = time.perf_counter()
         learner = make_oracle(oracle, self.oracle_context(role))
         result = learner.best_response(role.value, [self.stored(member) for member in opponents],
                                        np.asarray(probabilities, dtype=np.float64), budget=frames,
@@ -76,7 +78,10 @@ class QuadrotorWorld:
                                        seed=seed, folder=folder)
         save_member_policy(folder, result)
         log = getattr(learner, "log", None)
-        return pd.DataFrame(log) if log else pd.DataFrame(columns=["frames"])
+        frame = pd.DataFrame(log) if log else pd.DataFrame(columns=["frames"])
+        # The whole call: an imitation oracle's cloning and critic fit come before its PPO log starts.
+        frame.attrs["seconds"] = time.perf_counter() - start
+        return frame
 
     # ----- evaluation ----------------------------------------------------------------------------
 

@@ -76,3 +76,13 @@ def test_wall_time_is_the_real_time(runs: tuple) -> None:
     _, parallel = runs
     progress = json.loads((parallel.root / "progress.json").read_text())
     assert 0.5 * parallel.elapsed <= progress["wall_seconds"] <= parallel.elapsed
+
+
+def test_a_train_step_time_includes_the_imitation_before_ppo(runs: tuple) -> None:
+    """Generation 0's pursuer step counts its DAgger rounds and critic fit too, not only the PPO log."""
+    for run in runs:
+        folder = run.root / "members" / "pursuer" / "P-gen00"
+        ppo = pd.read_csv(folder / "train_log.csv")["time/total_s"].iloc[-1]
+        imitation = pd.read_csv(folder / "imitation_log.csv")["time/total_s"].iloc[-1]
+        step = json.loads((run.root / "progress.json").read_text())["times"]["gen00/pursuer/train"]
+        assert step >= ppo + imitation

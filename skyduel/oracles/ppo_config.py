@@ -85,6 +85,15 @@ class PPOConfig(Checked):
     selection_conditions: tuple[str, ...] = choice(("training",), "training", "evaluation", nonempty=True)
     """Game conditions the checkpoints are scored under (mean win rate): ``training`` (randomized spawn and
     dynamics) and/or ``evaluation`` (the paper's evaluation spawn, nominal dynamics)."""
+    selection_rule: Literal["mixture", "mixture_then_worst"] = choice("mixture", "mixture",
+                                                                      "mixture_then_worst")
+    """Which scored checkpoint is kept: ``mixture``, the highest win rate against the training mixture;
+    ``mixture_then_worst``, each opponent scored on its own share of the games, and among the checkpoints
+    within ``selection_tolerance`` of the best mixture win rate the one with the best worst-opponent win
+    rate (``skyduel.oracles.ppo.selection``)."""
+    selection_tolerance: float = bounded(0.03, 0, 1)
+    """How far below the best mixture win rate a checkpoint may score and still be kept by
+    ``mixture_then_worst`` (about the standard error of a win rate near 0.9 over 256 games)."""
 
     def __post_init__(self) -> None:
         """Check the declared ranges, then the learning-rate clamps and the mini-batch size."""

@@ -24,7 +24,12 @@ from skyduel.oracles.ppo.config import PPOConfig, WarmStartMode
 from skyduel.oracles.ppo.kickstart import Kickstart
 from skyduel.oracles.ppo.networks import DeterministicActor
 from skyduel.oracles.ppo.policy import NeuralPolicy
-from skyduel.oracles.ppo.selection import Candidate, mixture_win_rate
+from skyduel.oracles.ppo.selection import (
+    Candidate,
+    choose_candidate,
+    mixture_win_rate,
+    opponent_win_rates,
+)
 from skyduel.oracles.ppo.trainer import Trainer
 from skyduel.policy import Policy, Role
 
@@ -122,39 +127,65 @@ class PPOOracle:
     def _learn_and_select(self, trainer: Trainer, role: Role, opponents: Sequence[Policy],
                           probabilities: Sequence[float], frames: int, seed: int,
                           select_start: bool) -> tuple[int, dict[str, Any]]:
-        """Train in ``selection_points`` segments, score each checkpoint, restore the best; return its
-        frames and the selection record (``selection/win_rate`` is logged on each segment's last row)."""
+        """Train in ``selection_points`` segments, score each checkpoint, restore the one
+        ``selection_rule`` keeps; return its frames and the selection record (``selection/win_rate``, and
+        ``selection/worst_win_rate`` under ``mixture_then_worst``, are logged on each segment's last row)."""
         points = self.config.selection_points
         iterations = math.ceil(frames / self.config.frames_per_rollout)
         segments = [iterations // points + (1 if k < iterations % points else 0) for k in range(points)]
-        best: Candidate | None = None
-        scores = []
+        candidates: list[Candidate] = []
+        scores: list[dict[str, Any]] = []
 
         def score() -> None:
-            nonlocal best
             actor = NeuralPolicy(DeterministicActor(trainer.agent.model).cpu(), role, "candidate")
-            games = self.config.selection_games
-            rate = float(np.mean([mixture_win_rate(actor, role, opponents, probabilities, games, seed,
-                                                   self.game_config, condition)
-                                  for condition in self.config.selection_conditions]))
+            record = self._score(actor, role, opponents, probabilities, seed)
             if trainer.history:
-                trainer.history[-1]["selection/win_rate"] = rate
-            scores.append({"frames": trainer.frames, "win_rate": rate})
-            if best is None or rate > best.win_rate:
-                best = Candidate.of(trainer.agent, trainer.frames, rate, trainer.iteration)
+                trainer.history[-1]["selection/win_rate"] = record["win_rate"]
+                if "worst_win_rate" in record:
+                    trainer.history[-1]["selection/worst_win_rate"] = record["worst_win_rate"]
+            scores.append({"frames": trainer.frames, **record})
+            candidate = Candidate.of(trainer.agent, trainer.frames, record["win_rate"], trainer.iteration,
+                                     record.get("worst_win_rate", float("nan")))
+            if self.config.selection_rule == "mixture":  # only the best so far is kept in memory
+                candidates[:] = [choose_candidate([*candidates, candidate])]
+            else:
+                candidates.append(candidate)
 
         if select_start:
             score()
         for count in (count for count in segments if count > 0):
             trainer.learn(count * self.config.frames_per_rollout)
             score()
-        if best is None:  # no frames to train
+        if not candidates:  # no frames to train
             return trainer.frames, {}
+        best = choose_candidate(candidates, self.config.selection_rule, self.config.selection_tolerance)
         if trainer.log_dir is not None:
             trainer.write_csv(trainer.log_dir / "train_log.csv")
         trainer.agent.load_state_dict(best.state)
         return best.frames, {"selection": {"frames": best.frames, "win_rate": best.win_rate,
-                                           "candidates": scores}}
+                                           "rule": self.config.selection_rule, "candidates": scores}}
+
+    def _score(self, actor: Policy, role: Role, opponents: Sequence[Policy], probabilities: Sequence[float],
+               seed: int) -> dict[str, Any]:
+        """A checkpoint's selection score, the mean over ``selection_conditions``: its mixture win rate
+        (``mixture``), or (``mixture_then_worst``) its win rate per opponent of the mixture's support, the
+        mixture's reweighting of those and the worst of them."""
+        games, conditions = self.config.selection_games, self.config.selection_conditions
+        if self.config.selection_rule == "mixture":
+            return {"win_rate": float(np.mean([mixture_win_rate(actor, role, opponents, probabilities, games,
+                                                                seed, self.game_config, condition)
+                                               for condition in conditions]))}
+        weights = np.asarray(probabilities, dtype=np.float64)
+        support = np.flatnonzero(weights > 0)
+        judged = [opponents[k] for k in support]
+        per_condition = [opponent_win_rates(actor, role, judged, games, seed, self.game_config, condition)[0]
+                         for condition in conditions]
+        rates = np.nanmean(per_condition, axis=0)
+        seen = np.isfinite(rates)
+        mixture = float(np.sum(weights[support][seen] * rates[seen]) / np.sum(weights[support][seen]))
+        names = [str(getattr(opponent, "name", k)) for k, opponent in zip(support, judged, strict=True)]
+        return {"win_rate": mixture, "worst_win_rate": float(np.min(rates[seen])),
+                "opponents": {name: float(rate) for name, rate in zip(names, rates, strict=True)}}
 
     @staticmethod
     def _payload(warm_start: WarmStart) -> dict[str, Any]:

@@ -10,6 +10,13 @@ listed, the paper's evaluation spawn with nominal dynamics, which is also the ha
 that a member is chosen that also wins from there) and keeps the checkpoint with the highest mean win rate,
 as an approximate best response in the payoff of the empirical game (the meta-game of PSRO; Lanctot et
 al. 2017, "A Unified Game-Theoretic Approach to Multiagent Reinforcement Learning").
+
+``selection_rule = "mixture_then_worst"`` scores every opponent of the mixture on its own share of the games
+(spread evenly over them, not by weight) and reweights those win rates by the mixture: among the
+checkpoints within ``selection_tolerance`` of the best mixture win rate (near-equal best responses, given
+the sampling error of a few hundred games), it keeps the one whose worst opponent it beats most often, so a
+member does not trade away a low-weight opponent (the handcrafted ones, an early generation) for a
+statistically invisible gain against the rest.
 """
 
 from __future__ import annotations
@@ -23,7 +30,7 @@ import numpy as np
 
 from skyduel.policy import Policy, Role
 
-__all__ = ["Candidate", "mixture_win_rate"]
+__all__ = ["Candidate", "choose_candidate", "mixture_win_rate", "opponent_win_rates"]
 
 
 @dataclasses.dataclass
@@ -34,11 +41,29 @@ class Candidate:
     win_rate: float
     state: dict[str, Any]
     iteration: int
+    worst_win_rate: float = float("nan")
 
     @classmethod
-    def of(cls, agent: Any, frames: int, win_rate: float, iteration: int) -> Candidate:
+    def of(cls, agent: Any, frames: int, win_rate: float, iteration: int,
+           worst_win_rate: float = float("nan")) -> Candidate:
         """Snapshot ``agent`` (a deep copy of its state dict)."""
-        return cls(frames, win_rate, copy.deepcopy(agent.state_dict()), iteration)
+        return cls(frames, win_rate, copy.deepcopy(agent.state_dict()), iteration, worst_win_rate)
+
+
+def choose_candidate(candidates: Sequence[Candidate], rule: str = "mixture",
+                     tolerance: float = 0.0) -> Candidate:
+    """The kept checkpoint: the first with the highest mixture win rate (``"mixture"``), or, for
+    ``"mixture_then_worst"``, among those within ``tolerance`` of it the first with the highest worst-opponent
+    win rate (the mixture win rate breaks exact ties)."""
+    if not candidates:
+        raise ValueError("choose_candidate: no candidates")
+    best = max(candidates, key=lambda candidate: candidate.win_rate)
+    if rule == "mixture":
+        return best
+    if rule != "mixture_then_worst":
+        raise ValueError(f"unknown selection rule {rule!r} (known: mixture, mixture_then_worst)")
+    eligible = [candidate for candidate in candidates if candidate.win_rate >= best.win_rate - tolerance]
+    return max(eligible, key=lambda candidate: (candidate.worst_win_rate, candidate.win_rate))
 
 
 def mixture_win_rate(policy: Policy, role: Role | str, opponents: Sequence[Policy],
@@ -46,13 +71,40 @@ def mixture_win_rate(policy: Policy, role: Role | str, opponents: Sequence[Polic
                      condition: str = "training") -> float:
     """Win rate of ``policy`` over the first episode of ``games`` games under ``condition`` against
     opponents drawn from the mixture (the same games for the same ``seed``)."""
-    from skyduel.game import OpponentMixtureEnv, PursuitEvasionEnv
     from skyduel.game.outcome import wins
 
-    role = Role(role)
+    outcome, _ = _first_outcomes(policy, role, opponents, probabilities, games, seed, game_config, condition)
+    return float(wins(outcome, Role(role)).mean())
+
+
+def opponent_win_rates(policy: Policy, role: Role | str, opponents: Sequence[Policy], games: int, seed: int,
+                       game_config: Any = None, condition: str = "training") -> tuple[np.ndarray, np.ndarray]:
+    """Win rate of ``policy`` against each opponent (NaN for one that drew no game) and its game count,
+    over the first episode of ``games`` games whose opponents are drawn uniformly (the same games for the
+    same ``seed``)."""
+    from skyduel.game.outcome import wins
+
+    count = len(opponents)
+    outcome, opponent = _first_outcomes(policy, role, opponents, np.full(count, 1.0 / count), games, seed,
+                                        game_config, condition)
+    won = wins(outcome, Role(role)).astype(np.float64)
+    played = np.bincount(opponent, minlength=count)
+    totals = np.bincount(opponent, weights=won, minlength=count)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(played > 0, totals / np.maximum(played, 1), np.nan), played
+
+
+def _first_outcomes(policy: Policy, role: Role | str, opponents: Sequence[Policy],
+                    probabilities: Sequence[float], games: int, seed: int, game_config: Any,
+                    condition: str) -> tuple[np.ndarray, np.ndarray]:
+    """Outcome codes of the first episode of each of ``games`` games against the mixture, and the index of
+    the opponent each game drew."""
+    from skyduel.game import OpponentMixtureEnv, PursuitEvasionEnv
+
     game = PursuitEvasionEnv(games, game_config, seed, condition=condition)
-    env = OpponentMixtureEnv(game, role, list(opponents), list(probabilities), seed=seed)
-    obs, _ = env.reset(seed=seed)
+    env = OpponentMixtureEnv(game, Role(role), list(opponents), list(probabilities), seed=seed)
+    obs, info = env.reset(seed=seed)
+    opponent = np.asarray(info["opponent"], dtype=np.int64)
     outcome = np.zeros(games, dtype=np.int64)
     for _ in range(game.config.horizon_steps + 1):
         obs, _, terminated, truncated, info = env.step(policy.act(obs))
@@ -61,4 +113,4 @@ def mixture_win_rate(policy: Policy, role: Role | str, opponents: Sequence[Polic
         if (outcome != 0).all():
             break
     env.close()
-    return float(wins(outcome, role).mean())
+    return outcome, opponent

@@ -9,7 +9,7 @@ import pytest
 from skyduel.errors import ConfigError
 from skyduel.oracles import make_policy
 from skyduel.oracles.ppo import PPOConfig, PPOOracle
-from skyduel.oracles.ppo.selection import mixture_win_rate
+from skyduel.oracles.ppo.selection import Candidate, choose_candidate, mixture_win_rate, opponent_win_rates
 
 
 def _config(points: int) -> PPOConfig:
@@ -57,3 +57,65 @@ def test_unknown_selection_conditions_are_refused() -> None:
         dataclasses.replace(PPOConfig.cpu(), selection_conditions=("deployment",))
     with pytest.raises(ConfigError, match="selection_conditions"):
         dataclasses.replace(PPOConfig.cpu(), selection_conditions=())
+
+
+def _candidate(win_rate: float, worst: float, frames: int) -> Candidate:
+    """A scored checkpoint without an agent state."""
+    return Candidate(frames, win_rate, {}, frames, worst)
+
+
+def test_mixture_rule_keeps_the_first_best_mixture_score() -> None:
+    """``mixture``: the highest mixture win rate wins, the earlier checkpoint on a tie, whatever the worst."""
+    candidates = [_candidate(0.90, 0.2, 1), _candidate(0.95, 0.1, 2), _candidate(0.95, 0.9, 3)]
+    assert choose_candidate(candidates).frames == 2
+
+
+def test_worst_opponent_breaks_near_ties_within_the_tolerance() -> None:
+    """``mixture_then_worst``: among checkpoints within the tolerance of the best mixture score the best
+    worst-opponent score wins; one further below is not kept however robust it is."""
+    candidates = [_candidate(0.96, 0.70, 1), _candidate(0.94, 0.85, 2), _candidate(0.80, 0.80, 3),
+                  _candidate(0.93, 0.99, 4)]
+    assert choose_candidate(candidates, "mixture_then_worst", 0.025).frames == 2
+    assert choose_candidate(candidates, "mixture_then_worst", 0.03).frames == 4
+    assert choose_candidate(candidates, "mixture_then_worst", 0.0).frames == 1
+    with pytest.raises(ValueError, match="selection rule"):
+        choose_candidate(candidates, "nash")
+
+
+def test_per_opponent_rates_count_every_game_once() -> None:
+    """Each game is charged to the opponent it drew; one opponent gives the mixture win rate exactly."""
+    pursuer = make_policy("frpn", 32, None, 0)
+    judges = [make_policy("hover", 32, None, 4), make_policy("apf", 32, None, 5)]
+    rates, played = opponent_win_rates(pursuer, "pursuer", judges, 32, seed=3)
+    assert played.sum() == 32 and (played > 0).all()
+    assert ((rates >= 0) & (rates <= 1)).all()
+    alone, count = opponent_win_rates(pursuer, "pursuer", judges[:1], 32, seed=3)
+    assert count.tolist() == [32]
+    assert alone[0] == mixture_win_rate(pursuer, "pursuer", judges[:1], [1.0], 32, seed=3)
+
+
+def test_the_robust_rule_keeps_the_checkpoint_it_names(tmp_path) -> None:
+    """The oracle scores every opponent of the support, logs the worst, and restores the checkpoint that
+    ``choose_candidate`` picks from the recorded scores."""
+    config = dataclasses.replace(_config(3), selection_rule="mixture_then_worst", selection_tolerance=0.1)
+    oracle = PPOOracle(config, progress=False, tensorboard=False)
+    judges = [make_policy("hover", 32, None, 4), make_policy("circle", 32, None, 5)]
+    opponents = [make_policy("hover", 16, None, 1), make_policy("circle", 16, None, 2)]
+    policy = oracle.best_response("pursuer", opponents, [0.3, 0.7], frames=3 * 128, seed=2, log_dir=tmp_path,
+                                  selection_opponents=judges)
+    selection = policy.agent_state["metadata"]["selection"]
+    assert selection["rule"] == "mixture_then_worst"
+    scored = [_candidate(c["win_rate"], c["worst_win_rate"], c["frames"]) for c in selection["candidates"]]
+    assert selection["frames"] == choose_candidate(scored, "mixture_then_worst", 0.1).frames
+    for candidate in selection["candidates"]:
+        rates = list(candidate["opponents"].values())
+        assert len(rates) == 2 and candidate["worst_win_rate"] == min(rates)
+    assert "selection/worst_win_rate" in (tmp_path / "train_log.csv").read_text().splitlines()[0]
+
+
+def test_bad_selection_rules_are_refused() -> None:
+    """The errors name the fields."""
+    with pytest.raises(ConfigError, match="selection_rule"):
+        dataclasses.replace(PPOConfig.cpu(), selection_rule="worst")
+    with pytest.raises(ConfigError, match="selection_tolerance"):
+        dataclasses.replace(PPOConfig.cpu(), selection_tolerance=1.5)

@@ -244,3 +244,26 @@ def test_compiled_update_agrees_with_eager():
     if algorithm.compiled_ppo_losses().failed:
         pytest.skip("torch.compile does not run on this machine")
     _assert_agree(eager, compiled, eager_stats, compiled_stats)
+
+
+def _compiled_weights(seed: int) -> tuple[bool, list[torch.Tensor]]:
+    """In a fresh process: two compiled updates of a seeded agent; (compile failed?, the weights)."""
+    from skyduel.oracles.ppo import algorithm
+
+    torch.set_num_threads(1)
+    agent = PPO(24, 4, _update_config(compile_update=True), seed=seed)
+    _run_updates(agent, agent.update)
+    return algorithm.compiled_ppo_losses().failed, [t.clone() for t in agent.model.state_dict().values()]
+
+
+def test_a_compiled_update_gives_the_same_weights_in_every_process():
+    """The quick default compiles its update: two worker processes, each compiling on its own, must train
+    the same seed to the same weights bit for bit (the two-worker run equals the one-worker run)."""
+    import concurrent.futures
+    import multiprocessing
+
+    with concurrent.futures.ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn")) as pool:
+        (failed, first), (_, second) = pool.map(_compiled_weights, [7, 7])
+    if failed:
+        pytest.skip("torch.compile does not run on this machine")
+    assert all(torch.equal(mine, theirs) for mine, theirs in zip(first, second, strict=True))

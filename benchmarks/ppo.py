@@ -7,7 +7,8 @@
   lower bounds. ``--variants`` compares the update options (fused Adam, torch.compile, fewer mini-batches).
 - Whole loop (rollout + update, ``Trainer.learn``, pursuer vs trajectories, ``cpu`` preset): frames/s of
   one learner process, then of two spawned learner processes at once (one torch thread each): what two
-  workers give on two cores.
+  workers give on two cores. Update and loop are measured eagerly and with the update compiled
+  (``compile_update``, as in the quick default; the compile happens in the untimed warm-up).
 - Per preset: rollout (act + game step against a handcrafted opponent) and update frames/s. Per-frame
   update cost does not depend much on the rollout size, so ``--paper-envs`` (default 1024) shrinks the
   paper preset's 6144-game rollout to keep the run short.
@@ -233,15 +234,15 @@ def parallel_loop_rate(config: PPOConfig, workers: int = 2, iterations: int = 4)
     return rates
 
 
-def loop_report(config: PPOConfig, iterations: int) -> None:
+def loop_report(config: PPOConfig, iterations: int, name: str = "cpu") -> None:
     """Print whole-loop frames/s of one learner, then of two learner processes at once."""
     one = loop_rate(config, iterations)
-    print(f"whole loop, 1 learner: {one['frames_per_s']:,.0f} frames/s wall "
+    print(f"{name:>10} whole loop, 1 learner: {one['frames_per_s']:,.0f} frames/s wall "
           f"({one['cpu_frames_per_s']:,.0f} per CPU second; rollout {one['rollout_s']:.1f} s + update "
           f"{one['update_s']:.1f} s)")
     two = parallel_loop_rate(config, 2, iterations)
     total = sum(rate["frames_per_s"] for rate in two)
-    print(f"whole loop, 2 learner processes at once: {total:,.0f} frames/s together ("
+    print(f"{name:>10} whole loop, 2 learner processes at once: {total:,.0f} frames/s together ("
           + ", ".join(f"{rate['frames_per_s']:,.0f}" for rate in two)
           + f"), {total / one['frames_per_s']:.2f}x one learner; per CPU second "
           + ", ".join(f"{rate['cpu_frames_per_s']:,.0f}" for rate in two))
@@ -327,10 +328,14 @@ def main() -> None:
           f"{torch.__version__}, 1 torch thread, load average {os.getloadavg()[0]:.1f} (wall times on a "
           "shared machine are lower bounds; the FLOP ratio is thread-CPU time in one process)")
     cpu = preset("cpu")
+    # The quick default compiles its update (``compile_update``); the cpu preset alone runs it eagerly.
+    compiled = dataclasses.replace(cpu, compile_update=True)
     update_report(cpu, "cpu")
+    update_report(compiled, "compiled")
     if args.variants:
         variants_report(cpu, args.rounds)
     loop_report(cpu, args.loop_iterations)
+    loop_report(compiled, args.loop_iterations, "compiled")
     paper = dataclasses.replace(preset("paper"), num_envs=args.paper_envs)
     cases = [("cpu", cpu), ("paper", paper)]
     if args.cuda and torch.cuda.is_available():

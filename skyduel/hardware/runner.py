@@ -13,20 +13,25 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Mapping
-from typing import Any, ClassVar
+from typing import Any
 
 import numpy as np
-import pandas as pd
 
-from skyduel.config import Checked, positive
 from skyduel.dynamics import QuadrotorParams, action_to_command
-from skyduel.game import GameConfig, Outcome, closing_speed, observe, sample_spawn
+from skyduel.game import GameConfig, Outcome, observe, sample_spawn
 from skyduel.hardware.clock import Clock
 from skyduel.hardware.estimation import DroneEstimator, EstimatorConfig, estimates_to_state
 from skyduel.hardware.link import CrazyflieLink, FlightPhase
 from skyduel.hardware.mocap import PoseSample, PoseSource
 from skyduel.hardware.rotations import yaw_of
 from skyduel.hardware.safety import SafetyAction, SafetyConfig, SafetyEvent, SafetyMonitor
+from skyduel.hardware.trial import (
+    ABORTED,
+    REFUSED,
+    TrialConfig,
+    TrialResult,
+    classify_outcome,
+)
 from skyduel.hardware.trial_log import TrialLog
 from skyduel.policy import ROLES, Policy
 
@@ -36,66 +41,7 @@ LAND_ATTEMPTS = 5
 """How often ``land`` and ``stop_motors`` are sent at most (packets can be lost)."""
 LANDED_HEIGHT = 0.1
 """A drone whose estimated height is below this [m] has landed."""
-ABORTED = "ABORTED"  # a safety action ended the trial before the game did
-REFUSED = "REFUSED"  # a pre-flight check failed: nothing flew
 _ROLES = tuple(str(role) for role in ROLES)
-
-
-@dataclasses.dataclass(frozen=True)
-class TrialConfig(Checked):
-    """Timing of a trial around the engagement (the engagement itself follows ``GameConfig``)."""
-
-    config_label: ClassVar[str] = "TrialConfig."
-
-    takeoff_duration: float = positive(2.5)
-    """High-level takeoff to the spawn height [s]."""
-    goto_duration: float = positive(2.5)
-    """High-level move to the spawn position [s]."""
-    settle_duration: float = positive(1.5)
-    """Hover at the spawn before engaging [s]."""
-    hold_duration: float = positive(1.0)
-    """Hover in place after the engagement or an abort, before landing [s]."""
-    land_duration: float = positive(2.5)
-    """High-level landing [s]."""
-    mocap_hz: int = positive(100)
-    """Motion-capture rate: frames are read and forwarded to the onboard estimator this often [Hz]."""
-    preflight_timeout: float = positive(1.0)
-    """Longest wait for the first motion-capture frame of each drone [s]."""
-    max_hold_speed: float = positive(3.0)
-    """Cap on |velocity| used to place the post-engagement hover point [m/s]."""
-
-
-
-@dataclasses.dataclass
-class TrialResult:
-    """What one trial produced."""
-
-    index: int
-    outcome: str  # an Outcome name, ABORTED or REFUSED
-    steps: int  # policy steps of the engagement
-    events: list[SafetyEvent]
-    log: pd.DataFrame
-    start_states: dict[str, Any] | None  # estimated QuadrotorState per role when the engagement began
-    policy_seed: int | None = None  # seed of the generator given to both policies' reset (pursuer first)
-
-    @property
-    def engagement_time(self) -> float:
-        """Length of the engagement [s] (from the log)."""
-        engaged = self.log[self.log["phase"] == "engage"]
-        return float(engaged["time"].iloc[-1] - engaged["time"].iloc[0]) if len(engaged) else 0.0
-
-
-def classify_outcome(pursuer_position: np.ndarray, evader_position: np.ndarray, steps: int,
-                     config: GameConfig) -> Outcome:
-    """The game's rule (``PursuitEvasionEnv``): capture > pursuer OOB > evader OOB > escape at the horizon."""
-    low, high = np.asarray(config.arena_low), np.asarray(config.arena_high)
-    distance = float(np.linalg.norm(np.asarray(evader_position) - np.asarray(pursuer_position)))
-    if distance <= config.capture_radius:
-        return Outcome.CAPTURE
-    for position, outcome in ((pursuer_position, Outcome.PURSUER_OOB), (evader_position, Outcome.EVADER_OOB)):
-        if not bool(np.all((position >= low) & (position <= high))):
-            return outcome
-    return Outcome.ESCAPE if steps >= config.horizon_steps else Outcome.RUNNING
 
 
 class _AbortError(Exception):
@@ -409,11 +355,3 @@ class TrialRunner:
         """Freeze the log of the trial."""
         frame = self.log.finish(outcome)
         return TrialResult(index, outcome, steps, events, frame, start_states)
-
-
-def closing_speed_of(pursuer: Mapping[str, np.ndarray], evader: Mapping[str, np.ndarray]) -> float:
-    """The game's closing speed ``v_close`` between two estimates (``pos``, ``vel``)."""
-    relative_position = (np.asarray(evader["pos"]) - np.asarray(pursuer["pos"]))[None]
-    relative_velocity = (np.asarray(evader["vel"]) - np.asarray(pursuer["vel"]))[None]
-    distance = np.linalg.norm(relative_position, axis=1)
-    return float(closing_speed(relative_position, relative_velocity, distance)[0])

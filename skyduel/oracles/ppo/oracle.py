@@ -144,12 +144,9 @@ class PPOOracle:
                 if "worst_win_rate" in record:
                     trainer.history[-1]["selection/worst_win_rate"] = record["worst_win_rate"]
             scores.append({"frames": trainer.frames, **record})
-            candidate = Candidate.of(trainer.agent, trainer.frames, record["win_rate"], trainer.iteration,
-                                     record.get("worst_win_rate", float("nan")))
-            if self.config.selection_rule == "mixture":  # only the best so far is kept in memory
-                candidates[:] = [choose_candidate([*candidates, candidate])]
-            else:
-                candidates.append(candidate)
+            worst = record.get("worst_win_rate", float("nan"))
+            candidates.append(Candidate.of(trainer.agent, trainer.frames, record["win_rate"],
+                                           trainer.iteration, worst))
 
         if select_start:
             score()

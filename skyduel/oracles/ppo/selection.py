@@ -90,8 +90,7 @@ def opponent_win_rates(policy: Policy, role: Role | str, opponents: Sequence[Pol
     won = wins(outcome, Role(role)).astype(np.float64)
     played = np.bincount(opponent, minlength=count)
     totals = np.bincount(opponent, weights=won, minlength=count)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return np.where(played > 0, totals / np.maximum(played, 1), np.nan), played
+    return np.where(played > 0, totals / np.maximum(played, 1), np.nan), played
 
 
 def _first_outcomes(policy: Policy, role: Role | str, opponents: Sequence[Policy],

@@ -94,6 +94,12 @@ class PPOConfig(Checked):
     selection_tolerance: float = bounded(0.03, 0, 1)
     """How far below the best mixture win rate a checkpoint may score and still be kept by
     ``mixture_then_worst`` (about the standard error of a win rate near 0.9 over 256 games)."""
+    selection_finalists: int = bounded(0, 0)
+    """0: the kept checkpoint is chosen on the first scores. K > 0: the K checkpoints the rule ranks first
+    are scored again on ``selection_final_games`` fresh games per condition and the rule chooses among them
+    on both scorings pooled (the best of many noisy scores overstates its checkpoint)."""
+    selection_final_games: int = bounded(512, 1)
+    """Games per condition of a finalist's second scoring."""
 
     def __post_init__(self) -> None:
         """Check the declared ranges, then the learning-rate clamps and the mini-batch size."""

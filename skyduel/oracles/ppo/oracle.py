@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import copy
+import dataclasses
 import math
 import os
 from collections.abc import Callable, Sequence
@@ -29,6 +31,7 @@ from skyduel.oracles.ppo.selection import (
     choose_candidate,
     mixture_win_rate,
     opponent_win_rates,
+    rank_candidates,
 )
 from skyduel.oracles.ppo.trainer import Trainer
 from skyduel.policy import Policy, Role
@@ -37,6 +40,8 @@ __all__ = ["ACTION_SIZE", "OBS_SIZE", "PPOOracle", "WarmStart"]
 
 OBS_SIZE = 24  # paper eq. (obs): o_t in R^24
 ACTION_SIZE = 4  # A = [-1, 1]^4: three body rates and collective thrust
+FINALIST_SEED_OFFSET = 1_000_003
+"""Added to a best response's seed for the finalists' second scoring, so it plays games the first did not."""
 
 # Two spinning OpenMP threads on 2 shared cores collapse 4x (README "Threads on CPU"); set before OpenMP.
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
@@ -155,6 +160,9 @@ class PPOOracle:
             score()
         if not candidates:  # no frames to train
             return trainer.frames, {}
+        if self.config.selection_finalists > 0 and len(candidates) > 1:
+            candidates = self._recheck_finalists(trainer, candidates, scores, role, opponents, probabilities,
+                                                 seed)
         best = choose_candidate(candidates, self.config.selection_rule, self.config.selection_tolerance)
         if trainer.log_dir is not None:
             trainer.write_csv(trainer.log_dir / "train_log.csv")
@@ -162,12 +170,55 @@ class PPOOracle:
         return best.frames, {"selection": {"frames": best.frames, "win_rate": best.win_rate,
                                            "rule": self.config.selection_rule, "candidates": scores}}
 
+    def _recheck_finalists(self, trainer: Trainer, candidates: list[Candidate], scores: list[dict[str, Any]],
+                           role: Role, opponents: Sequence[Policy], probabilities: Sequence[float],
+                           seed: int) -> list[Candidate]:
+        """Score the ``selection_finalists`` candidates the rule ranks first again on
+        ``selection_final_games`` fresh games per condition, pool both scorings (weighted by their games)
+        into each finalist's record and return the finalists with the pooled scores: the kept checkpoint is
+        chosen among them, so the luck of the first games (the best of many noisy scores is biased upwards)
+        weighs less."""
+        ranked = rank_candidates(candidates, self.config.selection_rule, self.config.selection_tolerance)
+        first, second = self.config.selection_games, self.config.selection_final_games
+        model = copy.deepcopy(trainer.agent.model)
+        finalists = []
+        for candidate in ranked[:self.config.selection_finalists]:
+            model.load_state_dict(candidate.state["model"])
+            actor = NeuralPolicy(DeterministicActor(model).cpu(), role, "candidate")
+            again = self._score(actor, role, opponents, probabilities, seed + FINALIST_SEED_OFFSET, second)
+            record = scores[candidates.index(candidate)]
+            pooled = self._pool(record, again, first, second, probabilities)
+            first_scores = {key: record[key] for key in ("win_rate", "worst_win_rate", "opponents")
+                            if key in record}
+            record.update({"finalist": True, "first": first_scores, "final": again, **pooled})
+            finalists.append(dataclasses.replace(candidate, win_rate=pooled["win_rate"],
+                                                 worst_win_rate=pooled.get("worst_win_rate", float("nan"))))
+        return finalists
+
+    @staticmethod
+    def _pool(first: dict[str, Any], second: dict[str, Any], first_games: int, second_games: int,
+              probabilities: Sequence[float]) -> dict[str, Any]:
+        """The scores of two scorings pooled by their game counts (per opponent when scored per opponent)."""
+        share = second_games / (first_games + second_games)
+        if "opponents" not in first:
+            return {"win_rate": (1 - share) * first["win_rate"] + share * second["win_rate"]}
+        rates = {name: _pooled_rate(rate, second["opponents"][name], share)
+                 for name, rate in first["opponents"].items()}
+        weights = np.asarray(probabilities, dtype=np.float64)
+        weights = weights[weights > 0]
+        values = np.asarray(list(rates.values()))
+        seen = np.isfinite(values)
+        return {"win_rate": float(np.sum(weights[seen] * values[seen]) / np.sum(weights[seen])),
+                "worst_win_rate": float(np.min(values[seen])), "opponents": rates}
+
     def _score(self, actor: Policy, role: Role, opponents: Sequence[Policy], probabilities: Sequence[float],
-               seed: int) -> dict[str, Any]:
-        """A checkpoint's selection score, the mean over ``selection_conditions``: its mixture win rate
-        (``mixture``), or (``mixture_then_worst``) its win rate per opponent of the mixture's support, the
-        mixture's reweighting of those and the worst of them."""
-        games, conditions = self.config.selection_games, self.config.selection_conditions
+               seed: int, games: int | None = None) -> dict[str, Any]:
+        """A checkpoint's selection score over ``games`` (default ``selection_games``) per condition, the
+        mean over ``selection_conditions``: its mixture win rate (``mixture``), or (``mixture_then_worst``)
+        its win rate per opponent of the mixture's support, the mixture's reweighting of those and the worst
+        of them."""
+        games = self.config.selection_games if games is None else games
+        conditions = self.config.selection_conditions
         if self.config.selection_rule == "mixture":
             return {"win_rate": float(np.mean([mixture_win_rate(actor, role, opponents, probabilities, games,
                                                                 seed, self.game_config, condition)
@@ -205,3 +256,13 @@ class PPOOracle:
             raise ConfigError(f"warm start: checkpoint is a {payload.get('role')} policy, training a "
                               f"{role.value}")
         return agent_from_checkpoint(payload, config=self.config, optimizer=(mode == "full"), seed=seed)
+
+
+def _pooled_rate(first: float, second: float, share: float) -> float:
+    """``(1 - share) * first + share * second``, or the one of them that is not NaN (an opponent that drew
+    no game in one scoring)."""
+    if not math.isfinite(second):
+        return first
+    if not math.isfinite(first):
+        return second
+    return (1 - share) * first + share * second

@@ -30,7 +30,7 @@ import numpy as np
 
 from skyduel.policy import Policy, Role
 
-__all__ = ["Candidate", "choose_candidate", "mixture_win_rate", "opponent_win_rates"]
+__all__ = ["Candidate", "choose_candidate", "mixture_win_rate", "opponent_win_rates", "rank_candidates"]
 
 
 @dataclasses.dataclass
@@ -50,20 +50,32 @@ class Candidate:
         return cls(frames, win_rate, copy.deepcopy(agent.state_dict()), iteration, worst_win_rate)
 
 
-def choose_candidate(candidates: Sequence[Candidate], rule: str = "mixture",
-                     tolerance: float = 0.0) -> Candidate:
-    """The kept checkpoint: the first with the highest mixture win rate (``"mixture"``), or, for
-    ``"mixture_then_worst"``, among those within ``tolerance`` of it the first with the highest worst-opponent
-    win rate (the mixture win rate breaks exact ties)."""
+def rank_candidates(candidates: Sequence[Candidate], rule: str = "mixture",
+                    tolerance: float = 0.0) -> list[Candidate]:
+    """The candidates in the rule's order of preference (earlier first among equals): by mixture win rate
+    (``"mixture"``); for ``"mixture_then_worst"``, those within ``tolerance`` of the best mixture win rate by
+    worst-opponent win rate (the mixture win rate breaks exact ties), then the others by mixture win rate."""
     if not candidates:
-        raise ValueError("choose_candidate: no candidates")
-    best = max(candidates, key=lambda candidate: candidate.win_rate)
+        raise ValueError("rank_candidates: no candidates")
+    by_mixture = sorted(candidates, key=lambda candidate: candidate.win_rate, reverse=True)  # stable
     if rule == "mixture":
-        return best
+        return by_mixture
     if rule != "mixture_then_worst":
         raise ValueError(f"unknown selection rule {rule!r} (known: mixture, mixture_then_worst)")
-    eligible = [candidate for candidate in candidates if candidate.win_rate >= best.win_rate - tolerance]
-    return max(eligible, key=lambda candidate: (candidate.worst_win_rate, candidate.win_rate))
+    floor = by_mixture[0].win_rate - tolerance
+    eligible = [candidate for candidate in candidates if candidate.win_rate >= floor]
+    eligible.sort(key=lambda candidate: (candidate.worst_win_rate, candidate.win_rate), reverse=True)
+    return eligible + [candidate for candidate in by_mixture if candidate.win_rate < floor]
+
+
+def choose_candidate(candidates: Sequence[Candidate], rule: str = "mixture",
+                     tolerance: float = 0.0) -> Candidate:
+    """The kept checkpoint: the first of ``rank_candidates``, i.e. the first with the highest mixture win
+    rate (``"mixture"``), or, for ``"mixture_then_worst"``, among those within ``tolerance`` of it the first
+    with the highest worst-opponent win rate (the mixture win rate breaks exact ties)."""
+    if not candidates:
+        raise ValueError("choose_candidate: no candidates")
+    return rank_candidates(candidates, rule, tolerance)[0]
 
 
 def mixture_win_rate(policy: Policy, role: Role | str, opponents: Sequence[Policy],

@@ -9,7 +9,15 @@ import pytest
 from skyduel.errors import ConfigError
 from skyduel.oracles import make_policy
 from skyduel.oracles.ppo import PPOConfig, PPOOracle
-from skyduel.oracles.ppo.selection import Candidate, choose_candidate, mixture_win_rate, opponent_win_rates
+from skyduel.oracles.ppo.oracle import FINALIST_SEED_OFFSET
+from skyduel.oracles.ppo.selection import (
+    Candidate,
+    choose_candidate,
+    mixture_win_rate,
+    opponent_win_rates,
+    rank_candidates,
+)
+from skyduel.policy import Role
 
 
 def _config(points: int) -> PPOConfig:
@@ -119,3 +127,51 @@ def test_bad_selection_rules_are_refused() -> None:
         dataclasses.replace(PPOConfig.cpu(), selection_rule="worst")
     with pytest.raises(ConfigError, match="selection_tolerance"):
         dataclasses.replace(PPOConfig.cpu(), selection_tolerance=1.5)
+
+
+def test_rank_candidates_orders_by_the_rule() -> None:
+    """Eligible checkpoints by worst opponent first, then the rest by mixture; the first is the choice."""
+    candidates = [_candidate(0.80, 0.70, 1), _candidate(0.90, 0.50, 2), _candidate(0.88, 0.80, 3),
+                  _candidate(0.70, 0.70, 4)]
+    ranked = rank_candidates(candidates, "mixture_then_worst", 0.05)
+    assert [candidate.frames for candidate in ranked] == [3, 2, 1, 4]
+    assert ranked[0] is choose_candidate(candidates, "mixture_then_worst", 0.05)
+    assert [candidate.frames for candidate in rank_candidates(candidates, "mixture")] == [2, 3, 1, 4]
+
+
+def test_finalists_are_scored_again_and_chosen_on_pooled_scores(tmp_path) -> None:
+    """The rule's first K checkpoints play fresh games; their records pool both scorings by game count, and
+    the kept one is the rule's choice among the finalists on the pooled scores."""
+    config = dataclasses.replace(_config(4), selection_rule="mixture_then_worst", selection_tolerance=0.1,
+                                 selection_finalists=2, selection_final_games=64)
+    oracle = PPOOracle(config, progress=False, tensorboard=False)
+    judges = [make_policy("hover", 32, None, 4), make_policy("circle", 32, None, 5)]
+    opponents = [make_policy("hover", 16, None, 1), make_policy("circle", 16, None, 2)]
+    policy = oracle.best_response("pursuer", opponents, [0.3, 0.7], frames=4 * 128, seed=2, log_dir=tmp_path,
+                                  selection_opponents=judges)
+    selection = policy.agent_state["metadata"]["selection"]
+    records = selection["candidates"]
+    first = [_candidate(c["first"]["win_rate"] if c.get("finalist") else c["win_rate"],
+                        c["first"]["worst_win_rate"] if c.get("finalist") else c["worst_win_rate"], c["frames"])
+             for c in records]
+    expected = [c.frames for c in rank_candidates(first, "mixture_then_worst", 0.1)[:2]]
+    finalists = [c for c in records if c.get("finalist")]
+    assert sorted(c["frames"] for c in finalists) == sorted(expected)
+    for record in finalists:
+        for name, rate in record["opponents"].items():
+            pooled = (32 * record["first"]["opponents"][name] + 64 * record["final"]["opponents"][name]) / 96
+            assert rate == pytest.approx(pooled)
+        assert record["worst_win_rate"] == min(record["opponents"].values())
+    pooled = [_candidate(c["win_rate"], c["worst_win_rate"], c["frames"]) for c in finalists]
+    assert selection["frames"] == choose_candidate(pooled, "mixture_then_worst", 0.1).frames
+    again = oracle._score(policy, Role.PURSUER, judges, [0.3, 0.7], 2 + FINALIST_SEED_OFFSET, 64)
+    kept = next(c for c in finalists if c["frames"] == selection["frames"])
+    assert again == kept["final"]  # the returned policy is the finalist it names
+
+
+def test_bad_finalist_settings_are_refused() -> None:
+    """Negative finalists or no final games: the errors name the fields."""
+    with pytest.raises(ConfigError, match="selection_finalists"):
+        dataclasses.replace(PPOConfig.cpu(), selection_finalists=-1)
+    with pytest.raises(ConfigError, match="selection_final_games"):
+        dataclasses.replace(PPOConfig.cpu(), selection_final_games=0)

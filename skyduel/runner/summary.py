@@ -17,6 +17,7 @@ from skyduel.config import read_toml
 from skyduel.egta import EmpiricalGame
 from skyduel.errors import ConfigError
 from skyduel.game.outcome import PURSUIT_EVASION
+from skyduel.policy import ROLES
 from skyduel.reports.run import RunMember, RunSummary
 from skyduel.runner.members import read_member
 
@@ -89,7 +90,7 @@ def _solver_params(method: dict) -> dict:
 def _role_num_envs(config: dict) -> dict[str, int]:
     """Each role's own PPO game count (``oracles.<role>_num_envs``) where it differs from ``num_envs``."""
     oracles = config.get("oracles", {})
-    counts = {role: int(oracles.get(f"{role}_num_envs", 0) or 0) for role in ("pursuer", "evader")}
+    counts = {role.value: int(oracles.get(f"{role.value}_num_envs", 0) or 0) for role in ROLES}
     return {role: count for role, count in counts.items() if count and count != config.get("num_envs")}
 
 

@@ -181,12 +181,13 @@ class PPOOracle:
         ranked = rank_candidates(candidates, self.config.selection_rule, self.config.selection_tolerance)
         first, second = self.config.selection_games, self.config.selection_final_games
         model = copy.deepcopy(trainer.agent.model)
+        position = {id(candidate): index for index, candidate in enumerate(candidates)}
         finalists = []
         for candidate in ranked[:self.config.selection_finalists]:
             model.load_state_dict(candidate.state["model"])
             actor = NeuralPolicy(DeterministicActor(model).cpu(), role, "candidate")
             again = self._score(actor, role, opponents, probabilities, seed + FINALIST_SEED_OFFSET, second)
-            record = scores[candidates.index(candidate)]
+            record = scores[position[id(candidate)]]
             pooled = self._pool(record, again, first, second, probabilities)
             first_scores = {key: record[key] for key in ("win_rate", "worst_win_rate", "opponents")
                             if key in record}

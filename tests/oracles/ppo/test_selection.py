@@ -151,9 +151,8 @@ def test_finalists_are_scored_again_and_chosen_on_pooled_scores(tmp_path) -> Non
                                   selection_opponents=judges)
     selection = policy.agent_state["metadata"]["selection"]
     records = selection["candidates"]
-    first = [_candidate(c["first"]["win_rate"] if c.get("finalist") else c["win_rate"],
-                        c["first"]["worst_win_rate"] if c.get("finalist") else c["worst_win_rate"], c["frames"])
-             for c in records]
+    firsts = [(c["first"] if c.get("finalist") else c, c["frames"]) for c in records]
+    first = [_candidate(scores["win_rate"], scores["worst_win_rate"], frames) for scores, frames in firsts]
     expected = [c.frames for c in rank_candidates(first, "mixture_then_worst", 0.1)[:2]]
     finalists = [c for c in records if c.get("finalist")]
     assert sorted(c["frames"] for c in finalists) == sorted(expected)
@@ -175,3 +174,16 @@ def test_bad_finalist_settings_are_refused() -> None:
         dataclasses.replace(PPOConfig.cpu(), selection_finalists=-1)
     with pytest.raises(ConfigError, match="selection_final_games"):
         dataclasses.replace(PPOConfig.cpu(), selection_final_games=0)
+
+
+def test_pooling_weighs_each_scoring_by_its_games() -> None:
+    """Mixture scores pool directly; per-opponent scores pool per opponent, an opponent without games in
+    one scoring takes the other's rate, and the mixture and worst are recomputed from the pooled rates."""
+    pooled = PPOOracle._pool({"win_rate": 0.6}, {"win_rate": 0.9}, 100, 200, [1.0])
+    assert pooled == {"win_rate": pytest.approx(0.8)}
+    first = {"win_rate": 0.0, "opponents": {"a": 0.5, "b": float("nan")}}
+    second = {"win_rate": 0.0, "opponents": {"a": 0.8, "b": 0.4}}
+    pooled = PPOOracle._pool(first, second, 100, 300, [0.25, 0.75])
+    assert pooled["opponents"] == {"a": pytest.approx(0.725), "b": pytest.approx(0.4)}
+    assert pooled["win_rate"] == pytest.approx(0.25 * 0.725 + 0.75 * 0.4)
+    assert pooled["worst_win_rate"] == pytest.approx(0.4)

@@ -93,7 +93,9 @@ class PPOConfig(Checked):
     rate (``skyduel.oracles.ppo.selection``)."""
     selection_tolerance: float = bounded(0.03, 0, 1)
     """How far below the best mixture win rate a checkpoint may score and still be kept by
-    ``mixture_then_worst`` (about the standard error of a win rate near 0.9 over 256 games)."""
+    ``mixture_then_worst`` (0.03: about the standard error of a win rate near 0.9 over 256 games; the
+    quick default uses 0.05, 1.5-2.5 standard errors of the difference of two checkpoints' mixture scores
+    when 256 games per condition are spread over two to four opponents)."""
     selection_finalists: int = bounded(0, 0)
     """0: the kept checkpoint is chosen on the first scores. K > 0: the K checkpoints the rule ranks first
     are scored again on ``selection_final_games`` fresh games per condition and the rule chooses among them

@@ -8,7 +8,7 @@ import pytest
 
 from skyduel.errors import ConfigError
 from skyduel.oracles import make_policy
-from skyduel.oracles.ppo import PPOConfig, PPOOracle
+from skyduel.oracles.ppo import NeuralPolicy, PPOConfig, PPOOracle
 from skyduel.oracles.ppo.oracle import FINALIST_SEED_OFFSET
 from skyduel.oracles.ppo.selection import (
     Candidate,
@@ -102,16 +102,26 @@ def test_per_opponent_rates_count_every_game_once() -> None:
     assert alone[0] == mixture_win_rate(pursuer, "pursuer", judges[:1], [1.0], 32, seed=3)
 
 
+JUDGES = (("hover", 4), ("circle", 5))
+"""The selection opponents of the oracle tests (name, seed): 32 games each."""
+
+
+def _robust_selection(config: PPOConfig, tmp_path) -> tuple[PPOOracle, NeuralPolicy, dict]:
+    """Train a pursuer for ``selection_points`` x 128 frames against hover and circle evaders (0.3 / 0.7)
+    under ``mixture_then_worst`` (tolerance 0.1); return the oracle, the policy and its selection record."""
+    config = dataclasses.replace(config, selection_rule="mixture_then_worst", selection_tolerance=0.1)
+    oracle = PPOOracle(config, progress=False, tensorboard=False)
+    judges = [make_policy(name, 32, None, seed) for name, seed in JUDGES]
+    opponents = [make_policy("hover", 16, None, 1), make_policy("circle", 16, None, 2)]
+    policy = oracle.best_response("pursuer", opponents, [0.3, 0.7], frames=config.selection_points * 128,
+                                  seed=2, log_dir=tmp_path, selection_opponents=judges)
+    return oracle, policy, policy.agent_state["metadata"]["selection"]
+
+
 def test_the_robust_rule_keeps_the_checkpoint_it_names(tmp_path) -> None:
     """The oracle scores every opponent of the support, logs the worst, and restores the checkpoint that
     ``choose_candidate`` picks from the recorded scores."""
-    config = dataclasses.replace(_config(3), selection_rule="mixture_then_worst", selection_tolerance=0.1)
-    oracle = PPOOracle(config, progress=False, tensorboard=False)
-    judges = [make_policy("hover", 32, None, 4), make_policy("circle", 32, None, 5)]
-    opponents = [make_policy("hover", 16, None, 1), make_policy("circle", 16, None, 2)]
-    policy = oracle.best_response("pursuer", opponents, [0.3, 0.7], frames=3 * 128, seed=2, log_dir=tmp_path,
-                                  selection_opponents=judges)
-    selection = policy.agent_state["metadata"]["selection"]
+    _, _, selection = _robust_selection(_config(3), tmp_path)
     assert selection["rule"] == "mixture_then_worst"
     scored = [_candidate(c["win_rate"], c["worst_win_rate"], c["frames"]) for c in selection["candidates"]]
     assert selection["frames"] == choose_candidate(scored, "mixture_then_worst", 0.1).frames
@@ -142,14 +152,8 @@ def test_rank_candidates_orders_by_the_rule() -> None:
 def test_finalists_are_scored_again_and_chosen_on_pooled_scores(tmp_path) -> None:
     """The rule's first K checkpoints play fresh games; their records pool both scorings by game count, and
     the kept one is the rule's choice among the finalists on the pooled scores."""
-    config = dataclasses.replace(_config(4), selection_rule="mixture_then_worst", selection_tolerance=0.1,
-                                 selection_finalists=2, selection_final_games=64)
-    oracle = PPOOracle(config, progress=False, tensorboard=False)
-    judges = [make_policy("hover", 32, None, 4), make_policy("circle", 32, None, 5)]
-    opponents = [make_policy("hover", 16, None, 1), make_policy("circle", 16, None, 2)]
-    policy = oracle.best_response("pursuer", opponents, [0.3, 0.7], frames=4 * 128, seed=2, log_dir=tmp_path,
-                                  selection_opponents=judges)
-    selection = policy.agent_state["metadata"]["selection"]
+    config = dataclasses.replace(_config(4), selection_finalists=2, selection_final_games=64)
+    oracle, policy, selection = _robust_selection(config, tmp_path)
     records = selection["candidates"]
     firsts = [(c["first"] if c.get("finalist") else c, c["frames"]) for c in records]
     first = [_candidate(scores["win_rate"], scores["worst_win_rate"], frames) for scores, frames in firsts]
@@ -163,6 +167,7 @@ def test_finalists_are_scored_again_and_chosen_on_pooled_scores(tmp_path) -> Non
         assert record["worst_win_rate"] == min(record["opponents"].values())
     pooled = [_candidate(c["win_rate"], c["worst_win_rate"], c["frames"]) for c in finalists]
     assert selection["frames"] == choose_candidate(pooled, "mixture_then_worst", 0.1).frames
+    judges = [make_policy(name, 32, None, seed) for name, seed in JUDGES]
     again = oracle._score(policy, Role.PURSUER, judges, [0.3, 0.7], 2 + FINALIST_SEED_OFFSET, 64)
     kept = next(c for c in finalists if c["frames"] == selection["frames"])
     assert again == kept["final"]  # the returned policy is the finalist it names

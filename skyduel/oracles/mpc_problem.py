@@ -165,6 +165,15 @@ def _bounds(config: MPCConfig) -> tuple[list[float], list[float], list[float], l
     return state_low, state_high, control_low, control_high
 
 
+def _game_terms(role: Role, config: MPCConfig, arena: Arena) -> tuple[np.ndarray, np.ndarray, float, float]:
+    """What both NLP layouts share: the arena box shrunk by the wall margin (low, high), the sign of the
+    distance term (+1 pursuer, -1 evader) and the viability lookahead (braking time from full speed) [s]."""
+    low = np.asarray(arena.low, dtype=float) + config.wall_margin
+    high = np.asarray(arena.high, dtype=float) - config.wall_margin
+    sign = 1.0 if Role(role) is Role.PURSUER else -1.0
+    return low, high, sign, config.max_speed / (2.0 * config.brake_accel)
+
+
 def _build_staged(role: Role, config: MPCConfig, arena: Arena, dt: float) -> Problem:
     """The same NLP in the stage form fatrop exploits: variables ``x0, u0, x1, u1, ..., xN``, each stage's
     constraints (gap closing, then the initial state, then the arena rows) depending on its own stage only.
@@ -178,10 +187,7 @@ def _build_staged(role: Role, config: MPCConfig, arena: Arena, dt: float) -> Pro
     width = 9 if smooth else 6
     params = ca.SX.sym("p", 12)
     start, opponent_p, opponent_v = params[0:6], params[6:9], params[9:12]
-    low = np.asarray(arena.low, dtype=float) + config.wall_margin
-    high = np.asarray(arena.high, dtype=float) - config.wall_margin
-    sign = 1.0 if Role(role) is Role.PURSUER else -1.0
-    lookahead = config.max_speed / (2.0 * config.brake_accel)
+    low, high, sign, lookahead = _game_terms(role, config, arena)
     states = [ca.SX.sym(f"x{k}", width) for k in range(n + 1)]
     controls = [ca.SX.sym(f"u{k}", 4) for k in range(n)]
     constraints, lbg, ubg, equality = [], [], [], []
@@ -253,10 +259,7 @@ def _build_canonical(role: Role, config: MPCConfig, arena: Arena, dt: float) -> 
     S = ca.SX.sym("s", 1, n)
     P = ca.SX.sym("p", 12)
     start, opponent_p, opponent_v = P[0:6], P[6:9], P[9:12]
-    low = np.asarray(arena.low, dtype=float) + config.wall_margin
-    high = np.asarray(arena.high, dtype=float) - config.wall_margin
-    sign = 1.0 if Role(role) is Role.PURSUER else -1.0
-    lookahead = config.max_speed / (2.0 * config.brake_accel)
+    low, high, sign, lookahead = _game_terms(role, config, arena)
     cost = 0
     constraints = [X[:, 0] - start]
     lbg, ubg = [np.zeros(6)], [np.zeros(6)]
@@ -282,10 +285,9 @@ def _build_canonical(role: Role, config: MPCConfig, arena: Arena, dt: float) -> 
             ubg += [high, np.full(3, np.inf)]
     w = ca.vertcat(ca.vec(X), ca.vec(U), ca.vec(S))
     g = ca.vertcat(*constraints)
-    x_bounds_low = np.tile([-np.inf] * 3 + [-config.max_speed] * 3, n + 1)
-    x_bounds_high = np.tile([np.inf] * 3 + [config.max_speed] * 3, n + 1)
-    u_low = np.tile([-config.max_accel_xy, -config.max_accel_xy, -config.max_accel_down], n)
-    u_high = np.tile([config.max_accel_xy, config.max_accel_xy, config.max_accel_up], n)
+    state_low, state_high, control_low, control_high = _bounds(config)
+    x_bounds_low, x_bounds_high = np.tile(state_low, n + 1), np.tile(state_high, n + 1)
+    u_low, u_high = np.tile(control_low[:3], n), np.tile(control_high[:3], n)  # the slack is bounded apart
     lbx = np.concatenate([x_bounds_low, u_low, np.zeros(n)])
     ubx = np.concatenate([x_bounds_high, u_high, np.full(n, np.inf)])
     nlp = {"x": w, "p": P, "f": cost, "g": g}

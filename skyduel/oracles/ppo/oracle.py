@@ -202,15 +202,11 @@ class PPOOracle:
         """The scores of two scorings pooled by their game counts (per opponent when scored per opponent)."""
         share = second_games / (first_games + second_games)
         if "opponents" not in first:
-            return {"win_rate": (1 - share) * first["win_rate"] + share * second["win_rate"]}
-        rates = {name: _pooled_rate(rate, second["opponents"][name], share)
-                 for name, rate in first["opponents"].items()}
+            return {"win_rate": _pooled_rate(first["win_rate"], second["win_rate"], share)}
+        rates = [_pooled_rate(rate, second["opponents"][name], share)
+                 for name, rate in first["opponents"].items()]
         weights = np.asarray(probabilities, dtype=np.float64)
-        weights = weights[weights > 0]
-        values = np.asarray(list(rates.values()))
-        seen = np.isfinite(values)
-        return {"win_rate": float(np.sum(weights[seen] * values[seen]) / np.sum(weights[seen])),
-                "worst_win_rate": float(np.min(values[seen])), "opponents": rates}
+        return _support_scores(list(first["opponents"]), np.asarray(rates), weights[weights > 0])
 
     def _score(self, actor: Policy, role: Role, opponents: Sequence[Policy], probabilities: Sequence[float],
                seed: int, games: int | None = None) -> dict[str, Any]:
@@ -229,12 +225,8 @@ class PPOOracle:
         judged = [opponents[k] for k in support]
         per_condition = [opponent_win_rates(actor, role, judged, games, seed, self.game_config, condition)[0]
                          for condition in conditions]
-        rates = np.nanmean(per_condition, axis=0)
-        seen = np.isfinite(rates)
-        mixture = float(np.sum(weights[support][seen] * rates[seen]) / np.sum(weights[support][seen]))
         names = [str(getattr(opponent, "name", k)) for k, opponent in zip(support, judged, strict=True)]
-        return {"win_rate": mixture, "worst_win_rate": float(np.min(rates[seen])),
-                "opponents": {name: float(rate) for name, rate in zip(names, rates, strict=True)}}
+        return _support_scores(names, np.nanmean(per_condition, axis=0), weights[support])
 
     @staticmethod
     def _payload(warm_start: WarmStart) -> dict[str, Any]:
@@ -257,6 +249,15 @@ class PPOOracle:
             raise ConfigError(f"warm start: checkpoint is a {payload.get('role')} policy, training a "
                               f"{role.value}")
         return agent_from_checkpoint(payload, config=self.config, optimizer=(mode == "full"), seed=seed)
+
+
+def _support_scores(names: list[str], rates: np.ndarray, weights: np.ndarray) -> dict[str, Any]:
+    """The ``mixture_then_worst`` record from win rates against the support's opponents: their mixture
+    reweighting (over the opponents with a rate), the worst of them, and each by name."""
+    seen = np.isfinite(rates)
+    return {"win_rate": float(np.sum(weights[seen] * rates[seen]) / np.sum(weights[seen])),
+            "worst_win_rate": float(np.min(rates[seen])),
+            "opponents": {name: float(rate) for name, rate in zip(names, rates, strict=True)}}
 
 
 def _pooled_rate(first: float, second: float, share: float) -> float:

@@ -56,7 +56,7 @@ def rank_candidates(candidates: Sequence[Candidate], rule: str = "mixture",
     (``"mixture"``); for ``"mixture_then_worst"``, those within ``tolerance`` of the best mixture win rate by
     worst-opponent win rate (the mixture win rate breaks exact ties), then the others by mixture win rate."""
     if not candidates:
-        raise ValueError("rank_candidates: no candidates")
+        raise ValueError("checkpoint selection: no candidates")
     by_mixture = sorted(candidates, key=lambda candidate: candidate.win_rate, reverse=True)  # stable
     if rule == "mixture":
         return by_mixture
@@ -73,8 +73,6 @@ def choose_candidate(candidates: Sequence[Candidate], rule: str = "mixture",
     """The kept checkpoint: the first of ``rank_candidates``, i.e. the first with the highest mixture win
     rate (``"mixture"``), or, for ``"mixture_then_worst"``, among those within ``tolerance`` of it the first
     with the highest worst-opponent win rate (the mixture win rate breaks exact ties)."""
-    if not candidates:
-        raise ValueError("choose_candidate: no candidates")
     return rank_candidates(candidates, rule, tolerance)[0]
 
 

@@ -233,6 +233,17 @@ class GenerationLoop:
         evaders = len({evader.name for _, evader in pairs})
         self.evaluate(pairs, self.config.evaluation.final_episodes, EVALUATION, seed, chunk=evaders)
 
+    def write_agents(self) -> None:
+        """The deployable agent of each role (``skyduel.runner.agents``): chosen on the final evaluation's
+        table over the final populations only, so evaluation-only opponents never enter the choice."""
+        from skyduel.runner.agents import write_agents
+        from skyduel.runner.summary import load_evaluation_game
+
+        final = self.config.generations
+        populations = {role: [member.name for member in self.population(role, final)] for role in ROLES}
+        learned = {member.name for role in ROLES for member in self.population(role, final) if member.learned}
+        write_agents(self.directory.root, load_evaluation_game(self.directory.root), populations, learned)
+
     # ----- the run -------------------------------------------------------------------------------
 
     def run(self, report: Callable[[], None] | None = None, bar: bool = False) -> None:
@@ -248,6 +259,7 @@ class GenerationLoop:
             self.directory.clear_staging()
             self.store.write_members_table()  # also after a kill between a member's move and this table
         self.psro.step("final/evaluate", self.final_evaluation)
+        self.psro.step("final/agents", self.write_agents)
         if report is not None:
             self.psro.step("report", report)
 

@@ -1,0 +1,115 @@
+"""The run's output: per role, the agent a PSRO run deploys, chosen for the population, not the last member.
+
+PSRO's output is its meta-strategy (Lanctot et al. 2017): a mixture over the population. Here, per role:
+
+- ``nash``: the maximin (Nash) mixture of the empirical game restricted to the two populations, in win
+  rates (zero-sum: the pursuer's win rate against the evader's). Deployed, it samples one member per
+  engagement; its guarantee, ``value``, is its worst expected win rate against any opposite member.
+- ``best_member``: the single member with the best worst case (its lowest win rate against any opposite
+  member; ties go to the higher mean win rate, then to the later member), for a user who flies one network.
+
+Only the population enters the choice: opponents that are played for evaluation alone (held-out or unseen
+policies) are left out by the caller, so the agent is never selected on the opponents it is judged on.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from skyduel.egta.empirical_game import EmpiricalGame
+from skyduel.egta.members import EmpiricalGameError
+from skyduel.meta_solvers import nash_zero_sum
+
+__all__ = ["AGENT_RULES", "DeployableAgent", "deployable_agents"]
+
+AGENT_RULES = ("nash", "best_member")
+"""The deployable agents written per role: the Nash mixture and the best worst-case member."""
+
+
+@dataclasses.dataclass(frozen=True)
+class DeployableAgent:
+    """One role's deployable agent: its Nash mixture over the population and its best single member."""
+
+    role: str
+    members: tuple[str, ...]  # the role's population, in game order
+    probabilities: tuple[float, ...]  # the Nash mixture over ``members``
+    value: float  # the mixture's worst expected win rate against an opposite member
+    worst_opponent: str  # the opposite member that attains ``value``
+    best_member: str  # the member with the best worst case
+    best_member_worst_case: float  # its lowest win rate against an opposite member
+    opponents: tuple[str, ...]  # the opposite population the agent was chosen against
+
+    def support(self, threshold: float = 1e-6) -> dict[str, float]:
+        """Members with probability above ``threshold`` and their probabilities."""
+        return {m: p for m, p in zip(self.members, self.probabilities, strict=True) if p > threshold}
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-ready dict (``agent.json``)."""
+        data = dataclasses.asdict(self)
+        data["members"], data["probabilities"] = list(self.members), list(self.probabilities)
+        data["opponents"] = list(self.opponents)
+        return data
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> DeployableAgent:
+        """Rebuild an agent from ``to_dict`` output."""
+        fields = {field.name for field in dataclasses.fields(cls)}
+        missing = sorted(fields - set(data))
+        if missing:
+            raise EmpiricalGameError(f"agent record lacks {', '.join(missing)}")
+        values = {key: data[key] for key in fields}
+        for key in ("members", "probabilities", "opponents"):
+            values[key] = tuple(values[key])
+        return cls(**values)
+
+
+def _win_rates(game: EmpiricalGame, rows: Sequence[str], columns: Sequence[str]) -> np.ndarray:
+    """The row role's win rates over ``rows`` x ``columns``; a missing matchup is an error naming it."""
+    row_role = game.roles[0]
+    table = game.win_rates(row_role)
+    unknown = [name for name in (*rows, *columns) if name not in game]
+    if unknown:
+        raise EmpiricalGameError(f"deployable agents: {', '.join(unknown)} not in the empirical game")
+    rates = table.loc[list(rows), list(columns)].to_numpy(dtype=np.float64)
+    if np.isnan(rates).any():
+        row, col = np.argwhere(np.isnan(rates))[0]
+        raise EmpiricalGameError(f"deployable agents: matchup {rows[row]} vs {columns[col]} has no games")
+    return rates
+
+
+def _best_member(names: Sequence[str], rates: np.ndarray) -> tuple[str, float]:
+    """The member (a row of ``rates``, its own win rates) with the best worst case, then mean, then later."""
+    worst, mean = rates.min(axis=1), rates.mean(axis=1)
+    order = sorted(range(len(names)), key=lambda i: (worst[i], mean[i], i))
+    best = order[-1]
+    return names[best], float(worst[best])
+
+
+def deployable_agents(game: EmpiricalGame,
+                      populations: Mapping[str, Sequence[str]] | None = None) -> dict[str, DeployableAgent]:
+    """Each role's deployable agent from the win rates of ``game`` over ``populations`` (default: every
+    member of each role); the two roles' Nash mixtures are one equilibrium of that zero-sum win-rate game."""
+    row_role, column_role = game.roles
+    chosen = populations or {role: game.names(role) for role in game.roles}
+    rows, columns = list(chosen[row_role]), list(chosen[column_role])
+    if not rows or not columns:
+        raise EmpiricalGameError("deployable agents: both populations need a member")
+    rates = _win_rates(game, rows, columns)
+    row_mixture, column_mixture, _ = nash_zero_sum(rates)
+    agents = {}
+    for role, own, other, mixture, own_rates in (
+            (row_role, rows, columns, row_mixture, rates), (column_role, columns, rows, column_mixture,
+                                                            1.0 - rates.T)):
+        mixture = np.clip(np.asarray(mixture, dtype=np.float64), 0.0, None)
+        mixture = mixture / mixture.sum()
+        against = mixture @ own_rates  # expected win rate against each opposite member
+        worst = int(np.argmin(against))
+        best, best_worst = _best_member(own, own_rates)
+        probabilities = tuple(float(p) for p in mixture)
+        agents[role] = DeployableAgent(role, tuple(own), probabilities, float(against[worst]), other[worst],
+                                       best, best_worst, tuple(other))
+    return agents

@@ -1,0 +1,81 @@
+"""The run's deployable agents: ``RUN/agents/<role>/agent.json``, written after the final evaluation.
+
+Per role (``skyduel.egta.deployable``): the Nash mixture of the final evaluation's win-rate game restricted
+to the two final populations (learned members and the handcrafted members that were in the population;
+the evaluation-only opponents such as APF under the paper's pretraining or the held-out pool never enter
+the choice), and the member with the best worst case. ``skyduel scorecard RUN/agents/pursuer`` plays the
+mixture (one member drawn per engagement); ``--agent-rule best_member`` plays the single member.
+The agent's expected win rate against any opponent of the final evaluation is the mixture-weighted win
+rate of its members in that table (``agent_win_rates``), so the report compares it with FRPN / APF on the
+very same games.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from skyduel.egta import EmpiricalGame
+from skyduel.egta.deployable import DeployableAgent, deployable_agents
+from skyduel.errors import ConfigError
+from skyduel.io import atomic_write_text
+from skyduel.oracles.mixture_policy import AGENT_FILE
+from skyduel.policy import ROLES, Role
+
+__all__ = ["AGENTS_FOLDER", "agent_folder", "agent_win_rates", "read_agents", "write_agents"]
+
+AGENTS_FOLDER = "agents"
+
+
+def agent_folder(root: str | Path, role: Role | str) -> Path:
+    """``RUN/agents/<role>``."""
+    return Path(root) / AGENTS_FOLDER / Role(role).value
+
+
+def write_agents(root: str | Path, game: EmpiricalGame, populations: dict[Role, list[str]],
+                 learned: set[str]) -> dict[Role, DeployableAgent]:
+    """Choose and write both roles' agents from ``game`` over ``populations`` (``learned``: the names
+    whose policies are member folders under ``RUN/members``)."""
+    root = Path(root)
+    agents = deployable_agents(game, {role.value: names for role, names in populations.items()})
+    written = {}
+    for role in ROLES:
+        agent = agents[role.value]
+        folder = agent_folder(root, role)
+        folder.mkdir(parents=True, exist_ok=True)
+        folders = {name: f"../../members/{role.value}/{name}" if name in learned else None
+                   for name in agent.members}
+        record = {**agent.to_dict(), "label": f"{role.value}-agent", "member_folders": folders,
+                  "rule": "Nash (maximin) mixture of the final evaluation's win rates over the final "
+                          "populations; best_member: the member with the best worst case",
+                  "game": "final evaluation (evaluation spawn, nominal dynamics, deterministic actors)"}
+        atomic_write_text(folder / AGENT_FILE, json.dumps(record, indent=2))
+        written[role] = agent
+    return written
+
+
+def read_agents(root: str | Path) -> dict[Role, DeployableAgent]:
+    """The agents a run wrote (empty for a run from before agents, or one that has not finished)."""
+    agents = {}
+    for role in ROLES:
+        path = agent_folder(root, role) / AGENT_FILE
+        if path.is_file():
+            try:
+                agents[role] = DeployableAgent.from_dict(json.loads(path.read_text(encoding="utf-8")))
+            except (ValueError, KeyError) as error:
+                raise ConfigError(f"{path} is damaged ({error}); delete it and run `skyduel run --resume`"
+                                  ) from None
+    return agents
+
+
+def agent_win_rates(game: EmpiricalGame, agent: DeployableAgent) -> pd.Series:
+    """The agent's expected win rate against every opponent of ``game`` (the mixture over its members)."""
+    role = agent.role
+    table = game.win_rates(role).loc[list(agent.members)]
+    weights = np.asarray(agent.probabilities)
+    values = {column: float(weights @ table[column].to_numpy()) if not table[column].isna().any()
+              else float("nan") for column in table.columns}
+    return pd.Series(values, name=f"{role}-agent")

@@ -58,11 +58,17 @@ _SLOT = "scored"  # the engine's name of the row policy: same games for every ro
 
 
 def resolve_policy(spec: str | Path | Policy, role: Role | str | None, num_envs: int,
-                   config: Any | None = None, seed: int = 0) -> Policy:
-    """A policy from a registered name, a ``policy.pt`` or member folder, or a ``Policy``; checks the role."""
+                   config: Any | None = None, seed: int = 0, agent_rule: str = "nash") -> Policy:
+    """A policy from a registered name, a ``policy.pt`` or member folder, a run's deployable agent folder
+    (``RUN/agents/<role>``: its Nash mixture, or its best member with ``agent_rule="best_member"``), or a
+    ``Policy``; checks the role."""
+    from skyduel.oracles.mixture_policy import is_agent_folder, load_agent_policy
+
     wanted = Role(role) if role is not None else None
     if not isinstance(spec, str | Path):
         policy = spec
+    elif is_agent_folder(spec):
+        policy = load_agent_policy(spec, num_envs, config, seed, rule=agent_rule)
     elif Path(spec).exists():
         import torch
 
@@ -205,8 +211,10 @@ def _unique_names(names: Sequence[str]) -> list[str]:
 def scorecard(policy: str | Path | Policy, role: Role | str | None = None, *, episodes: int = 256,
               seed: int = 0, against: Sequence[str | Path | Policy] = (),
               pool: Sequence[str] | None = None, references: Sequence[str] | None = None,
-              config: Any | None = None, progress: Callable[[str], None] | None = None) -> Scorecard:
-    """Score ``policy`` (name, path or Policy) against the pool of the other role, with reference rows.
+              config: Any | None = None, progress: Callable[[str], None] | None = None,
+              agent_rule: str = "nash") -> Scorecard:
+    """Score ``policy`` (name, path, agent folder or Policy) against the pool of the other role, with
+    reference rows (``agent_rule``: how an agent folder plays, see ``resolve_policy``).
 
     ``pool`` replaces the standard opponents and ``references`` the reference policies (``()`` for none);
     ``against`` adds opponents (names, member paths or policies). ``progress`` gets one line per row.
@@ -221,7 +229,7 @@ def scorecard(policy: str | Path | Policy, role: Role | str | None = None, *, ep
 
         with contextlib.suppress(UnknownNameError):  # resolve_policy names the problem
             role = policy_entry(str(policy)).role
-    subject = resolve_policy(policy, role, episodes, config, seed)
+    subject = resolve_policy(policy, role, episodes, config, seed, agent_rule)
     role = Role(subject.role)
     other = opposite(role)
     opponent_specs = [*(STANDARD_POOL[role] if pool is None else pool), *against]

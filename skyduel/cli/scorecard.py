@@ -1,11 +1,12 @@
 """``skyduel scorecard POLICY``: the paper's evaluation protocol of one policy against the standard pool.
 
-POLICY is a ``policy.pt`` file, a member folder or a handcrafted policy name. A pursuer is scored against
-the hover, circle, lemniscate and APF evaders, an evader against FRPN and the MPC pursuer (``--against``
-adds run members or other names); the FRPN and MPC pursuers (for a pursuer) or the APF and MPC evaders
-(for an evader) play the same games as reference rows. Evaluation spawn, nominal dynamics, deterministic
-actors, games fixed by ``--seed``. ``--csv FILE`` saves the rows; ``--compare OLD.csv`` prints the change
-from an earlier scorecard.
+POLICY is a ``policy.pt`` file, a member folder, a run's deployable agent (``RUN/agents/pursuer``: the
+Nash mixture of the final populations, one member drawn per game) or a handcrafted policy name. A
+pursuer is scored against the hover, circle, lemniscate and APF evaders, an evader against FRPN and the
+MPC pursuer (``--against`` adds run members or other names); the FRPN and MPC pursuers (for a pursuer)
+or the APF and MPC evaders (for an evader) play the same games as reference rows. Evaluation spawn,
+nominal dynamics, deterministic actors, games fixed by ``--seed``. ``--csv FILE`` saves the rows;
+``--compare OLD.csv`` prints the change from an earlier scorecard.
 """
 
 from __future__ import annotations
@@ -40,6 +41,9 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
                         help="replace the standard opponents")
     parser.add_argument("--references", nargs="*", default=None, metavar="NAME",
                         help="replace the reference policies (none: no reference rows)")
+    parser.add_argument("--agent-rule", choices=("nash", "best_member"), default="nash",
+                        help="how a run's agent folder (RUN/agents/<role>) plays: its Nash mixture, one "
+                             "member drawn per game (default), or its best worst-case member")
     parser.add_argument("--config", type=Path, default=None, help="GameConfig TOML file (default: paper)")
     parser.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
     parser.add_argument("--csv", type=Path, default=None, metavar="FILE", help="save the rows as CSV")
@@ -61,7 +65,8 @@ def run(args: argparse.Namespace) -> int:
     config = load_toml(GameConfig, args.config) if args.config is not None else GameConfig()
     card = scorecard(args.policy, args.role, episodes=args.episodes, seed=args.seed, against=args.against,
                      pool=args.pool, references=args.references, config=config,
-                     progress=lambda line: print(line, file=sys.stderr, flush=True))
+                     progress=lambda line: print(line, file=sys.stderr, flush=True),
+                     agent_rule=args.agent_rule)
     if args.csv is not None:
         card.write_csv(args.csv)
     comparison = compare_scorecards(earlier, card) if earlier is not None else None

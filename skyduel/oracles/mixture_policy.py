@@ -3,7 +3,8 @@
 This is how a PSRO meta-strategy is deployed (``skyduel.egta.deployable``): the member of a game slot is
 drawn from the mixture whenever that slot starts an episode (``reset``) and plays the whole engagement,
 so the mixture's win rate is the probability-weighted win rate of its members. Draws come from the
-``rng`` given to ``reset`` (the engine's per-episode generator) or, without one, from the policy's seed.
+policy's own generator (its seed), never from the ``rng`` the engine hands to ``reset``: that generator
+also draws the opponents' per-episode randomness, which must stay the same for every row of a scorecard.
 """
 
 from __future__ import annotations
@@ -42,21 +43,21 @@ class MixturePolicy:
         self._rng = np.random.default_rng(seed)
         self.assignment: np.ndarray | None = None  # (N,) member index of each game slot
 
-    def _draw(self, count: int, rng: np.random.Generator | None) -> np.ndarray:
-        """Member indices of ``count`` new engagements."""
-        generator = rng if rng is not None else self._rng
-        return generator.choice(len(self.policies), size=count, p=self.probabilities)
+    def _draw(self, count: int) -> np.ndarray:
+        """Member indices of ``count`` new engagements (from the policy's own generator)."""
+        return self._rng.choice(len(self.policies), size=count, p=self.probabilities)
 
     def reset(self, mask: Any | None = None, rng: Any | None = None) -> None:
-        """Draw a member for every slot of ``mask`` (None: every slot, sized at the next ``act``)."""
+        """Draw a member for every slot of ``mask`` (None: every slot, sized at the next ``act``); ``rng``
+        goes to the members (a stateful handcrafted member draws its episode from it)."""
         if mask is None:
             self.assignment = None
         else:
             flags = np.asarray(mask, dtype=bool).reshape(-1)
             if self.assignment is None or self.assignment.shape[0] != flags.shape[0]:
-                self.assignment = self._draw(flags.shape[0], rng)
+                self.assignment = self._draw(flags.shape[0])
             else:
-                self.assignment[flags] = self._draw(int(flags.sum()), rng)
+                self.assignment[flags] = self._draw(int(flags.sum()))
         for policy in self.policies:
             policy.reset(mask, rng)
 
@@ -65,7 +66,7 @@ class MixturePolicy:
         rows = np.arange(obs.shape[0]) if index is None else _as_numpy(index).astype(np.int64)
         needed = int(rows.max()) + 1 if rows.size else 0
         if self.assignment is None or self.assignment.shape[0] < needed:
-            self.assignment = self._draw(max(needed, obs.shape[0]), None)
+            self.assignment = self._draw(max(needed, obs.shape[0]))
         chosen = self.assignment[rows]
         actions = None
         for member, policy in enumerate(self.policies):

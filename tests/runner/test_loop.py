@@ -98,7 +98,7 @@ def test_zero_generations_run_the_pretraining_alone_and_evaluate_it(tmp_path) ->
     directory = start_run(build_toy_config("amspbh", generations=0), tmp_path / "run", report=False)
     assert list(directory.progress.completed) == [
         "gen00/pursuer/mixture", "gen00/evader/mixture", "gen00/pursuer/train", "gen00/evader/train",
-        "final/evaluate"]
+        "final/evaluate", "final/agents"]
     final = directory.outcomes.frame[directory.outcomes.frame["condition"] == "evaluation"]
     assert {"P-gen00", "frpn"} <= set(final["pursuer"]) and "E-gen00" in set(final["evader"])
     assert not (directory.root / "members" / "pursuer" / "P-gen01").exists()

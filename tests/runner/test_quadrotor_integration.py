@@ -75,7 +75,7 @@ def _check_run(root, config: RunConfig) -> None:
     from skyduel.oracles.ppo import load_policy
 
     directory = RunDirectory.open(root)
-    assert directory.progress.completed[-2:] == ["final/evaluate", "report"]
+    assert directory.progress.completed[-3:] == ["final/evaluate", "final/agents", "report"]
     for role, prefix in (("pursuer", "P"), ("evader", "E")):
         for generation in range(config.generations + 1):
             folder = root / "members" / role / f"{prefix}-gen{generation:02d}"

@@ -42,7 +42,8 @@ def _check_complete(directory, config, report: bool) -> None:
     else:  # population methods: both mixtures, then both oracles (trained together)
         order = [(role, step) for step in ("mixture", "train") for role in ("pursuer", "evader")]
     steps = [f"gen{g:02d}/{role}/{step}" for g in range(config.generations + 1) for role, step in order]
-    assert progress["completed"] == [*steps, "final/evaluate", *(["report"] if report else [])]
+    final = ["final/evaluate", "final/agents", *(["report"] if report else [])]
+    assert progress["completed"] == [*steps, *final]
     for role, prefix in (("pursuer", "P"), ("evader", "E")):
         for generation in range(config.generations + 1):
             folder = directory.root / "members" / role / f"{prefix}-gen{generation:02d}"

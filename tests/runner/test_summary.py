@@ -27,7 +27,7 @@ def test_summary_of_a_toy_run(tmp_path) -> None:
     assert summary.final_member("evader").generation == 2
     assert set(summary.mixtures["role"]) == {"pursuer", "evader"}
     assert set(summary.training_logs["generation"]) == {0, 1, 2}
-    assert summary.completed[-1] == "final/evaluate" and summary.wall_seconds > 0
+    assert summary.completed[-1] == "final/agents" and summary.wall_seconds > 0
     path = write_run_report(root, replays=False)
     assert path == root / "report" / "report.md"
     assert (root / "report" / "tables" / "final_scores.csv").is_file()

@@ -341,8 +341,8 @@ def quick_default(method: str = "amspbh", seed: int = 0) -> RunConfig:
 
     Budgets: the ``cpu`` PPO preset ([128, 128] nets) on 512 games x 24 steps per rollout for the pursuer and
     256 games for the evader (``oracles.evader_num_envs``: twice the updates per frame); generation 0 is
-    the pursuer cloned from FRPN by DAgger against the trajectory and APF evaders (``imitation:frpn``,
-    ~40 s) and fine-tuned by PPO kickstarted by FRPN, and the evader trained by PPO against FRPN, each 5M
+    the pursuer cloned from FRPN by DAgger against the trajectory evaders (``imitation:frpn``,
+    ~40 s; APF is not in the pursuer's pretraining, as in the paper, so it stays an unseen opponent) and fine-tuned by PPO kickstarted by FRPN, and the evader trained by PPO against FRPN, each 5M
     frames of PPO; two generations of 4M frames per role of plain PPO follow (13M frames per role). Every
     best response keeps the best of 16 checkpoints by ``mixture_then_worst`` selection (256 games per
     condition, training and evaluation spawn, tolerance 0.05; the two it ranks first play 512 more games
@@ -357,7 +357,9 @@ def quick_default(method: str = "amspbh", seed: int = 0) -> RunConfig:
         frames_per_oracle=4_000_000,
         num_envs=512,
         seed=seed,
-        pretrain=PretrainConfig(pursuer_opponents=("trajectories", "apf"), frames=5_000_000),
+        # As in the paper (Population training): the pursuer pretrains against the trajectory evaders only,
+        # so APF stays an unseen opponent of the final evaluation.
+        pretrain=PretrainConfig(pursuer_opponents=("trajectories",), frames=5_000_000),
         oracles=OracleConfig(pursuer="imitation:frpn", evader_num_envs=256,
                              imitation=ImitationConfig(kickstart_steps=8, kickstart_members="first")),
         evaluation=EvaluationConfig(training_episodes=128, final_episodes=256, num_envs=4096),

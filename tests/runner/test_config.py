@@ -157,9 +157,10 @@ def test_configs_saved_before_the_typed_form_load_as_the_same_config() -> None:
     assert load_run_config(SAVED / "toy_amspbh.toml") == build_toy_config("amspbh")
     # Written when the quick default still kickstarted every generation, its evader trained on the run's
     # 512 games and its update was not compiled, with 4 checkpoints by mixture win rate on 128 games and no
-    # finalists scored again (the default it had then).
+    # finalists scored again, and its pursuer pretrained against APF too (the default it had then).
     then = quick_default("amsdrl", seed=3)
-    then = then.with_changes(oracles=dataclasses.replace(
+    pretrain = dataclasses.replace(then.pretrain, pursuer_opponents=("trajectories", "apf"))
+    then = then.with_changes(pretrain=pretrain, oracles=dataclasses.replace(
         then.oracles, evader_num_envs=0,
         imitation=dataclasses.replace(then.oracles.imitation, kickstart_members="all")),
         ppo=dataclasses.replace(then.ppo, compile_update=False, selection_points=4, selection_games=128,

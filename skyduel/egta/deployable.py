@@ -19,12 +19,13 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
+import pandas as pd
 
 from skyduel.egta.empirical_game import EmpiricalGame
 from skyduel.egta.members import EmpiricalGameError
 from skyduel.meta_solvers import nash_zero_sum
 
-__all__ = ["AGENT_RULES", "DeployableAgent", "deployable_agents"]
+__all__ = ["AGENT_RULES", "DeployableAgent", "agent_win_rates", "deployable_agents"]
 
 AGENT_RULES = ("nash", "best_member")
 """The deployable agents written per role: the Nash mixture and the best worst-case member."""
@@ -113,3 +114,29 @@ def deployable_agents(game: EmpiricalGame,
         agents[role] = DeployableAgent(role, tuple(own), probabilities, float(against[worst]), other[worst],
                                        best, best_worst, tuple(other))
     return agents
+
+
+def agent_win_rates(game: EmpiricalGame, agent: DeployableAgent, level: float = 0.95) -> pd.DataFrame:
+    """The agent's expected win rate against every opponent of ``game`` it has games against: the
+    mixture-weighted win rate of its members, with a normal-approximation interval (the members' binomial
+    variances weighted by the squared probabilities). Rows: opponents; columns ``win_rate, low, high``."""
+    from scipy import stats
+
+    table = game.win_rates(agent.role)
+    counts = game.episode_counts()
+    if agent.role != game.roles[0]:
+        counts = counts.T
+    unknown = [name for name in agent.members if name not in table.index]
+    if unknown:
+        raise EmpiricalGameError(f"agent members {', '.join(unknown)} are not in the game")
+    rates = table.loc[list(agent.members)]
+    episodes = counts.loc[list(agent.members)].astype(np.float64)
+    weights = np.asarray(agent.probabilities)[:, None]
+    played = (episodes > 0).all(axis=0)
+    rates, episodes = rates.loc[:, played], episodes.loc[:, played]
+    mean = (weights * rates.to_numpy()).sum(axis=0)
+    variance = (weights**2 * rates.to_numpy() * (1 - rates.to_numpy()) / episodes.to_numpy()).sum(axis=0)
+    half = stats.norm.ppf(0.5 + level / 2) * np.sqrt(variance)
+    low, high = np.clip(mean - half, 0.0, 1.0), np.clip(mean + half, 0.0, 1.0)
+    return pd.DataFrame({"win_rate": mean, "low": low, "high": high},
+                        index=pd.Index(rates.columns, name="opponent"))

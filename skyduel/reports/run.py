@@ -71,6 +71,8 @@ class RunSummary:
     """Recorded representative engagements (``skyduel.runner.rollouts`` columns); empty if none."""
     rollouts_time: float = 0.0
     """When ``rollouts`` was recorded (a POSIX time): replays drawn before it are drawn again."""
+    agents: Mapping[str, Any] = dataclasses.field(default_factory=dict)
+    """Each role's deployable agent (``skyduel.egta.deployable.DeployableAgent``), once the run wrote it."""
 
     @property
     def learned_generations(self) -> dict[str, int]:

@@ -22,6 +22,7 @@ from matplotlib.figure import Figure
 from skyduel.egta import EmpiricalGame
 from skyduel.io import atomic_write_bytes, atomic_write_text, atomic_write_with
 from skyduel.reports import figures, tables
+from skyduel.reports.agents import agent_items
 from skyduel.reports.run import RunSummary
 
 __all__ = ["Media", "Report", "Verdict", "build_report", "markdown_table", "write_report"]
@@ -165,8 +166,13 @@ def build_report(game: EmpiricalGame, summary: RunSummary, folder: str | Path, *
         report.section("Partial report", notice)
     cards = final.run_scorecards(folder / "scorecard", summary, scorecard_episodes)
     matrix = tables.generation_matrix(outcomes, "evaluation", generations)
-    report.section("Verdict", *map(Verdict, _verdict(outcomes, cards, matrix, generations)))
+    finals = {role: _final_names(outcomes, role, generations) for role in ("pursuer", "evader")}
+    agent_verdicts, agent_section = agent_items(game, summary.agents, finals)
+    verdicts = [*agent_verdicts, *_verdict(outcomes, cards, matrix, generations)]
+    report.section("Verdict", *map(Verdict, verdicts))
     report.section("Run", _run_summary(summary))
+    if agent_section:
+        report.section("Deployable agents", *agent_section)
     _final_section(report, outcomes, cards, generations)
     if not matrix.empty:
         matrix.attrs["name"] = "generation_win_rates"

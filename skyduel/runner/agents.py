@@ -15,11 +15,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import numpy as np
-import pandas as pd
-
 from skyduel.egta import EmpiricalGame
-from skyduel.egta.deployable import DeployableAgent, deployable_agents
+from skyduel.egta.deployable import DeployableAgent, agent_win_rates, deployable_agents
 from skyduel.errors import ConfigError
 from skyduel.io import atomic_write_text
 from skyduel.oracles.mixture_policy import AGENT_FILE
@@ -69,13 +66,3 @@ def read_agents(root: str | Path) -> dict[Role, DeployableAgent]:
                 raise ConfigError(f"{path} is damaged ({error}); delete it and run `skyduel run --resume`"
                                   ) from None
     return agents
-
-
-def agent_win_rates(game: EmpiricalGame, agent: DeployableAgent) -> pd.Series:
-    """The agent's expected win rate against every opponent of ``game`` (the mixture over its members)."""
-    role = agent.role
-    table = game.win_rates(role).loc[list(agent.members)]
-    weights = np.asarray(agent.probabilities)
-    values = {column: float(weights @ table[column].to_numpy()) if not table[column].isna().any()
-              else float("nan") for column in table.columns}
-    return pd.Series(values, name=f"{role}-agent")

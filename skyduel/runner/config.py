@@ -339,12 +339,13 @@ def load_run_config(path: str | Path) -> RunConfig:
 def quick_default(method: str = "amspbh", seed: int = 0) -> RunConfig:
     """Return the embedded quick default: small nets, two generations, 13-15 minutes on 2 CPU cores.
 
-    Budgets: the ``cpu`` PPO preset ([128, 128] nets) on 512 games x 24 steps per rollout for the pursuer and
-    256 games for the evader (``oracles.evader_num_envs``: twice the updates per frame); generation 0 is
-    the pursuer cloned from FRPN by DAgger against the trajectory evaders (``imitation:frpn``,
-    ~40 s; APF is not in the pursuer's pretraining, as in the paper, so it stays an unseen opponent) and fine-tuned by PPO kickstarted by FRPN, and the evader trained by PPO against FRPN, each 5M
-    frames of PPO; two generations of 4M frames per role of plain PPO follow (13M frames per role). Every
-    best response keeps the best of 16 checkpoints by ``mixture_then_worst`` selection (256 games per
+    Budgets: the ``cpu`` PPO preset ([128, 128] nets) on 512 games x 24 steps per rollout for the pursuer
+    and 256 games for the evader (``oracles.evader_num_envs``: twice the updates per frame); generation 0
+    is the pursuer cloned from FRPN by DAgger against the trajectory evaders (``imitation:frpn``, ~40 s;
+    APF is not in the pursuer's pretraining, as in the paper, so it stays an unseen opponent) and
+    fine-tuned by PPO kickstarted by FRPN, and the evader trained by PPO against FRPN, each 5M frames of
+    PPO; two generations of 4M frames per role of plain PPO follow (13M frames per role). Every best
+    response keeps the best of 16 checkpoints by ``mixture_then_worst`` selection (256 games per
     condition, training and evaluation spawn, tolerance 0.05; the two it ranks first play 512 more games
     each and are compared on both scorings), and its PPO update is compiled (``compile_update``). The two
     roles of a generation train at the same time in two worker processes (``skyduel run --workers``). 128

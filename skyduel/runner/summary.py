@@ -19,6 +19,7 @@ from skyduel.errors import ConfigError
 from skyduel.game.outcome import PURSUIT_EVASION
 from skyduel.policy import ROLES
 from skyduel.reports.run import RunMember, RunSummary
+from skyduel.runner.agents import read_agents
 from skyduel.runner.members import read_member
 
 __all__ = ["load_evaluation_game", "load_run_summary", "load_training_logs", "write_run_report"]
@@ -120,7 +121,8 @@ def load_run_summary(root: str | Path, game: EmpiricalGame | None = None) -> Run
         finished="final/evaluate" in completed, resume_command=f"skyduel run --resume {root}",
         game_config=_game_config(root),
         rollouts=pd.read_parquet(rollouts_path) if rollouts_path.is_file() else pd.DataFrame(),
-        rollouts_time=rollouts_path.stat().st_mtime if rollouts_path.is_file() else 0.0)
+        rollouts_time=rollouts_path.stat().st_mtime if rollouts_path.is_file() else 0.0,
+        agents={role.value: agent for role, agent in read_agents(root).items()})
 
 
 def write_run_report(root: str | Path, *, scorecard_episodes: int | None = None,

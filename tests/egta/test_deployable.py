@@ -74,3 +74,17 @@ def test_round_trip_and_missing_matchups() -> None:
         deployable_agents(game)
     with pytest.raises(EmpiricalGameError, match="lacks"):
         DeployableAgent.from_dict({"role": "pursuer"})
+
+
+def test_the_agents_expected_win_rate_is_the_mixture_weighted_rate_of_its_members() -> None:
+    """Against an evaluation-only opponent the agent's rate is sum_i p_i w_i, inside its interval."""
+    from skyduel.egta.deployable import agent_win_rates
+
+    rates = np.array([[0.5, 0.0, 0.9], [1.0, 0.5, 0.3], [0.0, 1.0, 0.6]])
+    game = _game(rates, ["P0", "P1", "P2"], ["E0", "E1", "unseen"], episodes=400)
+    agent = deployable_agents(game, {"pursuer": ["P0", "P1", "P2"], "evader": ["E0", "E1"]})["pursuer"]
+    table = agent_win_rates(game, agent)
+    expected = float(np.asarray(agent.probabilities) @ rates[:, 2])
+    assert table.loc["unseen", "win_rate"] == pytest.approx(expected)
+    assert table.loc["unseen", "low"] < expected < table.loc["unseen", "high"]
+    assert set(table.index) == {"E0", "E1", "unseen"}

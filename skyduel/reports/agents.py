@@ -1,0 +1,81 @@
+"""The report's section on the run's deployable agents: each role's Nash mixture against every opponent of
+the final evaluation, beside the handcrafted reference of its role on the same games (FRPN for the pursuer
+agent, APF for the evader agent) and the role's final member."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import pandas as pd
+
+from skyduel.egta import EmpiricalGame
+from skyduel.egta.deployable import DeployableAgent, agent_win_rates
+
+__all__ = ["REFERENCE", "agent_items", "agent_table", "agent_verdict"]
+
+REFERENCE = {"pursuer": "frpn", "evader": "apf"}
+"""The handcrafted policy of each role that the agent is compared with on the same games."""
+
+
+def _row(game: EmpiricalGame, role: str, name: str) -> pd.Series | None:
+    """``name``'s win rates (its role's) against each opponent, None when it is not in the game."""
+    if name not in game.names(role):
+        return None
+    return game.win_rates(role).loc[name]
+
+
+def agent_table(game: EmpiricalGame, agent: DeployableAgent, final_member: str | None) -> pd.DataFrame:
+    """Per opponent: the agent's expected win rate with its interval, the reference's and the final
+    member's win rates on the same games."""
+    rates = agent_win_rates(game, agent)
+    table = pd.DataFrame({"agent": rates["win_rate"], "low": rates["low"], "high": rates["high"]})
+    reference = REFERENCE[agent.role]
+    for label, name in ((reference, reference), ("final member", final_member)):
+        row = _row(game, agent.role, name) if name else None
+        if row is not None:
+            table[f"{label} ({name})" if label != name else label] = row.reindex(table.index).to_numpy()
+    table.attrs["name"] = f"agent_{agent.role}"
+    return table
+
+
+def agent_verdict(table: pd.DataFrame, agent: DeployableAgent) -> str:
+    """One sentence: the mixture, its guarantee over the population and its rates against the opponents
+    outside the population (where the reference is compared on the same games)."""
+    support = ", ".join(f"{name} {p:.2f}" for name, p in agent.support(0.005).items())
+    outside = [name for name in table.index if name not in agent.opponents]
+    reference = REFERENCE[agent.role]
+    parts = []
+    for name in outside:
+        text = f"{name} {table.loc[name, 'agent']:.2f}"
+        if reference in table.columns and pd.notna(table.loc[name, reference]):
+            text += f" ({reference} {table.loc[name, reference]:.2f})"
+        parts.append(text)
+    sentence = (f"Deployable {agent.role} (Nash mixture: {support}) wins at least {agent.value:.2f} against "
+                f"every member of the opposite population (worst: {agent.worst_opponent}); best single "
+                f"member {agent.best_member} (worst case {agent.best_member_worst_case:.2f}).")
+    if parts:
+        sentence += " Against opponents outside the population: " + ", ".join(parts) + "."
+    return sentence
+
+
+def agent_items(game: EmpiricalGame, agents: Mapping[str, Any],
+                final_members: Mapping[str, str | None]) -> tuple[list[str], list[Any]]:
+    """The verdict sentences and the section's items (text and tables) for the run's agents."""
+    verdicts: list[str] = []
+    items: list[Any] = []
+    if not agents:
+        return verdicts, items
+    items.append("PSRO's output is the population's meta-strategy: per role, the Nash (maximin) mixture of "
+                 "the final evaluation's win rates over the two final populations (opponents played only "
+                 "for evaluation never enter the choice). Deployed, it draws one member per engagement "
+                 "(`skyduel scorecard RUN/agents/<role>`); its expected win rate against an opponent is "
+                 "the mixture-weighted rate of its members, with a normal-approximation 95% interval.")
+    for role in ("pursuer", "evader"):
+        agent = agents.get(role)
+        if agent is None:
+            continue
+        table = agent_table(game, agent, final_members.get(role))
+        verdicts.append(agent_verdict(table, agent))
+        items.append(table)
+    return verdicts, items

@@ -8,9 +8,11 @@ the *slot* ("scored") rather than the policy's name, so the scored policy and ea
 policy play exactly the same games against each opponent.
 
 Pool (the opponents): a pursuer faces the hover, circle, lemniscate and APF evaders; an evader faces FRPN
-and the MPC pursuer; run members given with ``against`` are added. Reference rows: FRPN and the MPC pursuer
-for a pursuer; the APF and MPC evaders for an evader. Win rates are those of the row's role (pursuer:
-capture or evader out of bounds; evader: escape or pursuer out of bounds).
+and the MPC pursuer; run members given with ``against`` are added. ``pool`` may name a pool: ``standard``
+or ``heldout`` (``skyduel.oracles.heldout.HELDOUT_POOL``: opponents no training path ever plays).
+Reference rows: FRPN and the MPC pursuer for a pursuer; the APF and MPC evaders for an evader (against the
+held-out pool FRPN or APF alone, the references of the goals on it). Win rates are those of the row's
+role (pursuer: capture or evader out of bounds; evader: escape or pursuer out of bounds).
 
 The long table (``Scorecard.results``) is what ``write_csv`` saves; ``compare_scorecards`` lines up two of
 them (a later run against an earlier one) per policy and opponent.
@@ -32,11 +34,13 @@ from skyduel.errors import ConfigError, UnknownNameError
 from skyduel.policy import Policy, Role, opposite
 
 __all__ = [
+    "HELDOUT_REFERENCES",
     "REFERENCES",
     "RESULT_COLUMNS",
     "STANDARD_POOL",
     "Scorecard",
     "compare_scorecards",
+    "expand_pool",
     "read_scorecard",
     "resolve_policy",
     "scorecard",
@@ -52,6 +56,9 @@ REFERENCES: dict[Role, tuple[str, ...]] = {
     Role.EVADER: ("apf", "mpc_evader"),
 }
 """Handcrafted policies of the scored role that play the same games as the scored policy."""
+HELDOUT_REFERENCES: dict[Role, tuple[str, ...]] = {Role.PURSUER: ("frpn",), Role.EVADER: ("apf",)}
+"""References when the pool names the held-out pool: the training pool's own handcrafted policy of the
+scored role (the goals on the held-out pool compare with its rates; the MPC is too slow to add)."""
 RESULT_COLUMNS = ("policy", "kind", "role", "opponent", "episodes", "capture", "escape", "pursuer_oob",
                   "evader_oob", "win_rate", "seconds", "seed", "condition")
 _SLOT = "scored"  # the engine's name of the row policy: same games for every row
@@ -192,6 +199,16 @@ def _counts_frame(entries: pd.DataFrame, policy: str, kind: str, role: Role, sec
     return frame
 
 
+def expand_pool(pool: Sequence[str] | None, role: Role) -> list[str]:
+    """Opponent names of ``pool`` for a scored ``role``: None is the standard pool, and a pool name in it
+    (``standard``, ``heldout``) stands for that pool's opponents."""
+    from skyduel.oracles.heldout import HELDOUT_POOL
+
+    named = {"standard": STANDARD_POOL[role], "heldout": HELDOUT_POOL[role]}
+    return [name for spec in (["standard"] if pool is None else pool)
+            for name in (named[spec] if isinstance(spec, str) and spec in named else (spec,))]
+
+
 def _unique_names(names: Sequence[str]) -> list[str]:
     """Names made unique by a ``#k`` suffix on repeats."""
     seen: dict[str, int] = {}
@@ -208,7 +225,8 @@ def scorecard(policy: str | Path | Policy, role: Role | str | None = None, *, ep
               config: Any | None = None, progress: Callable[[str], None] | None = None) -> Scorecard:
     """Score ``policy`` (name, path or Policy) against the pool of the other role, with reference rows.
 
-    ``pool`` replaces the standard opponents and ``references`` the reference policies (``()`` for none);
+    ``pool`` replaces the standard opponents (``standard`` and ``heldout`` name pools, see ``expand_pool``)
+    and ``references`` the reference policies (``()`` for none);
     ``against`` adds opponents (names, member paths or policies). ``progress`` gets one line per row.
     """
     from skyduel.game import GameConfig, Matchup, pursuit_evasion_player
@@ -224,7 +242,7 @@ def scorecard(policy: str | Path | Policy, role: Role | str | None = None, *, ep
     subject = resolve_policy(policy, role, episodes, config, seed)
     role = Role(subject.role)
     other = opposite(role)
-    opponent_specs = [*(STANDARD_POOL[role] if pool is None else pool), *against]
+    opponent_specs = [*expand_pool(pool, role), *against]
     if not opponent_specs:
         raise ConfigError("the scorecard needs at least one opponent")
     opponents = [resolve_policy(spec, other, episodes, config, seed + 1 + k)
@@ -232,7 +250,9 @@ def scorecard(policy: str | Path | Policy, role: Role | str | None = None, *, ep
     keys = _unique_names([str(o.name) for o in opponents])
     names = dict(zip(keys, keys, strict=True))
     rows: list[tuple[str, str, Policy]] = [(str(subject.name), "scored", subject)]
-    for name in (REFERENCES[role] if references is None else references):
+    if references is None:
+        references = HELDOUT_REFERENCES[role] if "heldout" in (pool or ()) else REFERENCES[role]
+    for name in references:
         if name != subject.name:
             rows.append((name, "reference", resolve_policy(name, role, episodes, config, seed)))
     play = pursuit_evasion_player(config, "evaluation")

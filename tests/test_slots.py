@@ -19,7 +19,7 @@ from skyduel.oracles import make_policy
 from skyduel.policy import Policy
 from skyduel.slots import SlotState
 
-STATEFUL = ("frpn", "trajectories", "mpc_pursuer")
+STATEFUL = ("frpn", "trajectories", "mpc_pursuer", "jink", "sidestep", "wall_runner")
 STEPS = 3
 
 

@@ -2,8 +2,9 @@
 
 POLICY is a ``policy.pt`` file, a member folder or a handcrafted policy name. A pursuer is scored against
 the hover, circle, lemniscate and APF evaders, an evader against FRPN and the MPC pursuer (``--against``
-adds run members or other names); the FRPN and MPC pursuers (for a pursuer) or the APF and MPC evaders
-(for an evader) play the same games as reference rows. Evaluation spawn, nominal dynamics, deterministic
+adds run members or other names; ``--pool heldout`` plays the held-out pool instead); the FRPN and MPC
+pursuers (for a pursuer) or the APF and MPC evaders (for an evader) play the same games as reference rows
+(FRPN or APF alone against the held-out pool). Evaluation spawn, nominal dynamics, deterministic
 actors, games fixed by ``--seed``. ``--csv FILE`` saves the rows; ``--compare OLD.csv`` prints the change
 from an earlier scorecard.
 """
@@ -37,7 +38,8 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     parser.add_argument("--against", nargs="+", default=[], metavar="MEMBER",
                         help="more opponents: member folders, policy.pt files or policy names")
     parser.add_argument("--pool", nargs="+", default=None, metavar="NAME",
-                        help="replace the standard opponents")
+                        help="replace the standard opponents: names, or a pool: 'standard', 'heldout' "
+                             "(opponents no training path plays: skyduel.oracles.heldout)")
     parser.add_argument("--references", nargs="*", default=None, metavar="NAME",
                         help="replace the reference policies (none: no reference rows)")
     parser.add_argument("--config", type=Path, default=None, help="GameConfig TOML file (default: paper)")

@@ -38,6 +38,10 @@ def add_parser(subparsers: Any) -> None:
     parser.add_argument("--against", required=True,
                         help="opponents: registered policy names separated by commas (uniform mixture), or "
                              "the path of a policy.pt / run folder")
+    parser.add_argument("--allow-heldout", action="store_true",
+                        help="let --against name held-out opponents (skyduel.oracles.heldout); the policy "
+                             "trained is then no longer scored on an unseen pool, so --pool heldout says "
+                             "nothing about it")
     parser.add_argument("--preset", default="cpu", choices=["cpu", "paper"], help="PPO preset (default cpu)")
     parser.add_argument("--config", type=Path, default=None,
                         help="TOML file with optional [ppo] and [game] tables overriding the preset/defaults")
@@ -83,8 +87,10 @@ def _resolve_configs(args: argparse.Namespace) -> tuple[Any, Any]:
     return from_dict(PPOConfig, ppo, "ppo"), game
 
 
-def build_opponents(against: str, role: Role, num_envs: int, game_config: Any, seed: int) -> list[Policy]:
-    """Opponent policies for ``role`` from ``--against``: a saved policy path, or registered names."""
+def build_opponents(against: str, role: Role, num_envs: int, game_config: Any, seed: int,
+                    allow_heldout: bool = False) -> list[Policy]:
+    """Opponent policies for ``role`` from ``--against``: a saved policy path, or registered names (the
+    held-out pool only with ``allow_heldout``)."""
     from skyduel.oracles.ppo import load_policy
 
     opponent_role = opposite(role)
@@ -94,7 +100,10 @@ def build_opponents(against: str, role: Role, num_envs: int, game_config: Any, s
     if not names:
         raise ConfigError("--against: give at least one policy name or a policy path")
     from skyduel.oracles import make_policy, policy_entry
+    from skyduel.oracles.heldout import check_not_heldout
 
+    if not allow_heldout:
+        check_not_heldout("--against", names)  # a training path; --allow-heldout lifts it
     opponents = []
     for index, name in enumerate(names):
         entry = policy_entry(name)
@@ -118,9 +127,11 @@ def run(args: argparse.Namespace) -> int:
     ppo_config, game_config = _resolve_configs(args)
     if ppo_config.device.startswith("cuda") and not torch.cuda.is_available():
         raise ConfigError("--device cuda: no CUDA GPU is available")
-    opponents = build_opponents(args.against, role, ppo_config.num_envs, game_config, args.seed)
+    opponents = build_opponents(args.against, role, ppo_config.num_envs, game_config, args.seed,
+                                args.allow_heldout)
     args.out.mkdir(parents=True, exist_ok=True)
-    settings = {"role": role.value, "against": args.against, "preset": args.preset, "seed": args.seed,
+    settings = {"role": role.value, "against": args.against, "allow_heldout": args.allow_heldout,
+                "preset": args.preset, "seed": args.seed,
                 "warm_start": str(args.warm_start) if args.warm_start else ""}
     document = {"train": settings, "ppo": to_dict(ppo_config), "game": to_dict(game_config)}
     atomic_write_text(args.out / "config.toml", tomli_w.dumps(document))

@@ -21,6 +21,7 @@ from matplotlib.figure import Figure
 
 from skyduel.egta import EmpiricalGame
 from skyduel.io import atomic_write_bytes, atomic_write_text, atomic_write_with
+from skyduel.oracles.heldout import HELDOUT_NAMES
 from skyduel.reports import figures, tables
 from skyduel.reports.run import RunSummary
 
@@ -241,12 +242,15 @@ def _run_summary(summary: RunSummary) -> str:
 
 def _merged_scores(scores: pd.DataFrame) -> pd.DataFrame:
     """The baseline scores with one row for the trajectory evaders: the pooled "traj." row replaces the
-    "trajectories" member's row (which it includes) and is named for what it pools."""
+    "trajectories" member's row (which it includes) and is named for what it pools; held-out opponents
+    are marked "(held out)"."""
     opponents = scores["opponent"].astype(str)
     if (opponents == "traj.").any():
         pooled = [name for name in tables.TRAJECTORY_EVADERS if name in set(opponents)]
         scores = scores[~((scores["role"] == "pursuer") & (opponents == "trajectories"))].copy()
         scores.loc[scores["opponent"] == "traj.", "opponent"] = f"trajectory evaders ({', '.join(pooled)})"
+    heldout = scores["opponent"].astype(str).isin(HELDOUT_NAMES)  # skyduel.oracles.heldout: never trained on
+    scores.loc[heldout, "opponent"] = scores.loc[heldout, "opponent"].astype(str) + " (held out)"
     return scores
 
 

@@ -56,6 +56,12 @@ _SPECIFIED_POLICIES = ("frpn", "hover", "circle", "lemniscate", "trajectories", 
                        "mpc_pursuer", "mpc_evader")
 
 
+# The held-out pool (skyduel.oracles.heldout.HELDOUT_POOL, evaders then pursuers) that the quick default's
+# final evaluation plays, written out so that this module imports no policy; tests/runner/test_heldout_run.py
+# checks that the two agree.
+HELDOUT_OPPONENTS = ("jink", "sidestep", "wall_runner", "pure_pursuit_fast", "intercept")
+
+
 def known_meta_solvers() -> tuple[str, ...]:
     """Return the registered meta-solver names (``skyduel.meta_solvers.register_meta_solver`` adds more)."""
     return tuple(meta_solver_names())
@@ -161,7 +167,10 @@ class PretrainConfig(Checked):
     frames: int = bounded(0, 0)
     """Frames of pretraining per role; 0 means the same budget as one generation (``frames_per_oracle``)."""
     def __post_init__(self) -> None:
-        """Check the declared ranges, that each role has opponents and that every name is a known policy."""
+        """Check the declared ranges, that each role has opponents and that every name is a known policy
+        outside the held-out pool."""
+        from skyduel.oracles.heldout import check_not_heldout
+
         super().__post_init__()
         known = known_policies()
         for field in ("pursuer_opponents", "evader_opponents"):
@@ -172,6 +181,7 @@ class PretrainConfig(Checked):
                 if name not in known:
                     raise UnknownNameError(f"pretrain.{field}: unknown policy {name!r}; "
                                            f"known: {', '.join(known)}")
+            check_not_heldout(f"pretrain.{field}", names)  # the held-out pool never trains
 
 
 @dataclasses.dataclass(frozen=True)
@@ -185,7 +195,8 @@ class EvaluationConfig(Checked):
     final_episodes: int = bounded(1024, 1)
     """Episodes per matchup of the final evaluation (evaluation spawn, nominal dynamics, deterministic)."""
     final_opponents: tuple[str, ...] = ("hover", "circle", "lemniscate", "apf", "frpn")
-    """Handcrafted policies the final members also meet in the final evaluation."""
+    """Handcrafted policies the final members also meet in the final evaluation (the held-out pool,
+    ``HELDOUT_OPPONENTS``, may be among them: evaluation only, never in a mixture)."""
     num_envs: int = bounded(1024, 1)
     """Games simulated at once by the evaluation engine."""
     trajectory_plots: int = bounded(3, 0)
@@ -348,9 +359,11 @@ def quick_default(method: str = "amspbh", seed: int = 0) -> RunConfig:
     condition, training and evaluation spawn, tolerance 0.05; the two it ranks first play 512 more games
     each and are compared on both scorings), and its PPO update is compiled (``compile_update``). The two
     roles of a generation train at the same time in two worker processes (``skyduel run --workers``). 128
-    episodes per matchup before each generation and 256 in the final evaluation. Why these choices, and the
+    episodes per matchup before each generation and 256 in the final evaluation, which also plays the
+    held-out pool (``skyduel.oracles.heldout``: never trained against). Why these choices, and the
     three-seed results they give, are in papers/amspbh/README.md.
     """
+    final_opponents = (*EvaluationConfig().final_opponents, *HELDOUT_OPPONENTS)
     return RunConfig(
         method=method_preset(method),
         generations=2,
@@ -360,7 +373,8 @@ def quick_default(method: str = "amspbh", seed: int = 0) -> RunConfig:
         pretrain=PretrainConfig(pursuer_opponents=("trajectories", "apf"), frames=5_000_000),
         oracles=OracleConfig(pursuer="imitation:frpn", evader_num_envs=256,
                              imitation=ImitationConfig(kickstart_steps=8, kickstart_members="first")),
-        evaluation=EvaluationConfig(training_episodes=128, final_episodes=256, num_envs=4096),
+        evaluation=EvaluationConfig(training_episodes=128, final_episodes=256, num_envs=4096,
+                                    final_opponents=final_opponents),
         ppo_preset="cpu",
         ppo=dataclasses.replace(PPOConfig.cpu(), compile_update=True, selection_points=16,
                                 selection_games=256, selection_conditions=("training", "evaluation"),

@@ -52,8 +52,9 @@ class OracleConfig(Checked):
 
 
 def _check_oracle(field: str, spec: str, role: str) -> None:
-    """Refuse an unregistered oracle, or a handcrafted argument that plays the other role."""
+    """Refuse an unregistered oracle, or a handcrafted argument that plays the other role or is held out."""
     from skyduel.oracles import oracle_entry, policy_entry
+    from skyduel.oracles.heldout import check_not_heldout
 
     try:
         entry, argument = oracle_entry(spec)
@@ -67,6 +68,7 @@ def _check_oracle(field: str, spec: str, role: str) -> None:
         if policy_role != role:
             raise ConfigError(f"{field}: the {entry.argument} {argument!r} plays the {policy_role}, but this "
                               f"oracle makes {role} members")
+        check_not_heldout(field, argument)  # a held-out teacher or frozen member would train
 
 
 def renamed(data: dict[str, Any], old: str, new: str) -> dict[str, Any]:

@@ -135,7 +135,11 @@ class RunStore:
 
     def set_mixture(self, generation: int, role: str, opponents: Sequence[Member], probabilities: np.ndarray,
                     win_rates: np.ndarray, episodes: np.ndarray) -> None:
-        """Store the mixture in ``mixtures.parquet``."""
+        """Store the mixture in ``mixtures.parquet``; one naming a held-out opponent is refused."""
+        from skyduel.oracles.heldout import check_not_heldout
+
+        check_not_heldout(f"the {Role(role).value} mixture of generation {generation}",
+                          [m.name for m in opponents])
         self.directory.mixtures.set(generation, Role(role).value, [m.name for m in opponents], probabilities,
                                     win_rates, episodes)
 

@@ -28,6 +28,10 @@ __all__ = ["TOY_HANDCRAFTED", "ToyWorld"]
 TOY_HANDCRAFTED: dict[str, tuple[float, float]] = {
     "hover": (-2.0, 0.0), "circle": (-1.5, 1.0), "lemniscate": (-1.2, 2.0), "trajectories": (-1.5, 1.0),
     "apf": (-0.5, 3.0), "mpc_evader": (0.0, 4.0), "frpn": (-0.5, 0.5), "mpc_pursuer": (0.0, 5.0),
+    # The held-out pool (skyduel.oracles.heldout): evaluation-only opponents of other styles.
+    "jink": (-0.8, 3.5), "sidestep": (-0.6, 4.5), "wall_runner": (-0.8, 5.5),
+    "pure_pursuit_fast": (-1.0, 2.5),
+    "intercept": (-0.3, 1.5),
 }
 _STYLE_WEIGHT = 1.5
 _SKILL_PER_MILLION_FRAMES = 2.0

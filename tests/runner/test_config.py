@@ -13,7 +13,14 @@ from skyduel.errors import ConfigError, UnknownNameError
 from skyduel.game import GameConfig
 from skyduel.meta_solvers import Hedge, Latest, Nash, Uniform
 from skyduel.oracles.ppo_config import PPOConfig
-from skyduel.runner import OpponentMode, RunConfig, load_run_config, method_preset, quick_default
+from skyduel.runner import (
+    EvaluationConfig,
+    OpponentMode,
+    RunConfig,
+    load_run_config,
+    method_preset,
+    quick_default,
+)
 from tests.runner.conftest import build_toy_config
 
 REPO = Path(__file__).parents[2]
@@ -157,13 +164,14 @@ def test_configs_saved_before_the_typed_form_load_as_the_same_config() -> None:
     assert load_run_config(SAVED / "toy_amspbh.toml") == build_toy_config("amspbh")
     # Written when the quick default still kickstarted every generation, its evader trained on the run's
     # 512 games and its update was not compiled, with 4 checkpoints by mixture win rate on 128 games and no
-    # finalists scored again (the default it had then).
+    # finalists scored again, and without the held-out pool in its final evaluation (the default it had then).
     then = quick_default("amsdrl", seed=3)
     then = then.with_changes(oracles=dataclasses.replace(
         then.oracles, evader_num_envs=0,
         imitation=dataclasses.replace(then.oracles.imitation, kickstart_members="all")),
         ppo=dataclasses.replace(then.ppo, compile_update=False, selection_points=4, selection_games=128,
-                                selection_rule="mixture", selection_tolerance=0.03, selection_finalists=0))
+                                selection_rule="mixture", selection_tolerance=0.03, selection_finalists=0),
+        evaluation=dataclasses.replace(then.evaluation, final_opponents=EvaluationConfig().final_opponents))
     assert load_run_config(SAVED / "quick_default_amsdrl.toml") == then
     custom = load_run_config(SAVED / "toy_custom.toml")
     assert custom.method.meta_solver == Hedge(gamma=0.5, eta=2.0)

@@ -61,3 +61,14 @@ def test_intercept_time_solves_the_collision_course() -> None:
     crossing = intercept_time(start, drift, speed=3.0)
     aim = np.array([0.0, 3.0, 0.0]) + np.array([1.5, 0.0, 0.0]) * crossing[0]
     assert np.linalg.norm(aim) == pytest.approx(3.0 * crossing[0], rel=1e-5)
+
+
+def test_scorecard_pool_heldout_plays_the_pool_with_the_training_pools_reference(capsys) -> None:
+    import json
+
+    from skyduel.cli import main
+
+    assert main(["scorecard", "intercept", "--pool", "heldout", "--episodes", "4", "--json"]) == 0
+    card = json.loads(capsys.readouterr().out)
+    assert list(card["table"]) == ["intercept", "frpn"]  # the scored pursuer, then FRPN on the same games
+    assert [c for c in card["table"]["frpn"] if c != "mean"] == list(HELDOUT_POOL[Role.PURSUER])

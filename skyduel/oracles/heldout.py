@@ -18,7 +18,7 @@ import numpy as np
 from skyduel.errors import ConfigError
 from skyduel.oracles.base import HandcraftedPolicy, ObservationView
 from skyduel.oracles.frpn import PurePursuit
-from skyduel.oracles.heldout_evaders import JinkEvader, SidestepEvader, WallRunnerEvader
+from skyduel.oracles.heldout_evaders import JinkEvader, SidestepEvader, WallRunnerEvader, wall_limited
 from skyduel.oracles.registry import register_policy
 from skyduel.policy import Policy, Role
 
@@ -36,8 +36,8 @@ HELDOUT_NAMES: frozenset[str] = frozenset(name for names in HELDOUT_POOL.values(
 # Pure pursuit at 2.2 m/s: the pursuer of the finding that learned evaders escaping FRPN lose to by
 # flying out of the arena (a little faster than the 2 m/s evaders, well below FRPN's 3.5 m/s clip).
 FAST_PURSUIT_SPEED = 2.2
-# The intercept pursuer's speed [m/s]: faster than the 2 m/s evaders, below FRPN's 3.5 m/s clip so that
-# its braking distance (~0.5 m at the cascade's tilt limit) leaves it inside the arena at the walls.
+# The intercept pursuer's speed [m/s]: faster than the training pool's 2 m/s evaders, below FRPN's 3.5 m/s
+# clip (so it is another pursuer, not a faster FRPN).
 INTERCEPT_SPEED = 3.0
 INTERCEPT_HORIZON = 2.0  # [s] the longest prediction (an evader's heading rarely holds longer)
 INTERCEPT_MARGIN = 0.3  # [m] the aim point stays this far inside the arena walls
@@ -85,8 +85,10 @@ class InterceptPursuer(HandcraftedPolicy):
     time-to-go the distance over the relative speed, and its command is clipped, not aimed; this
     pursuer solves ``|dp + v_E t| = s t`` with the evader's own velocity ``v_E`` for the time to
     intercept, flies at constant speed ``s`` straight at ``p_E + v_E t`` (constant-bearing, "parallel
-    navigation" guidance: N. A. Shneydor, "Missile Guidance and Pursuit", 1998, ch. 4) and clips that
-    point ``INTERCEPT_MARGIN`` inside the arena, so it never chases an evader out through a wall.
+    navigation" guidance: N. A. Shneydor, "Missile Guidance and Pursuit", 1998, ch. 4), clips that point
+    ``INTERCEPT_MARGIN`` inside the arena and brakes before the walls as the held-out evaders do
+    (``wall_limited``): without the brake it flew out of the arena in 35-49 of 64 games against the
+    sidestep and the wall runner.
     """
 
     name = "intercept"
@@ -105,7 +107,8 @@ class InterceptPursuer(HandcraftedPolicy):
         aim = np.clip(aim, self.arena.low_array + INTERCEPT_MARGIN, self.arena.high_array - INTERCEPT_MARGIN)
         heading = aim - view.position
         distance = np.linalg.norm(heading, axis=1, keepdims=True)
-        velocity_ref = self.speed * heading / np.maximum(distance, 1e-6)
+        velocity_ref = wall_limited(self.speed * heading / np.maximum(distance, 1e-6), view.position,
+                                    self.arena.low_array, self.arena.high_array)
         return self.controller.velocity_action(view.rotation, view.velocity, velocity_ref, index=index)
 
 

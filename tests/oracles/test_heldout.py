@@ -38,7 +38,7 @@ def test_frpn_captures_each_held_out_evader_often_but_not_always(name: str) -> N
 
 
 def test_the_intercept_pursuer_captures_apf_in_some_games() -> None:
-    # Measured (seed 0): 0.45 of the games; APF escapes the 2.2 m/s pure pursuit in all of them.
+    # Measured (seed 0): 0.59 of the games; APF escapes the 2.2 m/s pure pursuit in all of them.
     result = play_matchup(make_policy("intercept", GAMES, seed=0), make_policy("apf", GAMES, seed=1), GAMES,
                           seed=0)
     assert 0.25 <= result.counts["capture"] / GAMES <= 0.75, result.counts

@@ -4,14 +4,14 @@ from __future__ import annotations
 
 from typing import Any
 
+import skyduel.oracles.heldout  # noqa: F401  (registers the held-out pool)
 from skyduel.oracles.apf import APFEvader
 from skyduel.oracles.frpn import FRPNPursuer, PurePursuit
-from skyduel.oracles.heldout import HELDOUT_POOL  # registers the held-out pool
 from skyduel.oracles.registry import register_policy
 from skyduel.oracles.trajectories import PathKind, TrajectoryEvader
 from skyduel.policy import Policy, Role
 
-__all__ = ["HELDOUT_POOL", "TRAJECTORY_EVADERS", "TRAJECTORY_PATH_EVADERS"]
+__all__ = ["TRAJECTORY_EVADERS", "TRAJECTORY_PATH_EVADERS"]
 
 TRAJECTORY_PATH_EVADERS: tuple[str, ...] = ("hover", "circle", "lemniscate")
 """The registered trajectory evaders that fly one path kind each (a cross-method comparison plays them)."""

@@ -41,6 +41,10 @@ def test_skyduel_train_refuses_a_held_out_opponent_without_the_flag(tmp_path, ca
     code = main(["train", "--role", "pursuer", "--against", "hover,jink", "--out", str(tmp_path / "p")])
     assert code != 0 and f"--against: 'jink' {REFUSED}" in capsys.readouterr().err
     assert not (tmp_path / "p").exists()
+    from skyduel.cli.train import build_opponents
+
+    allowed = build_opponents("hover,jink", Role.PURSUER, 4, None, 0, allow_heldout=True)  # --allow-heldout
+    assert [policy.name for policy in allowed] == ["hover", "jink"]
 
 
 def test_the_quick_default_evaluates_the_whole_held_out_pool() -> None:

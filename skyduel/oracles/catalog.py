@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
+import skyduel.oracles.heldout  # noqa: F401  (registers the held-out pool)
 from skyduel.oracles.apf import APFEvader
 from skyduel.oracles.frpn import FRPNPursuer, PurePursuit
 from skyduel.oracles.registry import register_policy

@@ -26,20 +26,17 @@ from __future__ import annotations
 import argparse
 import os
 import platform
-import sys
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from _common import evaluation_win_rates, markdown_table
+from quick_seeds import run_seed
 
-sys.path.insert(0, str(Path(__file__).parent))
-from _common import evaluation_win_rates, markdown_table  # noqa: E402
-from quick_seeds import run_seed  # noqa: E402
-
-from skyduel.egta.deployable import agent_win_rates  # noqa: E402
-from skyduel.runner import load_run_config  # noqa: E402
-from skyduel.runner.agents import read_agents  # noqa: E402
-from skyduel.runner.summary import load_evaluation_game  # noqa: E402
+from skyduel.egta.deployable import agent_win_rates
+from skyduel.runner import load_run_config
+from skyduel.runner.agents import read_agents
+from skyduel.runner.summary import load_evaluation_game
 
 POOL_EVADERS = ("hover", "circle", "lemniscate", "apf")
 GOALS = {"P vs hover": 0.98, "P vs circle": 0.95, "P vs lemniscate": 0.90, "P vs apf": 0.80,

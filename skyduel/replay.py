@@ -34,10 +34,17 @@ def run_game_config(root: str | Path) -> Any:
 
 
 def run_member(root: str | Path, spec: str, role: str) -> str:
-    """Resolve ``spec`` within a run: ``final`` (newest learned member of ``role``), a member name
-    (``P-gen02``: its folder), or anything else unchanged (a handcrafted name or a path)."""
+    """Resolve ``spec`` within a run: ``final`` (newest learned member of ``role``), ``agent`` (the run's
+    deployable agent, ``RUN/agents/<role>``), a member name (``P-gen02``: its folder), or anything else
+    unchanged (a handcrafted name or a path)."""
     from skyduel.runner.members import read_member
 
+    if spec == "agent":
+        agent = Path(root) / "agents" / role
+        if not (agent / "agent.json").is_file():
+            raise ConfigError(f"{root}: no deployable {role} agent yet (it is written after the final "
+                              "evaluation; skyduel run --resume finishes the run)")
+        return str(agent)
     folder = Path(root) / "members" / role
     if spec == "final":
         found = (read_member(child) for child in sorted(folder.glob("*")))

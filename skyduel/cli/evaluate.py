@@ -56,9 +56,12 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 def load_any_policy(spec: str, role: Role, num_envs: int, config: Any | None, seed: int) -> Policy:
     """Build a registered policy by name, or load a learned one from a path; check its role."""
     from skyduel.oracles import make_policy, policy_entry, policy_names
+    from skyduel.oracles.mixture_policy import is_agent_folder, load_agent_policy
 
     path = Path(spec)
-    if path.exists():
+    if is_agent_folder(path):
+        policy = load_agent_policy(path, num_envs, config, seed)
+    elif path.exists():
         try:
             from skyduel.oracles.ppo import load_policy
         except ImportError as error:

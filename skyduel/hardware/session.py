@@ -24,8 +24,16 @@ __all__ = ["MocapNoise", "Session", "hardware_session", "resolve_policy", "simul
 
 def resolve_policy(spec: str, role: Role | str, game: GameConfig | None = None,
                    seed: int | None = None) -> Policy:
-    """A registered handcrafted policy by name, or a learned one from a ``policy.pt`` path (or its folder)."""
+    """A registered handcrafted policy by name, a learned one from a ``policy.pt`` path (or its folder), or a
+    run's deployable agent folder (``RUN/agents/<role>``: its Nash mixture, one member drawn per trial)."""
+    from skyduel.oracles.mixture_policy import is_agent_folder, load_agent_policy
+
     role = Role(role)
+    if is_agent_folder(spec):
+        policy = load_agent_policy(spec, 1, game or GameConfig(), seed)
+        if Role(policy.role) is not role:
+            raise ConfigError(f"{spec} plays the {Role(policy.role).value}, not the {role.value}")
+        return policy
     if Path(spec).exists():
         import torch
 

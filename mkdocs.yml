@@ -56,6 +56,7 @@ nav:
       - The empirical game: concepts/empirical-game.md
       - Meta-solvers: concepts/meta-solvers.md
       - Oracles: concepts/oracles.md
+      - Exploitability and deployable agents: concepts/exploitability.md
       - The population run: concepts/population-run.md
       - Configs: concepts/configs.md
       - How the pieces fit: concepts/architecture.md

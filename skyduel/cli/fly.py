@@ -28,14 +28,19 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                     "points, fly the 10 s engagement with the two policies at 50 Hz on motion capture,\n"
                     "and land. With --sim the radio, firmware and motion capture are simulated. Writes\n"
                     "one trial log per trial and the matchup summary table (summary.csv, summary.parquet)\n"
-                    "to --out. Before flying real drones read docs/hardware.md (props-off checks,\n"
+                    "to --out. With --onboard each Crazyflie flies its policy itself (the skyduel firmware\n"
+                    "app, docs/how-to/onboard.md): the ground sends each drone its opponent's state on the\n"
+                    "app channel instead of setpoints; --onboard --sim runs the exported C policy in the\n"
+                    "simulated firmware. Before flying real drones read docs/hardware.md (props-off checks,\n"
                     "safety).",
         epilog="examples:\n"
                "  skyduel fly --pursuer frpn --evader hover --sim --trials 3 --out runs/fly\n"
                "  skyduel fly --pursuer runs/p0/policy.pt --evader circle --uri-pursuer"
                " radio://0/80/2M/E7E7E7E701 \\\n"
                "      --uri-evader radio://0/80/2M/E7E7E7E702 --mocap vicon --mocap-host"
-               " 192.168.1.10 --out flights/p0",
+               " 192.168.1.10 --out flights/p0\n"
+               "  skyduel fly --pursuer runs/p0/policy.pt --evader build/e0 --onboard --sim"
+               " --out runs/onboard",
         formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--pursuer", required=True, help="policy name (frpn, ...) or path to policy.pt")
     parser.add_argument("--evader", required=True, help="policy name (hover, circle, ...) or path")
@@ -52,6 +57,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--seed", type=int, default=0, help="seed of spawns and policies (default 0)")
     parser.add_argument("--out", required=True, type=Path, help="folder for trial logs and summary")
     parser.add_argument("--yes", action="store_true", help="do not ask for confirmation before arming")
+    parser.add_argument("--onboard", action="store_true",
+                        help="the drones run the exported C policy (a policy.pt or an export --c folder)")
     parser.set_defaults(handler=run)
 
 
@@ -71,28 +78,34 @@ def _check_arguments(args: argparse.Namespace) -> None:
 def run(args: argparse.Namespace) -> int:
     """Fly ``--trials`` trials, write one parquet log per trial and DIR/summary.csv/.parquet."""
     from skyduel.game import GameConfig
-    from skyduel.hardware.session import hardware_session, resolve_policy, simulated_session
+    from skyduel.hardware.session import hardware_session, resolve_c_policy, resolve_policy, simulated_session
     from skyduel.hardware.summary import trials_summary
     from skyduel.hardware.trial_log import write_trial_log
     from skyduel.io import atomic_write_text, atomic_write_with
 
     _check_arguments(args)
     game = GameConfig()
-    pursuer = resolve_policy(args.pursuer, "pursuer", game, args.seed)
-    evader = resolve_policy(args.evader, "evader", game, args.seed + 1)
+    if args.onboard:
+        pursuer = resolve_c_policy(args.pursuer, "pursuer", args.out / "onboard" / "pursuer")
+        evader = resolve_c_policy(args.evader, "evader", args.out / "onboard" / "evader")
+    else:
+        pursuer = resolve_policy(args.pursuer, "pursuer", game, args.seed)
+        evader = resolve_policy(args.evader, "evader", game, args.seed + 1)
     bodies = {"pursuer": args.body_pursuer, "evader": args.body_evader}
     if args.sim:
-        session = simulated_session(game, seed=args.seed)
+        onboard = {"pursuer": pursuer, "evader": evader} if args.onboard else None
+        session = simulated_session(game, seed=args.seed, onboard=onboard)
     else:
         session = hardware_session(args.uri_pursuer, args.uri_evader, args.mocap, args.mocap_host,
-                                   bodies=bodies, platform=args.platform, game=game)
+                                   bodies=bodies, platform=args.platform, game=game, onboard=args.onboard)
     safety = session.runner.safety.config
     print(CHECKLIST.format(min_start=safety.min_start_voltage, bodies=", ".join(bodies.values()),
                            low=game.arena_low, high=game.arena_high, hard=safety.hard_margin))
     for role, link in session.links.items():
         status = link.telemetry()
+        mode = "onboard C policy" if args.onboard else getattr(link, "rate_mode", None) or "simulated"
         print(f"  {role:8s} {link.name}: battery {status.battery_voltage:.2f} V, link "
-              f"{'ok' if status.link_ok else 'LOST'}, {getattr(link, 'rate_mode', None) or 'simulated'}")
+              f"{'ok' if status.link_ok else 'LOST'}, {mode}")
     if not args.sim and not args.yes and input("Type 'fly' to arm and start: ").strip() != "fly":
         print("not confirmed: nothing flew")
         session.close()
@@ -112,6 +125,8 @@ def run(args: argparse.Namespace) -> int:
                 raise
             write_trial_log(result.log, args.out / f"trial_{index:03d}.parquet")
             logs.append(result.log)
+            if args.onboard and session.fleet is not None:
+                _print_onboard_events(session.fleet, index)
             events = "; ".join(f"{e.drone} {e.kind}" for e in result.events) or "none"
             print(f"trial {index}: {result.outcome} after {result.steps * game.dt:.2f} s "
                   f"(safety events: {events})")
@@ -123,3 +138,11 @@ def run(args: argparse.Namespace) -> int:
             print(table.to_string(index=False), file=sys.stdout)
         session.close()
     return 0
+
+
+def _print_onboard_events(fleet: object, trial: int) -> None:
+    """Print what the simulated onboard apps and firmware logged during the trial (then forget it)."""
+    for name, firmware in zip(fleet.names, fleet.firmware, strict=True):
+        for time, message in firmware.log:
+            print(f"  trial {trial} {name} firmware at {time:.2f} s: {message}")
+        firmware.log.clear()

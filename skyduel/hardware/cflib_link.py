@@ -245,6 +245,14 @@ class CflibLink:
         qw, qx, qy, qz = (float(value) for value in quaternion_wxyz)
         self._cf.extpos.send_extpose(x, y, z, qx, qy, qz, qw)
 
+    def send_opponent_state(self, position: tuple[float, float, float], velocity: tuple[float, float, float],
+                            engage: bool, sequence: int = 0) -> None:
+        """App channel (``cf.appchannel``): the opponent's state for the onboard skyduel app."""
+        from skyduel.hardware.crtp import encode_opponent_state
+
+        self._cf.appchannel.send_packet(encode_opponent_state(position, velocity, engage, sequence))
+        self._phase = FlightPhase.LOW_LEVEL if engage else self._phase
+
     def notify_setpoint_stop(self) -> None:
         """Tell the commander that low-level streaming ended."""
         self._cf.commander.send_notify_setpoint_stop()

@@ -7,6 +7,10 @@ a wrong length, a non-finite number, a non-positive duration or a flag that is n
 layouts are cflib's (``commander``, ``high_level_commander``, ``localization``, ``supervisor``; checked
 against a real ``cflib.crazyflie.Crazyflie`` in tests/hardware/test_cflib_packets.py).
 ``SimulatedCrazyflie.receive_packet`` decodes and then acts, so a refused packet changes nothing.
+
+The onboard app's packet (``skyduel fly --onboard``) travels on the app channel (port 13 "platform",
+channel 2; crazyflie-firmware ``app_channel.h``, ``APPCHANNEL_MTU`` 30): ``encode_opponent_state`` packs
+the opponent's world position and velocity, an engage flag and a sequence number into 26 bytes.
 """
 
 from __future__ import annotations
@@ -19,7 +23,8 @@ from typing import Any
 from skyduel.hardware.link import LinkError
 from skyduel.hardware.thrust import Platform, thrust_newton
 
-__all__ = ["Command", "PacketError", "decode_packet"]
+__all__ = ["APP_CHANNEL", "OPPONENT_STATE_LAYOUT", "PLATFORM", "Command", "PacketError", "decode_packet",
+           "encode_opponent_state"]
 
 COMMANDER, LOCALIZATION, COMMANDER_GENERIC, SETPOINT_HL, SUPERVISOR = 3, 6, 7, 8, 9
 _GENERIC_STOP, _GENERIC_VELOCITY_WORLD, _GENERIC_MANUAL = 0, 8, 11
@@ -27,6 +32,10 @@ _META_NOTIFY_STOP = 0
 _EXT_POSE = 8
 _HL_STOP, _HL_TAKEOFF, _HL_LAND, _HL_GOTO = 3, 7, 8, 12
 _SUPERVISOR_ARM, _SUPERVISOR_EMERGENCY_STOP = 1, 3
+PLATFORM, APP_CHANNEL = 13, 2
+OPPONENT_STATE_LAYOUT = "<ffffffBB"
+"""Opponent position (3), velocity (3) [m, m/s, world], flags (bit 0: engage), sequence: 26 bytes."""
+ENGAGE_FLAG = 1
 
 
 class PacketError(LinkError):
@@ -99,6 +108,23 @@ def _high_level(data: bytes) -> Command:
     raise PacketError(f"high-level command: unknown type {kind}")
 
 
+def encode_opponent_state(position: Any, velocity: Any, engage: bool, sequence: int) -> bytes:
+    """The app-channel packet the onboard app reads (``OPPONENT_STATE_LAYOUT``)."""
+    values = [float(value) for value in (*position, *velocity)]
+    if len(values) != 6 or not all(math.isfinite(value) for value in values):
+        raise PacketError(f"opponent state needs 6 finite numbers, got {values}")
+    return struct.pack(OPPONENT_STATE_LAYOUT, *values, ENGAGE_FLAG if engage else 0, int(sequence) % 256)
+
+
+def _opponent_state(data: bytes) -> Command:
+    """The onboard app's packet: opponent position and velocity, engage flag, sequence."""
+    *values, flags, sequence = _unpack(OPPONENT_STATE_LAYOUT, data, "opponent state")
+    if flags & ~ENGAGE_FLAG:
+        raise PacketError(f"opponent state: unknown flags {flags:#04x}")
+    return Command("send_opponent_state", (tuple(values[:3]), tuple(values[3:]), bool(flags & ENGAGE_FLAG),
+                                           sequence))
+
+
 def decode_packet(port: int, channel: int, data: bytes | bytearray,
                   platform: Platform | str = Platform.CF21_BRUSHLESS) -> Command:
     """Decode one CRTP packet into a ``Command``; ``PacketError`` for anything the firmware would drop."""
@@ -127,6 +153,8 @@ def decode_packet(port: int, channel: int, data: bytes | bytearray,
         return Command("send_extpose", ((x, y, z), (qw, qx, qy, qz)))
     if port == SETPOINT_HL:
         return _high_level(data)
+    if port == PLATFORM and channel == APP_CHANNEL:
+        return _opponent_state(data)
     if port == SUPERVISOR and channel == 1:
         if data[0] == _SUPERVISOR_ARM and len(data) == 2 and data[1] in (0, 1):
             return Command("arm", (bool(data[1]),))

@@ -7,6 +7,11 @@ game's own rules (``classify_outcome``); both drones hover and land. Safety runs
 (``skyduel.hardware.safety``). Motion capture is read, fused and forwarded to the onboard estimator at
 ``mocap_hz`` (100 Hz); control, safety and logging run every ``mocap_hz / policy_hz`` ticks. The runner
 only ever waits through its ``Clock``, so simulated trials run faster than real time.
+
+With ``onboard=True`` (``skyduel fly --onboard``) the drones fly the exported C policy themselves (the
+skyduel firmware app): during the engagement the runner sends each drone its opponent's estimated position
+and velocity on the app channel (``send_opponent_state``, engage flag set) instead of setpoints, and clears
+the flag before it lands them; the app's own safety rules are in ``skyduel.hardware.sim_onboard``.
 """
 
 from __future__ import annotations
@@ -58,7 +63,8 @@ class TrialRunner:
     def __init__(self, links: Mapping[str, CrazyflieLink], poses: PoseSource, clock: Clock, *,
                  bodies: Mapping[str, str] | None = None, game: GameConfig | None = None,
                  config: TrialConfig | None = None, safety: SafetyConfig | None = None,
-                 estimator: EstimatorConfig | None = None, params: QuadrotorParams | None = None) -> None:
+                 estimator: EstimatorConfig | None = None, params: QuadrotorParams | None = None,
+                 onboard: bool = False) -> None:
         """``bodies`` maps each role to its rigid-body name in ``poses`` (default: the link names)."""
         if set(links) != set(_ROLES):
             raise ValueError(f"links must have exactly the keys {_ROLES}, got {sorted(links)}")
@@ -83,6 +89,7 @@ class TrialRunner:
         self._latest: dict[str, PoseSample] = {}
         self._tick = 0
         self._steps = 0
+        self.onboard = bool(onboard)
 
     # ----------------------------------------------------------------------------- public
     def run_trial(self, pursuer: Policy, evader: Policy, index: int = 0,
@@ -174,6 +181,13 @@ class TrialRunner:
             if outcome is not Outcome.RUNNING:
                 self._record("engage", steps=steps, outcome=outcome)
                 return outcome.name, steps
+            if self.onboard:
+                self._send_opponent_states(state, engage=True, sequence=steps)
+                self._record("engage", steps=steps, outcome=outcome)
+                steps += 1
+                self._steps = steps
+                self._control_period(airborne=True)
+                continue
             commands = {}
             for role, opponent in (("pursuer", "evader"), ("evader", "pursuer")):
                 obs = np.asarray(observe(state[role], state[opponent]), dtype=np.float32)
@@ -198,6 +212,8 @@ class TrialRunner:
         for estimator in self.estimators.values():
             estimator.set_command(None)  # the onboard controller flies now: commands unknown
         roles = tuple(r for r in (roles or _ROLES) if r not in self._stopped and r not in self._lost)
+        if self.onboard:
+            self._release_onboard(roles)
         for role in roles:
             target = self._hold_point(role)
             self.links[role].go_to(target, self._yaw(role), self.config.hold_duration)
@@ -213,6 +229,20 @@ class TrialRunner:
                 break
         for role in roles:
             self._stop_motors(role)
+
+    def _send_opponent_states(self, state: Mapping[str, Any], engage: bool, sequence: int,
+                              roles: tuple[str, ...] = _ROLES) -> None:
+        """App channel: each drone in ``roles`` gets its opponent's estimated position and velocity."""
+        for role in roles:
+            opponent = state["evader" if role == "pursuer" else "pursuer"]
+            self.links[role].send_opponent_state(tuple(opponent.pos[0]), tuple(opponent.vel[0]), engage,
+                                                 sequence)
+
+    def _release_onboard(self, roles: tuple[str, ...]) -> None:
+        """Clear the engage flag for three policy periods (packets can be lost; a silent app lands itself)."""
+        for _ in range(3):
+            self._send_opponent_states(self._estimated_states(), engage=False, sequence=0, roles=roles)
+            self._control_period(airborne=True, landing=True)
 
     def _airborne(self, role: str) -> bool:
         """True while motion capture (the estimate) puts ``role`` above ``LANDED_HEIGHT``."""

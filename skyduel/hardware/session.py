@@ -19,7 +19,8 @@ from skyduel.hardware.safety import SafetyConfig
 from skyduel.hardware.sim_link import FirmwareConfig, SimulatedFleet
 from skyduel.policy import Policy, Role
 
-__all__ = ["MocapNoise", "Session", "hardware_session", "resolve_policy", "simulated_session"]
+__all__ = ["MocapNoise", "Session", "hardware_session", "resolve_c_policy", "resolve_policy",
+           "simulated_session"]
 
 
 def resolve_policy(spec: str, role: Role | str, game: GameConfig | None = None,
@@ -39,6 +40,22 @@ def resolve_policy(spec: str, role: Role | str, game: GameConfig | None = None,
     if Role(policy.role) is not role:
         raise ConfigError(f"policy {spec!r} plays the {Role(policy.role).value}, not the {role.value}")
     return policy
+
+
+def resolve_c_policy(spec: str, role: Role | str, build: Path) -> Any:
+    """The C policy of an exported directory, or of a ``policy.pt`` exported to ``build`` first (onboard)."""
+    from skyduel.oracles.ppo.c_export import MANIFEST, export_c
+    from skyduel.oracles.ppo.c_policy import load_c_policy
+
+    path = Path(spec)
+    if path.is_dir() and ((path / MANIFEST).is_file() or (path / "src" / MANIFEST).is_file()):
+        return load_c_policy(path, role)
+    if not path.exists():
+        raise ConfigError(f"onboard flight runs an exported C policy: {spec!r} is neither a policy.pt nor a "
+                          "directory written by `skyduel export --c`")
+    policy = resolve_policy(spec, role)
+    export_c(policy, build)
+    return load_c_policy(build, role)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -75,8 +92,12 @@ class Session:
 
 def simulated_session(game: GameConfig | None = None, *, seed: int = 0,
                       firmware: FirmwareConfig | None = None, mocap: MocapNoise | None = None,
-                      trial: TrialConfig | None = None, safety: SafetyConfig | None = None) -> Session:
-    """Two simulated Crazyflies ("cf1" pursuer, "cf2" evader) on the floor below the evaluation spawns."""
+                      trial: TrialConfig | None = None, safety: SafetyConfig | None = None,
+                      onboard: Mapping[str, Any] | None = None) -> Session:
+    """Two simulated Crazyflies ("cf1" pursuer, "cf2" evader) on the floor below the evaluation spawns.
+
+    ``onboard`` maps each role to its ``CPolicy``: the drones then run the simulated onboard app.
+    """
     game = game or GameConfig()
     mocap = mocap or MocapNoise()
     clock = SimulatedClock()
@@ -92,15 +113,24 @@ def simulated_session(game: GameConfig | None = None, *, seed: int = 0,
     links = {"pursuer": fleet.link("cf1"), "evader": fleet.link("cf2")}
     for link in links.values():
         link.connect()
-    runner = TrialRunner(links, poses, clock, game=game, config=trial, safety=safety)
+    runner = TrialRunner(links, poses, clock, game=game, config=trial, safety=safety,
+                         onboard=onboard is not None)
+    if onboard is not None:
+        from skyduel.hardware.sim_onboard import SimulatedOnboardApp
+
+        for role, name in (("pursuer", "cf1"), ("evader", "cf2")):
+            fleet.install_app(name, SimulatedOnboardApp(onboard[role], safety=runner.safety.config))
     return Session(runner, clock, poses, fleet, links)
 
 
 def hardware_session(uri_pursuer: str, uri_evader: str, mocap_type: str, mocap_host: str, *,
                      bodies: Mapping[str, str] | None = None, platform: str = "cf21bl",
                      game: GameConfig | None = None, trial: TrialConfig | None = None,
-                     safety: SafetyConfig | None = None) -> Session:
-    """Two real Crazyflies over cflib and a motion-capture system through ``motioncapture``."""
+                     safety: SafetyConfig | None = None, onboard: bool = False) -> Session:
+    """Two real Crazyflies over cflib and a motion-capture system through ``motioncapture``.
+
+    ``onboard``: the drones run the skyduel firmware app; the runner sends opponent states, no setpoints.
+    """
     from skyduel.hardware.cflib_link import CflibLink
 
     bodies = dict(bodies or {"pursuer": "cf1", "evader": "cf2"})
@@ -112,5 +142,6 @@ def hardware_session(uri_pursuer: str, uri_evader: str, mocap_type: str, mocap_h
     for link in links.values():
         link.connect()
     poses.start()
-    runner = TrialRunner(links, poses, clock, bodies=bodies, game=game, config=trial, safety=safety)
+    runner = TrialRunner(links, poses, clock, bodies=bodies, game=game, config=trial, safety=safety,
+                         onboard=onboard)
     return Session(runner, clock, poses, None, links)

@@ -20,7 +20,8 @@ if TYPE_CHECKING:
 __all__ = ["SimulatedCrazyflie"]
 
 _PACKET_METHODS = frozenset({"arm", "takeoff", "go_to", "land", "stop_motors", "send_rate_thrust",
-                             "send_velocity_world", "send_extpose", "notify_setpoint_stop", "emergency_stop"})
+                             "send_velocity_world", "send_extpose", "notify_setpoint_stop", "emergency_stop",
+                             "send_opponent_state"})
 
 
 class SimulatedCrazyflie:
@@ -96,6 +97,12 @@ class SimulatedCrazyflie:
                      quaternion_wxyz: tuple[float, float, float, float]) -> None:
         """Counted only: the simulated estimator reads the true state."""
         self.fleet.send(self.index, "extpose", ())
+
+    def send_opponent_state(self, position: tuple[float, float, float], velocity: tuple[float, float, float],
+                            engage: bool, sequence: int = 0) -> None:
+        """App channel: the opponent's state for the onboard app (``engage`` False hands back)."""
+        self.fleet.send(self.index, "app", (tuple(map(float, position)), tuple(map(float, velocity)),
+                                            bool(engage), int(sequence)))
 
     def notify_setpoint_stop(self) -> None:
         """Hand back to the high-level commander."""

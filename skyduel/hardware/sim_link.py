@@ -17,7 +17,9 @@ The radio can be degraded: every packet is delayed by ``latency`` and lost with 
 the true state), so ``send_extpose`` is only counted. The battery is a coarse model: it drains with the
 thrust and sags under load; ``set_battery`` injects a voltage. ``link(name)`` gives a drone's
 ``SimulatedCrazyflie`` (``skyduel.hardware.sim_crazyflie``), the ``CrazyflieLink`` that turns calls and raw
-CRTP packets into the packets this fleet delivers.
+CRTP packets into the packets this fleet delivers. ``install_app(name, app)`` puts the onboard skyduel app
+(``skyduel.hardware.sim_onboard``) on a drone: it receives the opponent-state packets of the app channel and
+flies the exported C policy at 50 Hz (``skyduel fly --onboard``).
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ import heapq
 import math
 from collections import deque
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -75,6 +78,8 @@ class SimulatedFleet:
         self.time = clock.now()
         self._history_times: deque[float] = deque(maxlen=1000)
         self._history: deque[tuple[np.ndarray, np.ndarray]] = deque(maxlen=1000)
+        self.apps: dict[int, Any] = {}
+        self._app_divider = max(1, round(physics_hz / 50))
         self._record()
         clock.on_advance(self._advance)
 
@@ -98,6 +103,10 @@ class SimulatedFleet:
     def cut_link(self, name: str, time: float) -> None:
         """Lose every packet to and from ``name`` from ``time`` on."""
         self.firmware[self.names.index(name)].link_cut_at = float(time)
+
+    def install_app(self, name: str, app: Any) -> None:
+        """Run the onboard ``app`` (a ``SimulatedOnboardApp``) on drone ``name``."""
+        self.apps[self.names.index(name)] = app
 
     def set_battery(self, name: str, voltage: float | None) -> None:
         """Force the battery reading of ``name`` (None: back to the model)."""
@@ -133,6 +142,8 @@ class SimulatedFleet:
             while self._queue and self._queue[0][0] <= self.time + 1e-12:
                 _, _, drone, kind, payload = heapq.heappop(self._queue)
                 self._deliver(drone, kind, payload)
+            if self.apps and self._step_count % self._app_divider == 0:
+                self._run_apps()
             self.sim.step(self._actions())
             self._ground_contact()
             self._record()
@@ -146,6 +157,10 @@ class SimulatedFleet:
             return
         if kind == "emergency_stop":
             self._lock(drone, "emergency stop")
+            return
+        if kind == "app":
+            if drone in self.apps:
+                self.apps[drone].receive(self.time, *payload)
             return
         if firmware.phase is FlightPhase.LOCKED:
             return  # locked until restart
@@ -172,6 +187,30 @@ class SimulatedFleet:
         elif kind == "stop":
             firmware.phase, firmware.plan = FlightPhase.IDLE, None
             firmware.log.append((self.time, "motors stopped by high-level stop"))
+
+    def _run_apps(self) -> None:
+        """One period of every onboard app: its decision becomes a setpoint or a high-level plan."""
+        state = self.sim.state.to_numpy()
+        rows = np.concatenate([state.pos, state.quat, state.vel, state.omega], axis=1)
+        for drone, app in self.apps.items():
+            firmware = self.firmware[drone]
+            if firmware.phase in (FlightPhase.LOCKED, FlightPhase.IDLE):
+                continue
+            decision = app.tick(self.time, rows[drone], self.battery_voltage(drone))
+            if decision.reason:
+                firmware.log.append((self.time, decision.reason))
+            if decision.kind == "rate":
+                firmware.phase, firmware.setpoint_kind = FlightPhase.LOW_LEVEL, "rate"
+                firmware.setpoint, firmware.last_setpoint = decision.setpoint, self.time
+            elif decision.kind == "release":
+                self._plan(drone, self._position(drone), None, 0.0)
+            elif decision.kind == "hold":
+                self._plan(drone, decision.target, None, app.config.hold_duration)
+            elif decision.kind == "land":
+                here = self._position(drone)
+                self._plan(drone, np.array([here[0], here[1], 0.0]), None, app.config.land_duration, True)
+            elif decision.kind == "stop":
+                self._lock(drone, "onboard app: motors off")
 
     def _position(self, drone: int) -> np.ndarray:
         """Current true position of ``drone``."""

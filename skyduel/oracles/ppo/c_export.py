@@ -14,8 +14,7 @@
   ``skyduel.oracles.ppo.c_policy.load_c_policy`` reads back.
 
 No malloc, no globals but the constant tables and two static scratch buffers, and only ``expm1f`` of libm
-(the ELU). With ``firmware_app=True`` the directory becomes a Crazyflie out-of-tree app (layout of the
-crazyflie-firmware ``examples/app_appchannel_test``; see ``skyduel.oracles.ppo.firmware_app``).
+(the ELU). ``skyduel.hardware.firmware_app.export_firmware_app`` wraps the files into a Crazyflie app.
 """
 
 from __future__ import annotations
@@ -278,12 +277,10 @@ def observation_source() -> tuple[str, str]:
 
 
 def export_c(policy: NeuralPolicy | DeterministicActor, directory: str | Path, *, role: str | None = None,
-             name: str | None = None, params: QuadrotorParams | None = None,
-             firmware_app: bool = False) -> list[Path]:
+             name: str | None = None, params: QuadrotorParams | None = None) -> list[Path]:
     """Write the C policy, the observation builder and the manifest to ``directory``; return the files.
 
-    ``role`` and ``name`` default to the policy's. With ``firmware_app`` the C files go to
-    ``directory/src`` and the Crazyflie app around them (Makefile, Kbuild, app-config, the app) is written.
+    ``role`` and ``name`` default to the policy's.
     """
     role = str(getattr(role, "value", role) or getattr(getattr(policy, "role", None), "value", "") or "")
     if role not in ("pursuer", "evader"):
@@ -291,8 +288,7 @@ def export_c(policy: NeuralPolicy | DeterministicActor, directory: str | Path, *
     name = name or str(getattr(policy, "name", "policy"))
     header, source, manifest = policy_source(policy, role, name, params)
     observation_header, observation_body = observation_source()
-    directory = Path(directory)
-    target = directory / "src" if firmware_app else directory
+    target = Path(directory)
     target.mkdir(parents=True, exist_ok=True)
     contents = dict(zip(C_FILES, (header, source, observation_header, observation_body), strict=True))
     written = []
@@ -301,8 +297,4 @@ def export_c(policy: NeuralPolicy | DeterministicActor, directory: str | Path, *
         written.append(target / file_name)
     atomic_write_text(target / MANIFEST, json.dumps(manifest, indent=2) + "\n")
     written.append(target / MANIFEST)
-    if firmware_app:
-        from skyduel.oracles.ppo.firmware_app import write_firmware_app
-
-        written += write_firmware_app(directory)
     return written

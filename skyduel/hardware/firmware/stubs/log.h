@@ -1,0 +1,8 @@
+/* Test stub (declarations only) for the firmware's log.h. */
+#ifndef SKYDUEL_STUB_LOG_H
+#define SKYDUEL_STUB_LOG_H
+#include <stdint.h>
+typedef uint16_t logVarId_t;
+logVarId_t logGetVarId(const char *group, const char *name);
+float logGetFloat(logVarId_t varid);
+#endif

@@ -73,6 +73,7 @@ nav:
       - Use a GPU: how-to/gpu.md
       - Reproducibility: how-to/reproducibility.md
       - Fly Crazyflies: hardware.md
+      - Fly the policy onboard: how-to/onboard.md
       - Ray clusters: distributed.md
   - API reference:
       - reference/index.md

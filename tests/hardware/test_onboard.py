@@ -84,7 +84,7 @@ def test_lost_app_channel_stream_hovers_then_lands(exported) -> None:
     engage_start = FAST_TRIAL.takeoff_duration + FAST_TRIAL.goto_duration + FAST_TRIAL.settle_duration
     session.fleet.cut_link("cf2", engage_start + 1.0)
     session.runner.run_trial(policies["pursuer"], policies["evader"], 0, np.random.default_rng(0))
-    session.clock.sleep_until(session.clock.now() + 4.0)  # the evader is on its own now
+    session.clock.sleep_until(session.clock.now() + 1.0)  # the evader is on its own now
     firmware, app = session.fleet.firmware[1], session.fleet.apps[1]
     messages = [message for _, message in firmware.log]
     stale = next(time for time, message in firmware.log if "opponent data stale" in message)
@@ -123,3 +123,16 @@ def test_cortex_m4f_footprint_fits_the_stm32f405(exported) -> None:
     assert footprint["ram_bytes"] < 0.05 * STM32F405_RAM
     assert "vmul.f32" in footprint["inner_loop"]
     assert footprint["milliseconds_per_step"] < 20.0 / 4  # well inside the 50 Hz period
+
+
+def test_cflib_link_sends_the_opponent_state_on_the_app_channel() -> None:
+    """Through a real cflib ``Crazyflie``, ``send_opponent_state`` is one port-13 channel-2 packet that the
+    simulated firmware decodes back to the state (the port and channel are cflib's, not ours)."""
+    from tests.hardware.test_cflib_packets import _build_link
+
+    link, driver = _build_link(12)
+    link.send_opponent_state((0.5, 1.0, 1.5), (-0.2, 0.0, 0.3), True, 7)
+    ((port, channel, data),) = driver.sent
+    assert (port, channel) == (PLATFORM, APP_CHANNEL)
+    command = decode_packet(port, channel, data)
+    assert np.allclose(command.args[0], (0.5, 1.0, 1.5)) and command.args[2:] == (True, 7)

@@ -9,6 +9,7 @@ the very C code the Crazyflie app runs, and ``c_observe`` the C observation buil
 from __future__ import annotations
 
 import ctypes
+import hashlib
 import json
 import os
 import shutil
@@ -88,23 +89,34 @@ def compile_c_policy(directory: str | Path, output: str | Path | None = None,
                      flags: tuple[str, ...] = HOST_FLAGS) -> Path:
     """Compile the exported C files of ``directory`` into a shared library; return its path.
 
-    Raises ``ConfigError`` with the compiler's message when it fails or when no compiler is installed.
+    Without ``output`` the library goes to a cache folder in the temp directory named by the hash of the
+    sources, flags and compiler (a second load of the same export reuses it). Raises ``ConfigError`` with
+    the compiler's message when it fails or when no compiler is installed.
     """
     manifest = _check_sources(Path(directory))
     source = Path(manifest["directory"])
     compiler = c_compiler()
     if compiler is None:
         raise ConfigError("no C compiler found (install gcc or set CC) to build the exported C policy")
-    build = Path(output) if output is not None else Path(tempfile.mkdtemp(prefix="skyduel-c-policy-"))
+    sources = [source / "skyduel_policy.c", source / "skyduel_observation.c"]
+    digest = hashlib.sha256("\0".join([compiler, *flags, _SHIM]).encode())
+    for path in (*sources, source / "skyduel_policy.h", source / "skyduel_observation.h"):
+        digest.update(path.read_bytes())
+    build = Path(output) if output is not None else \
+        Path(tempfile.gettempdir()) / f"skyduel-c-policy-{digest.hexdigest()[:20]}"
+    library = build / "libskyduel_policy.so"
+    if output is None and library.is_file():
+        return library
     build.mkdir(parents=True, exist_ok=True)
     shim = build / "skyduel_host.c"
     shim.write_text(_SHIM)
-    library = build / "libskyduel_policy.so"
-    command = [compiler, *flags, "-fPIC", "-shared", "-I", str(source), "-o", str(library),
-               str(source / "skyduel_policy.c"), str(source / "skyduel_observation.c"), str(shim), "-lm"]
+    partial = build / f"libskyduel_policy.{os.getpid()}.so"  # renamed when complete: safe to share
+    command = [compiler, *flags, "-fPIC", "-shared", "-I", str(source), "-o", str(partial),
+               *map(str, sources), str(shim), "-lm"]
     result = subprocess.run(command, capture_output=True, text=True, check=False)
     if result.returncode != 0:
         raise ConfigError(f"compiling the C policy failed: {' '.join(command)}\n{result.stderr.strip()}")
+    os.replace(partial, library)
     return library
 
 

@@ -6,10 +6,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import torch
 
 from skyduel.dynamics import QuadrotorParams, QuadrotorState, action_to_command
 from skyduel.errors import ConfigError
 from skyduel.game import observe, play_matchup
+from skyduel.oracles.ppo import ActorCritic, DeterministicActor, NeuralPolicy
 from skyduel.oracles.ppo.c_export import C_FILES, export_c
 from skyduel.oracles.ppo.c_policy import c_compiler, compile_c_policy, load_c_policy
 from tests.oracles.ppo.c_export_fixtures import controller_policy, handcrafted, random_policy, record_games
@@ -115,3 +117,14 @@ def _state(rows: np.ndarray) -> QuadrotorState:
     """A ``QuadrotorState`` of recorded rows (pos, quat, vel, omega)."""
     return QuadrotorState(pos=rows[:, 0:3], quat=rows[:, 3:7], vel=rows[:, 7:10], omega=rows[:, 10:13],
                           rotor=np.zeros((len(rows), 4), dtype=np.float32))
+
+
+@pytest.mark.parametrize("hidden, normalize", [((32,), False), ((16, 24, 8), True)])
+def test_c_actions_equal_torch_for_other_depths(hidden, normalize, recorded, tmp_path) -> None:
+    """One and three hidden layers, with and without the normalizer: still within 1e-5."""
+    model = ActorCritic(24, 4, hidden, (8,), normalize=normalize)
+    model.normalizer.update(torch.from_numpy(recorded.obs["evader"][:2000].astype(np.float64)))
+    torch_policy = NeuralPolicy(DeterministicActor(model), "evader", "depth")
+    export_c(torch_policy, tmp_path)
+    obs = recorded.obs["evader"][:2000]
+    assert float(np.abs(load_c_policy(tmp_path).act(obs) - torch_policy.act(obs)).max()) <= ACTION_TOLERANCE

@@ -136,3 +136,11 @@ def test_cflib_link_sends_the_opponent_state_on_the_app_channel() -> None:
     assert (port, channel) == (PLATFORM, APP_CHANNEL)
     command = decode_packet(port, channel, data)
     assert np.allclose(command.args[0], (0.5, 1.0, 1.5)) and command.args[2:] == (True, 7)
+
+
+def test_fly_onboard_refuses_a_handcrafted_policy(tmp_path, capsys) -> None:
+    """Onboard flight needs a C export: a registered name is a one-line error (exit 2)."""
+    code = main(["fly", "--pursuer", "frpn", "--evader", "hover", "--onboard", "--sim", "--out",
+                 str(tmp_path)])
+    assert code == 2
+    assert "onboard flight runs an exported C policy" in capsys.readouterr().err

@@ -1,7 +1,8 @@
 """The PPO oracle: rsl_rl-style PPO in torch that trains best responses against frozen opponent mixtures.
 
 Public API: ``PPOConfig`` (presets ``paper`` and ``cpu``), ``PPOOracle.best_response``, ``NeuralPolicy``,
-``load_policy``, checkpoint save/load and ONNX / TorchScript export with ``OnnxPolicy`` for deployment.
+``load_policy``, checkpoint save/load and ONNX / TorchScript export with ``OnnxPolicy`` for deployment, and
+the dependency-free C export for the Crazyflie (``export_c``; ``CPolicy`` runs it on the host).
 
 Conventions (rsl_rl 5.x maths), and where this implementation differs on purpose:
 - KL-adaptive lr per mini-batch (KL > 2 x target: lr / 1.5; 0 < KL < target / 2: lr x 1.5; clamped to
@@ -23,6 +24,8 @@ import torch
 
 from skyduel.errors import ConfigError
 from skyduel.oracles.ppo.algorithm import PPO
+from skyduel.oracles.ppo.c_export import export_c
+from skyduel.oracles.ppo.c_policy import CPolicy, compile_c_policy, load_c_policy
 from skyduel.oracles.ppo.checkpoint import (
     OnnxPolicy,
     agent_from_checkpoint,
@@ -40,10 +43,12 @@ from skyduel.oracles.ppo.storage import RolloutStorage, compute_gae
 from skyduel.oracles.ppo.trainer import Trainer
 from skyduel.policy import Role
 
-__all__ = ["PPO", "ActorCritic", "DeterministicActor", "EmpiricalNormalizer", "NeuralPolicy", "OnnxPolicy",
-           "PPOConfig", "PPOOracle", "RolloutStorage", "Trainer", "agent_from_checkpoint", "compute_gae",
-           "export_onnx", "export_torchscript", "load_checkpoint", "load_policy", "policy_from_checkpoint",
-           "preset", "save_agent"]
+__all__ = [
+    "PPO", "ActorCritic", "CPolicy", "DeterministicActor", "EmpiricalNormalizer", "NeuralPolicy",
+    "OnnxPolicy", "PPOConfig", "PPOOracle", "RolloutStorage", "Trainer", "agent_from_checkpoint",
+    "compile_c_policy", "compute_gae", "export_c", "export_onnx", "export_torchscript", "load_c_policy",
+    "load_checkpoint", "load_policy", "policy_from_checkpoint", "preset", "save_agent",
+]
 
 
 def load_policy(path: str | Path, role: Role | str | None = None, device: torch.device | str = "cpu",

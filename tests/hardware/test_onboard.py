@@ -20,7 +20,12 @@ from skyduel.hardware.link import FlightPhase
 from skyduel.hardware.session import simulated_session
 from skyduel.hardware.sim_onboard import AppPhase
 from skyduel.oracles.ppo.c_export import export_c
-from skyduel.oracles.ppo.c_footprint import STM32F405_FLASH, STM32F405_RAM, cortex_m4_footprint
+from skyduel.oracles.ppo.c_footprint import (
+    CORTEX_M4_FLAGS,
+    STM32F405_FLASH,
+    STM32F405_RAM,
+    cortex_m4_footprint,
+)
 from skyduel.oracles.ppo.c_policy import c_compiler, load_c_policy
 from tests.hardware.conftest import FAST_TRIAL
 from tests.oracles.ppo.c_export_fixtures import controller_policy, handcrafted, random_policy, record_games
@@ -113,8 +118,9 @@ def test_firmware_app_layout_and_sources_type_check(exported, tmp_path) -> None:
 
 @pytest.mark.skipif(shutil.which("arm-none-eabi-gcc") is None,
                     reason="arm-none-eabi-gcc not installed (apt-get install gcc-arm-none-eabi)")
-def test_cortex_m4f_footprint_fits_the_stm32f405(exported) -> None:
-    """The policy cross-compiles for the Cortex-M4F; flash, RAM and cycles per step fit the vehicle."""
+def test_cortex_m4f_footprint_fits_the_stm32f405(exported, tmp_path) -> None:
+    """The policy (and the app, against the stubs) cross-compiles for the Cortex-M4F; flash, RAM and cycles
+    per step fit the vehicle."""
     footprint = cortex_m4_footprint(exported["pursuer"])
     print(f"flash {footprint['flash_bytes']} B / {STM32F405_FLASH}, RAM {footprint['ram_bytes']} B / "
           f"{STM32F405_RAM}, >= {footprint['cycles_per_step']} cycles = "
@@ -123,6 +129,12 @@ def test_cortex_m4f_footprint_fits_the_stm32f405(exported) -> None:
     assert footprint["ram_bytes"] < 0.05 * STM32F405_RAM
     assert "vmul.f32" in footprint["inner_loop"]
     assert footprint["milliseconds_per_step"] < 20.0 / 4  # well inside the 50 Hz period
+    app = tmp_path / "app"
+    export_firmware_app(random_policy("pursuer", 4, np.zeros((4, 24))), app)
+    command = ["arm-none-eabi-gcc", *CORTEX_M4_FLAGS, "-std=gnu11", "-I", str(STUBS), "-I", str(app / "src"),
+               "-c", str(app / "src" / "skyduel_app.c"), "-o", str(tmp_path / "app.o")]
+    result = subprocess.run(command, capture_output=True, text=True, check=False)
+    assert result.returncode == 0, result.stderr
 
 
 def test_cflib_link_sends_the_opponent_state_on_the_app_channel() -> None:

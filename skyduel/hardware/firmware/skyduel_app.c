@@ -76,8 +76,11 @@ static uint32_t nowMs(void)
   return (uint32_t)T2M(xTaskGetTickCount());
 }
 
-static void findLogIds(void)
+/* Returns false (and the app never engages) when a log variable is missing from this firmware. */
+static bool findLogIds(void)
 {
+  const logVarId_t *all = (const logVarId_t *)&ids;
+  size_t index;
   ids.position[0] = logGetVarId("stateEstimate", "x");
   ids.position[1] = logGetVarId("stateEstimate", "y");
   ids.position[2] = logGetVarId("stateEstimate", "z");
@@ -93,6 +96,12 @@ static void findLogIds(void)
   ids.gyro[2] = logGetVarId("gyro", "z");
   ids.yaw = logGetVarId("stateEstimate", "yaw");
   ids.battery = logGetVarId("pm", "vbat");
+  for (index = 0; index < sizeof(ids) / sizeof(logVarId_t); ++index) {
+    if (!logVarIdIsValid(all[index])) {
+      return false;
+    }
+  }
+  return true;
 }
 
 static void readState(float position[3], float quaternion[4], float velocity[3], float omega[3])
@@ -217,7 +226,10 @@ static void engagedStep(uint32_t now)
 void appMain(void)
 {
   TickType_t wake;
-  findLogIds();
+  if (!findLogIds()) {
+    DEBUG_PRINT("skyduel: a state-estimate log variable is missing; the app stays idle\n");
+    return;
+  }
   DEBUG_PRINT("skyduel %s app ready, waiting for the ground\n", SKYDUEL_POLICY_ROLE);
   wake = xTaskGetTickCount();
   while (1) {

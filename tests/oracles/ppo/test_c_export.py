@@ -1,8 +1,14 @@
 """The exported C policy equals torch: warning-free C99, actions within 1e-5 over 10,000+ recorded
 observations of real games (pursuer and evader), the C observation builder within 1e-6 of
-``skyduel.game.observe``, and 256 evaluation games with the same outcome counts as the torch policy."""
+``skyduel.game.observe``, and 256 evaluation games with the same outcome counts as the torch policy.
+
+Policies: the trained quick-run pursuer (``tests/hardware/data/quick_pursuer.pt``) and, as no trained
+evader is stored, seeded [128, 128] actors of both roles that carry a flying controller (see
+``c_export_fixtures``), with normalizer statistics fitted to the recorded games."""
 
 from __future__ import annotations
+
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -11,13 +17,14 @@ import torch
 from skyduel.dynamics import QuadrotorParams, QuadrotorState, action_to_command
 from skyduel.errors import ConfigError
 from skyduel.game import observe, play_matchup
-from skyduel.oracles.ppo import ActorCritic, DeterministicActor, NeuralPolicy
+from skyduel.oracles.ppo import ActorCritic, DeterministicActor, NeuralPolicy, load_policy
 from skyduel.oracles.ppo.c_export import C_FILES, export_c
 from skyduel.oracles.ppo.c_policy import c_compiler, compile_c_policy, load_c_policy
 from tests.oracles.ppo.c_export_fixtures import controller_policy, handcrafted, random_policy, record_games
 
 pytestmark = pytest.mark.skipif(c_compiler() is None, reason="no C compiler (gcc or $CC) installed")
 
+TRAINED_PURSUER = Path(__file__).parents[2] / "hardware" / "data" / "quick_pursuer.pt"
 ACTION_TOLERANCE = 1e-5
 OBSERVATION_TOLERANCE = 1e-6
 
@@ -38,6 +45,10 @@ def policies(recorded, tmp_path_factory):
         directory = tmp_path_factory.mktemp(f"c-{role}")
         export_c(torch_policy, directory)
         result[role] = (torch_policy, load_c_policy(directory, role), directory)
+    trained = load_policy(TRAINED_PURSUER, "pursuer")
+    directory = tmp_path_factory.mktemp("c-trained")
+    export_c(trained, directory)
+    result["trained"] = (trained, load_c_policy(directory, "pursuer"), directory)
     return result
 
 
@@ -52,11 +63,11 @@ def test_export_writes_dependency_free_c_that_compiles_without_warnings(policies
         assert "malloc(" not in text and "double" not in text
 
 
-@pytest.mark.parametrize("role", ["pursuer", "evader"])
+@pytest.mark.parametrize("role", ["pursuer", "evader", "trained"])
 def test_c_actions_equal_torch_on_recorded_observations(policies, recorded, role) -> None:
     """Max abs difference of the actions over >= 10,000 recorded observations stays below 1e-5."""
     torch_policy, c_policy, _ = policies[role]
-    obs = recorded.obs[role]
+    obs = recorded.obs["evader" if role == "evader" else "pursuer"]
     assert len(obs) >= 10_000
     torch_actions, c_actions = torch_policy.act(obs), c_policy.act(obs)
     error = float(np.abs(torch_actions - c_actions).max())
@@ -89,15 +100,15 @@ def test_c_action_to_command_equals_dynamics(policies, recorded) -> None:
     assert np.abs(rates - omega).max() <= 1e-6 and np.abs(c_thrust - thrust).max() <= 1e-6
 
 
-@pytest.mark.parametrize("role", ["pursuer", "evader"])
+@pytest.mark.parametrize("role", ["trained", "evader", pytest.param("pursuer", marks=pytest.mark.slow)])
 def test_c_policy_plays_256_games_with_torch_outcome_counts(policies, role) -> None:
     """The ctypes C policy against APF (as pursuer) or FRPN (as evader): the same counts as torch."""
     torch_policy, c_policy, _ = policies[role]
-    c_policy.name = torch_policy.name  # names key the seeding: the same spawns for both
+    assert c_policy.name == torch_policy.name  # names key the seeding: the same spawns for both
     pursuer_opponent, evader_opponent = handcrafted(256, seed=5)
     results = []
     for subject in (torch_policy, c_policy):
-        pair = (subject, evader_opponent) if role == "pursuer" else (pursuer_opponent, subject)
+        pair = (pursuer_opponent, subject) if role == "evader" else (subject, evader_opponent)
         results.append(play_matchup(*pair, episodes=256, seed=7).counts)
     print(f"{role}: torch {results[0]} | C {results[1]}")
     differences = sum(abs(results[0][name] - results[1][name]) for name in results[0]) // 2

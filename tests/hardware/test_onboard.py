@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import shutil
 import subprocess
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -30,6 +31,7 @@ from skyduel.oracles.ppo.c_policy import c_compiler, load_c_policy
 from tests.hardware.conftest import FAST_TRIAL
 from tests.oracles.ppo.c_export_fixtures import controller_policy, handcrafted, random_policy, record_games
 
+TRAINED_PURSUER = Path(__file__).parent / "data" / "quick_pursuer.pt"
 needs_gcc = pytest.mark.skipif(c_compiler() is None, reason="no C compiler (gcc or $CC) installed")
 
 
@@ -62,7 +64,8 @@ def test_opponent_state_packet_fits_the_app_channel_and_round_trips() -> None:
 def test_fly_onboard_sim_completes_with_its_log(exported, tmp_path, capsys, monkeypatch) -> None:
     """The CLI flies one simulated onboard trial: the apps fly the C policies, the log and summary exist.
 
-    To keep the default suite short the game lasts 4 s and the high-level phases are the fast ones.
+    The pursuer is the trained quick-run checkpoint (exported by the CLI), the evader an exported folder. To
+    keep the default suite short the game lasts 4 s and the high-level phases are the fast ones.
     """
     import skyduel.game
     import skyduel.hardware.runner
@@ -70,7 +73,7 @@ def test_fly_onboard_sim_completes_with_its_log(exported, tmp_path, capsys, monk
     monkeypatch.setattr(skyduel.game, "GameConfig", lambda: GameConfig(horizon_s=4.0))
     monkeypatch.setattr(skyduel.hardware.runner, "TrialConfig", lambda: FAST_TRIAL)
     out = tmp_path / "fly"
-    code = main(["fly", "--pursuer", str(exported["pursuer"]), "--evader", str(exported["evader"]),
+    code = main(["fly", "--pursuer", str(TRAINED_PURSUER), "--evader", str(exported["evader"]),
                  "--onboard", "--sim", "--out", str(out)])
     text = capsys.readouterr().out
     assert code == 0
@@ -78,7 +81,8 @@ def test_fly_onboard_sim_completes_with_its_log(exported, tmp_path, capsys, monk
     log = pd.read_parquet(out / "trial_000.parquet")
     summary = pd.read_csv(out / "summary.csv")
     assert summary["aborted"].sum() == 0 and summary["refused"].sum() == 0
-    assert (log["phase"] == "engage").sum() > 20  # the apps flew the engagement (here 88 steps)
+    assert (log["phase"] == "engage").sum() > 20  # the apps flew the engagement
+    assert (out / "onboard" / "pursuer" / "skyduel_policy.c").is_file()
 
 
 @needs_gcc

@@ -56,7 +56,7 @@ def run(args: argparse.Namespace) -> int:
         from skyduel.oracles.ppo.c_footprint import cortex_m4_footprint, format_footprint
         from skyduel.oracles.ppo.c_policy import compile_c_policy
 
-        library = compile_c_policy(args.directory, args.directory / "build")
+        library = compile_c_policy(args.directory, args.directory / "host-build")  # build/: the firmware's
         print(f"host: compiled with -std=c99 -Wall -Wextra -Werror -O2 -> {library}")
         footprint = cortex_m4_footprint(args.directory)
         print(format_footprint(footprint) if footprint else "cortex-m4f: arm-none-eabi-gcc not installed, "

@@ -92,7 +92,7 @@ def write_firmware_app(directory: str | Path, **settings: Any) -> list[Path]:
     directory = Path(directory)
     (directory / "src").mkdir(parents=True, exist_ok=True)
     files = {"Makefile": _MAKEFILE, "Kbuild": "obj-y += src/\n", "app-config": _APP_CONFIG,
-             ".gitignore": "build/\nbin/\ncf2.*\ncf21bl.*\n", "src/Kbuild": _SRC_KBUILD,
+             ".gitignore": "build/\nhost-build/\nbin/\ncf2.*\ncf21bl.*\n", "src/Kbuild": _SRC_KBUILD,
              "src/skyduel_app_config.h": app_config_header(**settings)}
     written = []
     for name, text in files.items():

@@ -78,19 +78,14 @@ def _check_arguments(args: argparse.Namespace) -> None:
 def run(args: argparse.Namespace) -> int:
     """Fly ``--trials`` trials, write one parquet log per trial and DIR/summary.csv/.parquet."""
     from skyduel.game import GameConfig
-    from skyduel.hardware.session import hardware_session, resolve_c_policy, resolve_policy, simulated_session
+    from skyduel.hardware.session import hardware_session, simulated_session
     from skyduel.hardware.summary import trials_summary
     from skyduel.hardware.trial_log import write_trial_log
     from skyduel.io import atomic_write_text, atomic_write_with
 
     _check_arguments(args)
     game = GameConfig()
-    if args.onboard:
-        pursuer = resolve_c_policy(args.pursuer, "pursuer", args.out / "onboard" / "pursuer")
-        evader = resolve_c_policy(args.evader, "evader", args.out / "onboard" / "evader")
-    else:
-        pursuer = resolve_policy(args.pursuer, "pursuer", game, args.seed)
-        evader = resolve_policy(args.evader, "evader", game, args.seed + 1)
+    pursuer, evader = _policies(args, game)
     bodies = {"pursuer": args.body_pursuer, "evader": args.body_evader}
     if args.sim:
         onboard = {"pursuer": pursuer, "evader": evader} if args.onboard else None
@@ -138,6 +133,17 @@ def run(args: argparse.Namespace) -> int:
             print(table.to_string(index=False), file=sys.stdout)
         session.close()
     return 0
+
+
+def _policies(args: argparse.Namespace, game: object) -> tuple[object, object]:
+    """The two policies: C policies for --onboard (exported to OUT/onboard/ROLE if given as policy.pt)."""
+    from skyduel.hardware.session import resolve_c_policy, resolve_policy
+
+    if args.onboard:
+        return (resolve_c_policy(args.pursuer, "pursuer", args.out / "onboard" / "pursuer"),
+                resolve_c_policy(args.evader, "evader", args.out / "onboard" / "evader"))
+    return (resolve_policy(args.pursuer, "pursuer", game, args.seed),
+            resolve_policy(args.evader, "evader", game, args.seed + 1))
 
 
 def _print_onboard_events(fleet: object, trial: int) -> None:

@@ -130,6 +130,8 @@ def test_cortex_m4f_footprint_fits_the_stm32f405(exported, tmp_path) -> None:
           f"{STM32F405_RAM}, >= {footprint['cycles_per_step']} cycles = "
           f"{footprint['milliseconds_per_step']:.2f} ms per step")
     assert footprint["flash_bytes"] < 0.25 * STM32F405_FLASH  # room for the firmware (a few hundred KB)
+    linked = footprint["linked_flash_bytes"]  # None where newlib is missing
+    assert linked is None or abs(linked - footprint["flash_bytes"]) < 4096  # libm adds ~0.6 KB (expm1f)
     assert footprint["ram_bytes"] < 0.05 * STM32F405_RAM
     assert "vmul.f32" in footprint["inner_loop"]
     assert footprint["milliseconds_per_step"] < 20.0 / 4  # well inside the 50 Hz period

@@ -109,14 +109,16 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _print_summary(directory: Any, seconds: float) -> None:
-    """Print the final learned members' win rates against the handcrafted opponents."""
+    """Print the final learned members' win rates against the handcrafted opponents, each opponent once
+    (the trajectory evaders in one pooled row, as in the report)."""
     from skyduel.policy import Role
     from skyduel.reports import baseline_scores
+    from skyduel.reports.writer import _merged_scores as merged_scores
     from skyduel.runner.members import learned_name
 
     final = directory.config.generations
-    scores = baseline_scores(directory.outcomes.frame, learned_name(Role.PURSUER, final),
-                             learned_name(Role.EVADER, final))
+    scores = merged_scores(baseline_scores(directory.outcomes.frame, learned_name(Role.PURSUER, final),
+                                           learned_name(Role.EVADER, final)))
     print(f"finished in {seconds / 60:.1f} min (this session): {directory.root}")
     for row in scores.itertuples(index=False):
         print(f"  {row.role:8s} vs {row.opponent:14s} win rate {row.win_rate:.2f} ({row.episodes} episodes)")

@@ -91,7 +91,9 @@ def make_executor(args: argparse.Namespace) -> Executor:
     if name == "local":
         return LocalExecutor()
     if name == "process":
-        return ProcessExecutor(max_workers=worker_count(args))
+        # skyduel run (the verb with automatic workers) shows its workers' training unless --quiet
+        progress = bool(getattr(args, "auto_workers", False)) and not getattr(args, "quiet", False)
+        return ProcessExecutor(max_workers=worker_count(args), progress=progress)
     from skyduel.distributed.ray_executor import RayExecutor
 
     cpus = getattr(args, "task_cpus", None)

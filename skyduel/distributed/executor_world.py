@@ -62,10 +62,13 @@ class TrainJob:
 def _worker_world(config: RunConfig, members: MemberFiles, members_root: str | None,
                     scratch: Path) -> World:
     """Build the configured world on a worker over shipped (or shared) member folders."""
+    from skyduel.progress import relay_installed
+
+    progress = relay_installed()  # a pool that relays progress wants the worker's training shown
     if members_root is not None:
-        return make_world(config, Path(members_root))
+        return make_world(config, Path(members_root), progress=progress)
     unpack_members(members, scratch / "members")
-    return make_world(config, scratch / "members")
+    return make_world(config, scratch / "members", progress=progress)
 
 
 def evaluate_job(job: EvaluateJob) -> pd.DataFrame:
@@ -78,14 +81,16 @@ def evaluate_job(job: EvaluateJob) -> pd.DataFrame:
 def train_job(job: TrainJob) -> tuple[pd.DataFrame, FolderFiles]:
     """Train one oracle on this worker; return its log and the files it wrote (no side effects)."""
     from skyduel.distributed.artifacts import pack_folder
+    from skyduel.progress import progress_label
 
     request = job.request
     with tempfile.TemporaryDirectory(prefix="skyduel-train-") as scratch:
         world = _worker_world(job.config, job.members, job.members_root, Path(scratch))
         out = Path(scratch) / "out"
         out.mkdir()
-        log = world.train(request.role, list(request.opponents), request.probabilities, request.frames,
-                            request.warm_start, request.seed, out, oracle=request.oracle)
+        with progress_label(request.folder.name):  # the member the step trains, e.g. P-gen01
+            log = world.train(request.role, list(request.opponents), request.probabilities, request.frames,
+                              request.warm_start, request.seed, out, oracle=request.oracle)
         return log, pack_folder(out)
 
 

@@ -18,6 +18,7 @@ import pandas as pd
 from skyduel.errors import UnknownNameError
 from skyduel.matchup import Matchup, matchup_rng
 from skyduel.policy import Role
+from skyduel.progress import progress_bar
 from skyduel.runner.config import RunConfig
 from skyduel.runner.members import Member
 from skyduel.runner.world import Rollout
@@ -42,10 +43,11 @@ def _sigmoid(x: np.ndarray) -> np.ndarray:
 class ToyWorld:
     """``World`` over the analytic toy game; checkpoints are ``policy.json`` files."""
 
-    def __init__(self, config: RunConfig, members_root: Path) -> None:
-        """Keep the config and where learned members live."""
+    def __init__(self, config: RunConfig, members_root: Path, progress: bool = False) -> None:
+        """Keep the config and where learned members live; ``progress`` shows each training's steps."""
         self.config = config
         self.members_root = Path(members_root)
+        self.progress = progress
 
     def _parameters(self, member: Member) -> tuple[float, float]:
         """Return (skill, style) of a member."""
@@ -67,6 +69,8 @@ class ToyWorld:
         sign = 1.0 if role is Role.PURSUER else -1.0
         steps = 5
         rows = []
+        bar = progress_bar(total=frames, unit="frame", unit_scale=True, desc=f"toy {role.value}",
+                           disable=not self.progress)
         for step in range(1, steps + 1):
             current = skill + _SKILL_PER_MILLION_FRAMES * frames * step / steps / 1e6
             payoff = _sigmoid(sign * current - sign * opponent_skill[None, :]
@@ -75,6 +79,9 @@ class ToyWorld:
             best = int(np.argmax(expected))
             rows.append({"frames": int(frames * step / steps), "episode/win_rate": float(expected[best]),
                          "episode/return": float(expected[best] + 0.01 * rng.standard_normal())})
+            bar.set_postfix({"win": f"{expected[best]:.2f}"})
+            bar.update(rows[-1]["frames"] - bar.n)
+        bar.close()
         style = float(_STYLES[best] + 0.05 * rng.standard_normal())
         folder.mkdir(parents=True, exist_ok=True)
         (folder / "policy.json").write_text(json.dumps({"skill": current, "style": style}))

@@ -68,8 +68,14 @@ def train_all(world: World, requests: Sequence[TrainRequest]) -> list[pd.DataFra
     many = getattr(world, "train_many", None)
     if callable(many):
         return list(many(requests))
-    return [world.train(r.role, list(r.opponents), r.probabilities, r.frames, r.warm_start, r.seed,
-                          r.folder, oracle=r.oracle) for r in requests]
+    from skyduel.progress import progress_label  # bars named for the member they train, e.g. P-gen01
+
+    logs = []
+    for r in requests:
+        with progress_label(Path(r.folder).name):
+            logs.append(world.train(r.role, list(r.opponents), r.probabilities, r.frames, r.warm_start,
+                                    r.seed, r.folder, oracle=r.oracle))
+    return logs
 
 
 def make_world(config: RunConfig, members_root: Path, progress: bool = False) -> World:
@@ -77,7 +83,7 @@ def make_world(config: RunConfig, members_root: Path, progress: bool = False) ->
     if config.world == "toy":
         from skyduel.runner.toy import ToyWorld
 
-        return ToyWorld(config, members_root)
+        return ToyWorld(config, members_root, progress=progress)
     from skyduel.runner.quadrotor import QuadrotorWorld
 
     return QuadrotorWorld(config, members_root, progress=progress)

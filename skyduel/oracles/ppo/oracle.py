@@ -113,8 +113,14 @@ class PPOOracle:
         total = self.config.frames if frames is None else int(frames)
         metadata: dict[str, Any] = {}
         if self.config.selection_points > 0 and selection_opponents:
-            trained, metadata = self._learn_and_select(trainer, role, selection_opponents, probabilities,
-                                                       total, seed, select_start)
+            trainer.planned_frames = math.ceil(total / self.config.frames_per_rollout) * \
+                self.config.frames_per_rollout  # one bar over the segments and the scorings
+            try:
+                trained, metadata = self._learn_and_select(trainer, role, selection_opponents,
+                                                           probabilities, total, seed, select_start)
+            finally:
+                trainer.close_progress()
+                trainer.planned_frames = None
         else:
             trainer.learn(total)
             trained = trainer.frames

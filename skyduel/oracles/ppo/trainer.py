@@ -64,6 +64,11 @@ class Trainer:
         self.storage: RolloutStorage | None = None
         self.kickstart = kickstart
         self._kick: KickstartBuffer | None = None
+        self.planned_frames: int | None = None
+        """Frames of the whole best response when ``learn`` is called per segment (checkpoint selection):
+        one progress bar then spans every segment, open (so a log keeps hearing of it) while checkpoints
+        are scored between and after them, until ``close_progress``; None: a bar per ``learn`` call."""
+        self._bar: Any = None
         self._episode_return = torch.zeros(self.num_envs, device=self.device)
         self._episode_length = torch.zeros(self.num_envs, device=self.device)
 
@@ -97,7 +102,7 @@ class Trainer:
         if self._obs is None:
             self._reset()
         iterations = math.ceil(int(frames) / (self.num_envs * self.config.rollout_steps))
-        bar = self._progress_bar(iterations * self.num_envs * self.config.rollout_steps)
+        bar = self._open_bar(iterations * self.num_envs * self.config.rollout_steps)
         start = time.perf_counter() - self.seconds
         try:
             for _ in range(iterations):
@@ -105,15 +110,31 @@ class Trainer:
                 row["time/total_s"] = self.seconds = time.perf_counter() - start
                 self._log(row)
                 if bar is not None:
-                    bar.update(self.num_envs * self.config.rollout_steps)
                     bar.set_postfix({"fps": f"{row['time/frames_per_second']:.0f}",
                                      "win": f"{row['episode/win_rate']:.2f}"})
+                    bar.update(self.num_envs * self.config.rollout_steps)
+        except BaseException:
+            self.close_progress()
+            raise
         finally:
-            if bar is not None:
-                bar.close()
             if self._writer is not None:
                 self._writer.flush()
+        if self.planned_frames is None:
+            self.close_progress()
         return self.history
+
+    def _open_bar(self, frames: int) -> Any:
+        """The open progress bar, or a new one over ``planned_frames`` (else ``frames``)."""
+        if self._bar is None:
+            planned = self.planned_frames - self.frames if self.planned_frames is not None else 0
+            self._bar = self._progress_bar(max(planned, frames))
+        return self._bar
+
+    def close_progress(self) -> None:
+        """Close the progress bar (its last line in a log)."""
+        if self._bar is not None:
+            self._bar.close()
+            self._bar = None
 
     def _progress_bar(self, total: int) -> Any:
         """A tqdm bar over frames, or None when progress is off."""

@@ -248,12 +248,7 @@ class PursuitEvasionEnv:
         elif self._custom_parameters:  # drones given parameters by reset(options) go back to nominal
             joint_multipliers = ParameterMultipliers.ones(2 * count)
         if states is None:
-            states = sample_spawn(count, self.config, self._rng, self.condition,
-                                  rotor_speed=self.params.hover_rotor_speed)
-            if joint_multipliers is not None:
-                hover = self._hover_speed(joint_multipliers)[:, None]
-                states[_ROLE_NAMES[0]].rotor[:] = hover[:count]
-                states[_ROLE_NAMES[1]].rotor[:] = hover[count:]
+            states = self._spawn(count, joint_multipliers)
         drones = _arrays.concatenate([games, games + n])
         joint = QuadrotorState.concatenate([self._to_backend(states[role]) for role in _ROLE_NAMES])
         mask = self._ops.zeros((2 * n,)) != 0
@@ -271,6 +266,24 @@ class PursuitEvasionEnv:
         return observe_arrays(started.pos, started.quat, started.vel, started.omega,
                               _arrays.concatenate([relative_position, -relative_position]),
                               _arrays.concatenate([relative_velocity, -relative_velocity]))
+
+    def draw_start(self, count: int) -> tuple[dict[str, QuadrotorState], ParameterMultipliers | None]:
+        """Draw what a reset of ``count`` games would from the env's generator: the joint Table I multipliers
+        (pursuers then evaders; None without randomization), then the spawns with rotors at hover speed.
+        ``reset(seed=s)`` of this env equals ``reset(options=...)`` with what ``draw_start`` returns right
+        after seeding with ``s`` (the checkpoint scoring plays both conditions in one env this way)."""
+        multipliers = self._randomization.sample(2 * count, self._rng) if self.randomize else None
+        return self._spawn(count, multipliers), multipliers
+
+    def _spawn(self, count: int, multipliers: ParameterMultipliers | None) -> dict[str, QuadrotorState]:
+        """Spawns of ``count`` games from the env's generator, rotors at each drone's hover speed."""
+        states = sample_spawn(count, self.config, self._rng, self.condition,
+                              rotor_speed=self.params.hover_rotor_speed)
+        if multipliers is not None:
+            hover = self._hover_speed(multipliers)[:, None]
+            states[_ROLE_NAMES[0]].rotor[:] = hover[:count]
+            states[_ROLE_NAMES[1]].rotor[:] = hover[count:]
+        return states
 
     def _hover_speed(self, multipliers: ParameterMultipliers) -> np.ndarray:
         """Per-drone hover rotor speed ``(K,)`` of randomized parameters (weight over 4 k_eta)."""

@@ -29,8 +29,12 @@ class OpponentMixtureEnv:
     """Train ``role`` in ``env`` against opponents drawn per game from a fixed mixture."""
 
     def __init__(self, env: Any, role: Role | str, opponents: Sequence[Policy],
-                 probabilities: Sequence[float], seed: int | None = None) -> None:
-        """Wrap ``env`` (a ``PursuitEvasionEnv``); ``probabilities[k]`` is the weight of ``opponents[k]``."""
+                 probabilities: Sequence[float], seed: int | None = None, blocks: int = 1) -> None:
+        """Wrap ``env`` (a ``PursuitEvasionEnv``); ``probabilities[k]`` is the weight of ``opponents[k]``.
+
+        With ``blocks`` > 1 each reset draws the opponents of every block of ``num_envs / blocks`` games
+        (and their per-episode randomness) from a fresh generator of the reset's seed, as that many
+        separate wrappers of one block each would (the checkpoint scoring's conditions in one env)."""
         self.env = env
         self.role = Role(role)
         self.opponent_role = opposite(self.role)
@@ -45,6 +49,10 @@ class OpponentMixtureEnv:
                 raise ValueError(f"opponents[{k}] ({getattr(opponent, 'name', '?')}) plays {Role(declared)}, "
                                  f"but training {self.role} needs {self.opponent_role} opponents")
         self.num_envs = int(env.num_envs)
+        if blocks < 1 or self.num_envs % blocks:
+            raise ValueError(f"blocks: {blocks} does not divide the {self.num_envs} games into equal blocks")
+        self.blocks = int(blocks)
+        self._seed = seed
         self._rng = _mixture_rng(seed)
         self.assignment = np.zeros(self.num_envs, dtype=np.int64)
         """Index of the opponent each game plays in its current episode (numpy (N,))."""
@@ -65,9 +73,16 @@ class OpponentMixtureEnv:
         """Reset every game, draw every game's opponent; return ``(obs (N, 24), info)``."""
         if seed is not None:
             self._rng = _mixture_rng(seed)
+            self._seed = seed
         obs, info = self.env.reset(seed=seed, options=options)
         self._opponent_obs = obs[str(self.opponent_role)]
-        self._draw(np.ones(self.num_envs, dtype=bool))
+        size = self.num_envs // self.blocks
+        for start in range(0, self.num_envs, size):
+            if self.blocks > 1:
+                self._rng = _mixture_rng(self._seed)
+            block = np.zeros(self.num_envs, dtype=bool)
+            block[start:start + size] = True
+            self._draw(block)
         return obs[str(self.role)], {**info, "opponent": self.assignment.copy()}
 
     def step(self, actions: Any) -> tuple[Any, Any, Any, Any, dict[str, Any]]:

@@ -29,8 +29,8 @@ from skyduel.oracles.ppo.policy import NeuralPolicy
 from skyduel.oracles.ppo.selection import (
     Candidate,
     choose_candidate,
-    mixture_win_rate,
-    opponent_win_rates,
+    mixture_win_rates,
+    opponent_win_rates_by_condition,
     rank_candidates,
 )
 from skyduel.oracles.ppo.trainer import Trainer
@@ -221,16 +221,15 @@ class PPOOracle:
         its win rate per opponent of the mixture's support, the mixture's reweighting of those and the worst
         of them."""
         games = self.config.selection_games if games is None else games
-        conditions = self.config.selection_conditions
+        conditions = self.config.selection_conditions  # all played in one batched game
         if self.config.selection_rule == "mixture":
-            return {"win_rate": float(np.mean([mixture_win_rate(actor, role, opponents, probabilities, games,
-                                                                seed, self.game_config, condition)
-                                               for condition in conditions]))}
+            return {"win_rate": float(np.mean(mixture_win_rates(actor, role, opponents, probabilities, games,
+                                                                seed, self.game_config, conditions)))}
         weights = np.asarray(probabilities, dtype=np.float64)
         support = np.flatnonzero(weights > 0)
         judged = [opponents[k] for k in support]
-        per_condition = [opponent_win_rates(actor, role, judged, games, seed, self.game_config, condition)[0]
-                         for condition in conditions]
+        per_condition = opponent_win_rates_by_condition(actor, role, judged, games, seed, self.game_config,
+                                                        conditions)[0]
         names = [str(getattr(opponent, "name", k)) for k, opponent in zip(support, judged, strict=True)]
         return _support_scores(names, np.nanmean(per_condition, axis=0), weights[support])
 

@@ -17,6 +17,12 @@ checkpoints within ``selection_tolerance`` of the best mixture win rate (near-eq
 the sampling error of a few hundred games), it keeps the one whose worst opponent it beats most often, so a
 member does not trade away a low-weight opponent (the handcrafted ones, an early generation) for a
 statistically invisible gain against the rest.
+
+Both conditions of a scoring are played in one batched game (``condition_outcomes``): one env of
+``len(conditions) x games`` games whose blocks start exactly as the separate env of each condition would
+(its spawns and Table I multipliers, its opponents and their per-episode draws, from the same seed), so the
+outcome of every game equals the one-condition-at-a-time scoring's while the learner's actor and each
+opponent make one call per step instead of one per condition.
 """
 
 from __future__ import annotations
@@ -30,7 +36,8 @@ import numpy as np
 
 from skyduel.policy import Policy, Role
 
-__all__ = ["Candidate", "choose_candidate", "mixture_win_rate", "opponent_win_rates", "rank_candidates"]
+__all__ = ["Candidate", "choose_candidate", "condition_outcomes", "mixture_win_rate", "mixture_win_rates",
+           "opponent_win_rates", "opponent_win_rates_by_condition", "rank_candidates"]
 
 
 @dataclasses.dataclass
@@ -103,6 +110,85 @@ def opponent_win_rates(policy: Policy, role: Role | str, opponents: Sequence[Pol
     return np.where(played > 0, totals / np.maximum(played, 1), np.nan), played
 
 
+def mixture_win_rates(policy: Policy, role: Role | str, opponents: Sequence[Policy],
+                      probabilities: Sequence[float], games: int, seed: int, game_config: Any = None,
+                      conditions: Sequence[str] = ("training",)) -> np.ndarray:
+    """``mixture_win_rate`` under each of ``conditions`` (C,), all played in one batched game."""
+    from skyduel.game.outcome import wins
+
+    results = condition_outcomes(policy, role, opponents, probabilities, games, seed, game_config, conditions)
+    return np.array([wins(outcome, Role(role)).mean() for outcome, _ in results], dtype=np.float64)
+
+
+def opponent_win_rates_by_condition(policy: Policy, role: Role | str, opponents: Sequence[Policy],
+                                    games: int, seed: int, game_config: Any = None,
+                                    conditions: Sequence[str] = ("training",)
+                                    ) -> tuple[np.ndarray, np.ndarray]:
+    """``opponent_win_rates`` under each of ``conditions``: rates and game counts (C, K), one batched game."""
+    from skyduel.game.outcome import wins
+
+    count = len(opponents)
+    results = condition_outcomes(policy, role, opponents, np.full(count, 1.0 / count), games, seed,
+                                 game_config, conditions)
+    rates, played = [], []
+    for outcome, opponent in results:
+        won = wins(outcome, Role(role)).astype(np.float64)
+        games_played = np.bincount(opponent, minlength=count)
+        totals = np.bincount(opponent, weights=won, minlength=count)
+        rates.append(np.where(games_played > 0, totals / np.maximum(games_played, 1), np.nan))
+        played.append(games_played)
+    return np.array(rates), np.array(played)
+
+
+def condition_outcomes(policy: Policy, role: Role | str, opponents: Sequence[Policy],
+                       probabilities: Sequence[float], games: int, seed: int, game_config: Any,
+                       conditions: Sequence[str]) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Per condition, the outcome codes of the first episode of ``games`` games and each game's opponent
+    index, equal game by game to ``_first_outcomes`` of that condition alone, all in one batched env."""
+    if len(conditions) == 1:
+        return [_first_outcomes(policy, role, opponents, probabilities, games, seed, game_config,
+                                conditions[0])]
+    from skyduel.dynamics import QuadrotorState
+    from skyduel.dynamics.randomization import ParameterMultipliers
+    from skyduel.game import OpponentMixtureEnv, PursuitEvasionEnv
+
+    states: dict[str, list[Any]] = {"pursuer": [], "evader": []}
+    multipliers: dict[str, list[Any]] = {"pursuer": [], "evader": []}
+    pursuers, evaders = np.arange(games), np.arange(games, 2 * games)
+    for condition in conditions:  # each block's start, drawn as its own env's reset(seed) would
+        spawn, drawn = PursuitEvasionEnv(games, game_config, seed, condition=condition).draw_start(games)
+        drawn = drawn if drawn is not None else ParameterMultipliers.ones(2 * games)
+        for role_name, rows in (("pursuer", pursuers), ("evader", evaders)):
+            states[role_name].append(spawn[role_name])
+            multipliers[role_name].append(drawn[rows])
+    options = {"states": {name: QuadrotorState.concatenate(parts) for name, parts in states.items()},
+               "multipliers": {name: ParameterMultipliers.concatenate(parts)
+                               for name, parts in multipliers.items()}}
+    total = games * len(conditions)
+    game = PursuitEvasionEnv(total, game_config, seed, condition="evaluation")  # parameters come per game
+    env = OpponentMixtureEnv(game, Role(role), list(opponents), list(probabilities), seed=seed,
+                             blocks=len(conditions))
+    obs, info = env.reset(seed=seed, options=options)
+    outcome = _play_out(env, policy, game.config.horizon_steps, total, obs)
+    opponent = np.asarray(info["opponent"], dtype=np.int64)
+    return [(outcome[k * games:(k + 1) * games], opponent[k * games:(k + 1) * games])
+            for k in range(len(conditions))]
+
+
+def _play_out(env: Any, policy: Policy, horizon: int, games: int, obs: Any) -> np.ndarray:
+    """Step ``env`` from its reset observations ``obs`` until every game's first episode ended; return
+    their outcome codes (and close ``env``)."""
+    outcome = np.zeros(games, dtype=np.int64)
+    for _ in range(horizon + 1):
+        obs, _, terminated, truncated, info = env.step(policy.act(obs))
+        ended = (np.asarray(terminated) | np.asarray(truncated)) & (outcome == 0)
+        outcome[ended] = np.asarray(info["outcome"])[ended]
+        if (outcome != 0).all():
+            break
+    env.close()
+    return outcome
+
+
 def _first_outcomes(policy: Policy, role: Role | str, opponents: Sequence[Policy],
                     probabilities: Sequence[float], games: int, seed: int, game_config: Any,
                     condition: str) -> tuple[np.ndarray, np.ndarray]:
@@ -114,12 +200,5 @@ def _first_outcomes(policy: Policy, role: Role | str, opponents: Sequence[Policy
     env = OpponentMixtureEnv(game, Role(role), list(opponents), list(probabilities), seed=seed)
     obs, info = env.reset(seed=seed)
     opponent = np.asarray(info["opponent"], dtype=np.int64)
-    outcome = np.zeros(games, dtype=np.int64)
-    for _ in range(game.config.horizon_steps + 1):
-        obs, _, terminated, truncated, info = env.step(policy.act(obs))
-        ended = (np.asarray(terminated) | np.asarray(truncated)) & (outcome == 0)
-        outcome[ended] = np.asarray(info["outcome"])[ended]
-        if (outcome != 0).all():
-            break
-    env.close()
-    return outcome, opponent
+    return _play_out(env, policy, game.config.horizon_steps, games, obs), opponent
+

@@ -33,6 +33,7 @@ from skyduel.oracles.ppo.selection import (
     opponent_win_rates_by_condition,
     rank_candidates,
 )
+from skyduel.oracles.ppo.sequential import SequentialScorer
 from skyduel.oracles.ppo.trainer import Trainer
 from skyduel.policy import Policy, Role
 
@@ -42,6 +43,8 @@ OBS_SIZE = 24  # paper eq. (obs): o_t in R^24
 ACTION_SIZE = 4  # A = [-1, 1]^4: three body rates and collective thrust
 FINALIST_SEED_OFFSET = 1_000_003
 """Added to a best response's seed for the finalists' second scoring, so it plays games the first did not."""
+ROUND_SEED_OFFSET = 7_919
+"""Round ``r`` of sequential scoring plays the games of seed ``seed + r * ROUND_SEED_OFFSET``."""
 
 # Two spinning OpenMP threads on 2 shared cores collapse 4x (README "Threads on CPU"); set before OpenMP.
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
@@ -146,10 +149,18 @@ class PPOOracle:
         segments = [iterations // points + (1 if k < iterations % points else 0) for k in range(points)]
         candidates: list[Candidate] = []
         scores: list[dict[str, Any]] = []
+        scorer = self._sequential_scorer(probabilities) if self.config.selection_sequential else None
+        spent = [0]  # games played by the scorings, all conditions
 
         def score() -> None:
             actor = NeuralPolicy(DeterministicActor(trainer.agent.model).cpu(), role, "candidate")
-            record = self._score(actor, role, opponents, probabilities, seed)
+            if scorer is None:
+                record = self._score(actor, role, opponents, probabilities, seed)
+                spent[0] += self.config.selection_games * len(self.config.selection_conditions)
+            else:
+                before = scorer.games
+                record = self._score_sequentially(scorer, actor, role, opponents, probabilities, seed)
+                spent[0] += scorer.games - before
             if trainer.history:
                 trainer.history[-1]["selection/win_rate"] = record["win_rate"]
                 if "worst_win_rate" in record:
@@ -169,12 +180,15 @@ class PPOOracle:
         if self.config.selection_finalists > 0 and len(candidates) > 1:
             candidates = self._recheck_finalists(trainer, candidates, scores, role, opponents, probabilities,
                                                  seed)
+            spent[0] += (len(candidates) * self.config.selection_final_games
+                         * len(self.config.selection_conditions))
         best = choose_candidate(candidates, self.config.selection_rule, self.config.selection_tolerance)
         if trainer.log_dir is not None:
             trainer.write_csv(trainer.log_dir / "train_log.csv")
         trainer.agent.load_state_dict(best.state)
         return best.frames, {"selection": {"frames": best.frames, "win_rate": best.win_rate,
-                                           "rule": self.config.selection_rule, "candidates": scores}}
+                                           "rule": self.config.selection_rule, "games": spent[0],
+                                           "sequential": scorer is not None, "candidates": scores}}
 
     def _recheck_finalists(self, trainer: Trainer, candidates: list[Candidate], scores: list[dict[str, Any]],
                            role: Role, opponents: Sequence[Policy], probabilities: Sequence[float],
@@ -185,7 +199,7 @@ class PPOOracle:
         chosen among them, so the luck of the first games (the best of many noisy scores is biased upwards)
         weighs less."""
         ranked = rank_candidates(candidates, self.config.selection_rule, self.config.selection_tolerance)
-        first, second = self.config.selection_games, self.config.selection_final_games
+        second = self.config.selection_final_games
         model = copy.deepcopy(trainer.agent.model)
         position = {id(candidate): index for index, candidate in enumerate(candidates)}
         finalists = []
@@ -194,6 +208,7 @@ class PPOOracle:
             actor = NeuralPolicy(DeterministicActor(model).cpu(), role, "candidate")
             again = self._score(actor, role, opponents, probabilities, seed + FINALIST_SEED_OFFSET, second)
             record = scores[position[id(candidate)]]
+            first = record.get("games_per_condition", self.config.selection_games)
             pooled = self._pool(record, again, first, second, probabilities)
             first_scores = {key: record[key] for key in ("win_rate", "worst_win_rate", "opponents")
                             if key in record}
@@ -232,6 +247,48 @@ class PPOOracle:
                                                         conditions)[0]
         names = [str(getattr(opponent, "name", k)) for k, opponent in zip(support, judged, strict=True)]
         return _support_scores(names, np.nanmean(per_condition, axis=0), weights[support])
+
+    def _sequential_scorer(self, probabilities: Sequence[float]) -> SequentialScorer:
+        """The scorer of one best response's checkpoints (``selection_sequential``)."""
+        weights = np.asarray(probabilities, dtype=np.float64)
+        rounds = math.ceil(self.config.selection_games / self.config.selection_round_games)
+        support = [1.0] if self.config.selection_rule == "mixture" else weights[weights > 0]
+        return SequentialScorer(rounds, support, self.config.selection_tolerance,
+                                self.config.selection_confidence)
+
+    def _score_sequentially(self, scorer: SequentialScorer, actor: Policy, role: Role,
+                            opponents: Sequence[Policy], probabilities: Sequence[float],
+                            seed: int) -> dict[str, Any]:
+        """``_score``'s record, from rounds of ``selection_round_games`` per condition played until the
+        checkpoint is resolved worse than the best so far (or all rounds are played); adds its
+        ``rounds``, ``games_per_condition``, interval (``low``, ``high``) and ``resolved_worse``."""
+        games, conditions = self.config.selection_round_games, self.config.selection_conditions
+        weights = np.asarray(probabilities, dtype=np.float64)
+        support = np.flatnonzero(weights > 0)
+        judged = [opponents[k] for k in support]
+        mixture = self.config.selection_rule == "mixture"
+
+        def play_round(index: int) -> tuple[np.ndarray, np.ndarray]:
+            round_seed = seed + index * ROUND_SEED_OFFSET
+            if mixture:
+                rates = mixture_win_rates(actor, role, opponents, probabilities, games, round_seed,
+                                          self.game_config, conditions)
+                return np.round(rates * games)[:, None], np.full((len(conditions), 1), float(games))
+            rates, played = opponent_win_rates_by_condition(actor, role, judged, games, round_seed,
+                                                            self.game_config, conditions)
+            return np.round(np.nan_to_num(rates) * played), played.astype(np.float64)
+
+        result = scorer.score(play_round)
+        rates = np.where(result["games"] > 0, result["wins"] / np.maximum(result["games"], 1), np.nan)
+        if mixture:
+            record: dict[str, Any] = {"win_rate": result["score"]}
+        else:
+            names = [str(getattr(opponent, "name", k)) for k, opponent in zip(support, judged, strict=True)]
+            record = _support_scores(names, np.nanmean(rates, axis=0), weights[support])
+        record.update({"rounds": result["rounds"], "games_per_condition": result["rounds"] * games,
+                       "low": result["low"], "high": result["high"],
+                       "resolved_worse": result["resolved_worse"]})
+        return record
 
     @staticmethod
     def _payload(warm_start: WarmStart) -> dict[str, Any]:

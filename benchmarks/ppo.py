@@ -13,9 +13,18 @@
   update cost does not depend much on the rollout size, so ``--paper-envs`` (default 1024) shrinks the
   paper preset's 6144-game rollout to keep the run short.
 
+- In run vs lone learner (``--in-run``): each role's generation-0 best response of the quick default
+  trained the way ``skyduel run --workers 2`` trains it (``QuadrotorWorld.train``: the imitation pursuer's
+  DAgger and kickstart, 16 scored checkpoints, two finalists), both roles at once in two spawned
+  processes, then the same roles, shapes, opponents and frames the way ``skyduel train`` trains them
+  (``PPOOracle.best_response`` without selection), two at once: frames/s of each over the whole call and
+  in rollouts and updates alone, their ratio, and the share of the in-run call spent scoring checkpoints
+  (``benchmarks/generation_profile.py`` has the full breakdown). ``--in-run-frames`` shrinks the budget
+  (the scoring's games stay, so its share grows).
+
 ``--learning`` also runs the learning checks of the slow tests (hover pursuer, evader vs FRPN). Run:
 ``OMP_WAIT_POLICY=PASSIVE OMP_NUM_THREADS=1 .venv/bin/python benchmarks/ppo.py [--variants] [--cuda]
-[--learning]``
+[--learning] [--in-run [--in-run-frames N]]``
 """
 
 from __future__ import annotations
@@ -311,6 +320,32 @@ def variants_report(config: PPOConfig, rounds: int) -> None:
               f"{warm_up[name]:.1f} s")
 
 
+def in_run_report(frames: int | None, roles: list[str]) -> None:
+    """Print in-run vs lone-learner frames/s per role and the in-run call's share spent on selection."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from generation_profile import lone_role, profile_role, quick_config, run_children
+
+    config = quick_config(frames, sequential=False)
+    inside = {result["role"]: result for result in run_children(profile_role, roles, config)}
+    lone = {result["role"]: result for result in run_children(lone_role, roles, config)}
+    print(f"in run vs lone learner ({len(roles)} process(es) at once, quick default generation 0, "
+          f"{config.pretrain_frames:,} PPO frames per role):")
+    for role in roles:
+        run, alone = inside[role], lone[role]
+        run_rate, lone_rate = run["frames"] / run["whole"], alone["frames"] / alone["whole"]
+        parts = run["parts"]
+        selection = parts["selection"] + parts["finalists"]
+        print(f"  {role:>8}: in run {run_rate:,.0f} frames/s over the call "
+              f"({run['frames'] / max(run['learner_seconds'], 1e-9):,.0f} in rollouts and updates), lone "
+              f"{lone_rate:,.0f} ({alone['frames'] / max(alone['learner_seconds'], 1e-9):,.0f}): ratio "
+              f"{run_rate / lone_rate:.2f}; checkpoint selection {selection:.1f} s = "
+              f"{selection / run['whole']:.1%} of the in-run call (finalists {parts['finalists']:.1f} s), "
+              f"kickstart {parts['kickstart']:.1f} s, imitation {parts['imitation']:.1f} s")
+
+
 def main() -> None:
     """Print the update's FLOP accounting, the whole-loop rates and the per-preset rates."""
     parser = argparse.ArgumentParser(description=__doc__)
@@ -320,6 +355,10 @@ def main() -> None:
     parser.add_argument("--variants", action="store_true", help="compare the update options (compile, ...)")
     parser.add_argument("--rounds", type=int, default=3, help="interleaved rounds of --variants")
     parser.add_argument("--loop-iterations", type=int, default=4, help="timed rollouts of the whole loop")
+    parser.add_argument("--in-run", action="store_true", help="only the in-run vs lone-learner section")
+    parser.add_argument("--in-run-frames", type=int, default=None,
+                        help="PPO frames per role of --in-run (default: the quick default's generation 0)")
+    parser.add_argument("--in-run-roles", default="pursuer,evader", help="roles of --in-run")
     parser.add_argument("--pursuer-frames", type=int, default=8_000_000)
     parser.add_argument("--evader-frames", type=int, default=14_000_000)
     args = parser.parse_args()
@@ -327,6 +366,9 @@ def main() -> None:
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, torch "
           f"{torch.__version__}, 1 torch thread, load average {os.getloadavg()[0]:.1f} (wall times on a "
           "shared machine are lower bounds; the FLOP ratio is thread-CPU time in one process)")
+    if args.in_run:
+        in_run_report(args.in_run_frames, [role.strip() for role in args.in_run_roles.split(",") if role])
+        return
     cpu = preset("cpu")
     # The quick default compiles its update (``compile_update``); the cpu preset alone runs it eagerly.
     compiled = dataclasses.replace(cpu, compile_update=True)

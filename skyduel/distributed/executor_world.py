@@ -60,11 +60,8 @@ class TrainJob:
 
 
 def _worker_world(config: RunConfig, members: MemberFiles, members_root: str | None,
-                    scratch: Path) -> World:
+                    scratch: Path, progress: bool = False) -> World:
     """Build the configured world on a worker over shipped (or shared) member folders."""
-    from skyduel.progress import relay_installed
-
-    progress = relay_installed()  # a pool that relays progress wants the worker's training shown
     if members_root is not None:
         return make_world(config, Path(members_root), progress=progress)
     unpack_members(members, scratch / "members")
@@ -81,11 +78,12 @@ def evaluate_job(job: EvaluateJob) -> pd.DataFrame:
 def train_job(job: TrainJob) -> tuple[pd.DataFrame, FolderFiles]:
     """Train one oracle on this worker; return its log and the files it wrote (no side effects)."""
     from skyduel.distributed.artifacts import pack_folder
-    from skyduel.progress import progress_label
+    from skyduel.progress import progress_label, relay_installed
 
     request = job.request
     with tempfile.TemporaryDirectory(prefix="skyduel-train-") as scratch:
-        world = _worker_world(job.config, job.members, job.members_root, Path(scratch))
+        # A pool that relays progress to the parent wants the worker's training shown (not evaluations).
+        world = _worker_world(job.config, job.members, job.members_root, Path(scratch), relay_installed())
         out = Path(scratch) / "out"
         out.mkdir()
         with progress_label(request.folder.name):  # the member the step trains, e.g. P-gen01

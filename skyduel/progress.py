@@ -329,7 +329,7 @@ class ProgressPrinter:
             if current is not None:
                 current[1].close()
             bar = tqdm(total=record["total"], desc=f"[worker {worker}] {record['desc']}", unit=record["unit"],
-                       unit_scale=record["unit_scale"], position=worker + 1, leave=False)
+                       unit_scale=record["unit_scale"], position=worker + 1, leave=False, file=self.stream)
             current = self._bars[worker] = (record["bar"], bar)
         bar = current[1]
         bar.update(record["n"] - bar.n)

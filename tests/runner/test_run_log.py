@@ -114,6 +114,30 @@ def test_printer_writes_whole_lines_and_repeats_a_quiet_worker() -> None:
     assert stream.lines[-1].endswith("(busy)") and "elapsed 2h00m" in stream.lines[-1]
 
 
+def test_printer_draws_one_bar_per_worker_on_a_terminal() -> None:
+    """With bars, each worker's records move its own tqdm bar (position: worker + 1, under the run's bar);
+    a new bar of the same worker replaces its finished one; a closed record closes it."""
+    import io
+
+    printer = ProgressPrinter(queue.Queue(), bars=True, stream=io.StringIO())
+    printer.close()
+
+    def record(worker: int, bar: str, n: float, closed: bool = False) -> dict:
+        return {"worker": worker, "bar": bar, "desc": "P-gen01 ppo pursuer", "n": n, "total": 100.0,
+                "unit": "frame", "unit_scale": True, "elapsed": 1.0, "closed": closed, "postfix": {}}
+
+    printer.show(record(0, "a", 10.0))
+    printer.show(record(1, "b", 20.0))
+    # tqdm keeps a fixed position negated
+    assert {worker: abs(bar.pos) for worker, (_, bar) in printer._bars.items()} == {0: 1, 1: 2}
+    assert printer._bars[1][1].n == 20.0
+    printer.show(record(1, "c", 5.0))  # worker 1's next job
+    assert printer._bars[1][0] == "c" and printer._bars[1][1].n == 5.0
+    printer.show(record(0, "a", 100.0, closed=True))
+    assert set(printer._bars) == {1}
+    printer._bars[1][1].close()
+
+
 class _Lines:
     """A stream that keeps what was written, checking that every write is whole lines."""
 

@@ -103,12 +103,13 @@ class PPOConfig(Checked):
     selection_final_games: int = bounded(512, 1)
     """Games per condition of a finalist's second scoring."""
     selection_sequential: bool = False
-    """False: every checkpoint plays all ``selection_games`` per condition. True: a checkpoint is scored in
+    """False: every checkpoint plays all ``selection_games`` per condition. True: checkpoints are scored in
     rounds of ``selection_round_games`` per condition (at most ``ceil(selection_games /
-    selection_round_games)`` rounds, the same games for every checkpoint) and stops once the upper end of its
-    ``selection_confidence`` interval plus ``selection_tolerance`` is below the lower end of the best
-    checkpoint's so far: neither rule could keep it (``skyduel.oracles.ppo.sequential``). The selection
-    record then counts each checkpoint's rounds and the games spent."""
+    selection_round_games)``, the same games for every checkpoint): the first when a checkpoint is saved,
+    the others raced after training among the checkpoints still open, each dropped once the upper end of
+    its ``selection_confidence`` interval plus ``selection_tolerance`` is below the lower end of the best
+    open one's, so neither rule could keep it (``skyduel.oracles.ppo.sequential``). The selection record
+    counts each checkpoint's rounds and the games spent."""
     selection_round_games: int = bounded(64, 1)
     """Games per condition of one round of sequential scoring."""
     selection_confidence: float = bounded(0.95, 0, 1, low_open=True, high_open=True)

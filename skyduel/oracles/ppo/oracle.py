@@ -150,17 +150,14 @@ class PPOOracle:
         candidates: list[Candidate] = []
         scores: list[dict[str, Any]] = []
         scorer = self._sequential_scorer(probabilities) if self.config.selection_sequential else None
-        spent = [0]  # games played by the scorings, all conditions
 
         def score() -> None:
             actor = NeuralPolicy(DeterministicActor(trainer.agent.model).cpu(), role, "candidate")
             if scorer is None:
                 record = self._score(actor, role, opponents, probabilities, seed)
-                spent[0] += self.config.selection_games * len(self.config.selection_conditions)
-            else:
-                before = scorer.games
-                record = self._score_sequentially(scorer, actor, role, opponents, probabilities, seed)
-                spent[0] += scorer.games - before
+            else:  # the first round now, the others raced after training
+                index = scorer.add(self._play_round(actor, role, opponents, probabilities, seed, 0))
+                record = self._sequential_record(scorer, index, opponents, probabilities)
             if trainer.history:
                 trainer.history[-1]["selection/win_rate"] = record["win_rate"]
                 if "worst_win_rate" in record:
@@ -177,18 +174,44 @@ class PPOOracle:
             score()
         if not candidates:  # no frames to train
             return trainer.frames, {}
-        if self.config.selection_finalists > 0 and len(candidates) > 1:
-            candidates = self._recheck_finalists(trainer, candidates, scores, role, opponents, probabilities,
-                                                 seed)
-            spent[0] += (len(candidates) * self.config.selection_final_games
-                         * len(self.config.selection_conditions))
-        best = choose_candidate(candidates, self.config.selection_rule, self.config.selection_tolerance)
+        spent = len(candidates) * self.config.selection_games * len(self.config.selection_conditions)
+        open_candidates, open_scores = candidates, scores
+        if scorer is not None:
+            self._race(scorer, trainer, candidates, scores, role, opponents, probabilities, seed)
+            spent = scorer.games
+            kept = [index for index, record in enumerate(scores) if not record["resolved_worse"]]
+            open_candidates, open_scores = [candidates[k] for k in kept], [scores[k] for k in kept]
+        if self.config.selection_finalists > 0 and len(open_candidates) > 1:
+            open_candidates = self._recheck_finalists(trainer, open_candidates, open_scores, role, opponents,
+                                                      probabilities, seed)
+            spent += (len(open_candidates) * self.config.selection_final_games
+                      * len(self.config.selection_conditions))
+        best = choose_candidate(open_candidates, self.config.selection_rule, self.config.selection_tolerance)
         if trainer.log_dir is not None:
             trainer.write_csv(trainer.log_dir / "train_log.csv")
         trainer.agent.load_state_dict(best.state)
         return best.frames, {"selection": {"frames": best.frames, "win_rate": best.win_rate,
-                                           "rule": self.config.selection_rule, "games": spent[0],
+                                           "rule": self.config.selection_rule, "games": spent,
                                            "sequential": scorer is not None, "candidates": scores}}
+
+    def _race(self, scorer: SequentialScorer, trainer: Trainer, candidates: list[Candidate],
+              scores: list[dict[str, Any]], role: Role, opponents: Sequence[Policy],
+              probabilities: Sequence[float], seed: int) -> None:
+        """Sequential scoring after training: the open checkpoints play their further rounds (each from
+        its saved weights); every record and candidate then holds its final scores."""
+        model = copy.deepcopy(trainer.agent.model)
+
+        def play_round(index: int, round_index: int) -> tuple[np.ndarray, np.ndarray]:
+            model.load_state_dict(candidates[index].state["model"])
+            actor = NeuralPolicy(DeterministicActor(model).cpu(), role, "candidate")
+            return self._play_round(actor, role, opponents, probabilities, seed, round_index)
+
+        scorer.race(play_round)
+        for index, candidate in enumerate(candidates):
+            record = self._sequential_record(scorer, index, opponents, probabilities)
+            scores[index].update(record)
+            candidates[index] = dataclasses.replace(candidate, win_rate=record["win_rate"],
+                                                    worst_win_rate=record.get("worst_win_rate", float("nan")))
 
     def _recheck_finalists(self, trainer: Trainer, candidates: list[Candidate], scores: list[dict[str, Any]],
                            role: Role, opponents: Sequence[Policy], probabilities: Sequence[float],
@@ -256,36 +279,40 @@ class PPOOracle:
         return SequentialScorer(rounds, support, self.config.selection_tolerance,
                                 self.config.selection_confidence)
 
-    def _score_sequentially(self, scorer: SequentialScorer, actor: Policy, role: Role,
-                            opponents: Sequence[Policy], probabilities: Sequence[float],
-                            seed: int) -> dict[str, Any]:
-        """``_score``'s record, from rounds of ``selection_round_games`` per condition played until the
-        checkpoint is resolved worse than the best so far (or all rounds are played); adds its
-        ``rounds``, ``games_per_condition``, interval (``low``, ``high``) and ``resolved_worse``."""
+    def _play_round(self, actor: Policy, role: Role, opponents: Sequence[Policy],
+                    probabilities: Sequence[float], seed: int, index: int) -> tuple[np.ndarray, np.ndarray]:
+        """Round ``index`` of sequential scoring (``selection_round_games`` per condition, seed ``seed +
+        index x ROUND_SEED_OFFSET``): wins and games per condition (C, 1), or per condition and opponent
+        of the support (C, K) under ``mixture_then_worst``."""
         games, conditions = self.config.selection_round_games, self.config.selection_conditions
+        round_seed = seed + index * ROUND_SEED_OFFSET
+        if self.config.selection_rule == "mixture":
+            rates = mixture_win_rates(actor, role, opponents, probabilities, games, round_seed,
+                                      self.game_config, conditions)
+            return np.round(rates * games)[:, None], np.full((len(conditions), 1), float(games))
         weights = np.asarray(probabilities, dtype=np.float64)
-        support = np.flatnonzero(weights > 0)
-        judged = [opponents[k] for k in support]
-        mixture = self.config.selection_rule == "mixture"
+        judged = [opponents[k] for k in np.flatnonzero(weights > 0)]
+        rates, played = opponent_win_rates_by_condition(actor, role, judged, games, round_seed,
+                                                        self.game_config, conditions)
+        return np.round(np.nan_to_num(rates) * played), played.astype(np.float64)
 
-        def play_round(index: int) -> tuple[np.ndarray, np.ndarray]:
-            round_seed = seed + index * ROUND_SEED_OFFSET
-            if mixture:
-                rates = mixture_win_rates(actor, role, opponents, probabilities, games, round_seed,
-                                          self.game_config, conditions)
-                return np.round(rates * games)[:, None], np.full((len(conditions), 1), float(games))
-            rates, played = opponent_win_rates_by_condition(actor, role, judged, games, round_seed,
-                                                            self.game_config, conditions)
-            return np.round(np.nan_to_num(rates) * played), played.astype(np.float64)
-
-        result = scorer.score(play_round)
-        rates = np.where(result["games"] > 0, result["wins"] / np.maximum(result["games"], 1), np.nan)
-        if mixture:
+    def _sequential_record(self, scorer: SequentialScorer, index: int, opponents: Sequence[Policy],
+                           probabilities: Sequence[float]) -> dict[str, Any]:
+        """``_score``'s record of checkpoint ``index`` from its games so far, with its ``rounds``,
+        ``games_per_condition``, interval (``low``, ``high``) and ``resolved_worse``."""
+        result = scorer.record(index)
+        if self.config.selection_rule == "mixture":
             record: dict[str, Any] = {"win_rate": result["score"]}
         else:
-            names = [str(getattr(opponent, "name", k)) for k, opponent in zip(support, judged, strict=True)]
-            record = _support_scores(names, np.nanmean(rates, axis=0), weights[support])
-        record.update({"rounds": result["rounds"], "games_per_condition": result["rounds"] * games,
+            weights = np.asarray(probabilities, dtype=np.float64)
+            support = np.flatnonzero(weights > 0)
+            names = [str(getattr(opponents[k], "name", k)) for k in support]
+            games = result["games"]
+            rates = np.where(games > 0, result["wins"] / np.maximum(games, 1), np.nan)
+            with np.errstate(all="ignore"):
+                record = _support_scores(names, np.nanmean(rates, axis=0), weights[support])
+        record.update({"rounds": result["rounds"],
+                       "games_per_condition": result["rounds"] * self.config.selection_round_games,
                        "low": result["low"], "high": result["high"],
                        "resolved_worse": result["resolved_worse"]})
         return record

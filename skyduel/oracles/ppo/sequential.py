@@ -1,12 +1,16 @@
 """Sequential checkpoint scoring: spend the selection games where the choice is still open.
 
-With ``PPOConfig.selection_sequential`` a checkpoint is scored in rounds of ``selection_round_games`` games
-per condition (round ``r`` plays the same games for every checkpoint: common random numbers) up to
-``ceil(selection_games / selection_round_games)`` rounds, and its scoring stops as soon as it is resolved
-worse than the best checkpoint so far: the upper end of its ``selection_confidence`` Wilson interval
+With ``PPOConfig.selection_sequential`` checkpoints are scored in rounds of ``selection_round_games`` games
+per condition (round ``r`` plays the same games for every checkpoint: common random numbers), at most
+``ceil(selection_games / selection_round_games)`` rounds each: every checkpoint plays its first round when
+it is saved, and after training the rounds that follow are played by the checkpoints still open, one round
+at a time (successive elimination). Before each round, and after the last, a checkpoint is dropped once it
+is resolved worse than the best open one: the upper end of its ``selection_confidence`` Wilson interval
 (``skyduel.egta.intervals``) plus ``selection_tolerance`` lies below the lower end of the best's. Such a
 checkpoint can be neither the best (rule ``mixture``) nor within the tolerance of it (``mixture_then_worst``),
-so neither rule would keep it; the games it did not play are saved.
+so the oracle keeps none that was dropped; the games it did not play are saved. Racing after training,
+rather than as checkpoints arrive, also drops the early checkpoints of a rising learning curve, which
+were the best so far when they were saved.
 
 A score is a weighted mean of win rates: over the conditions (equal weights) and, per opponent, the
 mixture's weights (``mixture_then_worst``). Its interval is the Wilson interval at Kish's effective number
@@ -16,7 +20,6 @@ for the ``mixture`` rule's equal games per condition that is the pooled games ex
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -52,8 +55,9 @@ def score_interval(wins: np.ndarray, games: np.ndarray, weights: np.ndarray,
 
 
 class SequentialScorer:
-    """Scores checkpoints one after another in rounds, stopping one once it is resolved worse than the
-    best so far by more than ``tolerance``; remembers the best and the games spent."""
+    """Successive elimination over a best response's checkpoints: each plays its first round when it is
+    saved (``add``), then ``race`` plays the further rounds of those still open, round by round, and
+    drops a checkpoint once it is resolved worse than the best by more than ``tolerance``."""
 
     def __init__(self, rounds: int, weights: Sequence[float], tolerance: float, level: float = 0.95) -> None:
         """``rounds`` at most per checkpoint; ``weights`` of the opponents (one weight for a pooled score)."""
@@ -63,29 +67,56 @@ class SequentialScorer:
         self.weights = np.asarray(weights, dtype=np.float64)
         self.tolerance = float(tolerance)
         self.level = float(level)
-        self.best: tuple[float, float] | None = None
-        """(score, lower bound) of the best checkpoint scored so far."""
+        self.wins: list[np.ndarray] = []
+        self.played: list[np.ndarray] = []
+        self.rounds_played: list[int] = []
+        self.dropped: list[bool] = []
         self.games = 0
         """Games played so far, all checkpoints, conditions and rounds together."""
 
-    def score(self, play_round: Callable[[int], RoundResult]) -> dict[str, Any]:
-        """Score one checkpoint: ``play_round(r)`` plays its round ``r``; returns its counts (``wins``,
-        ``games``, (C, K)), ``score``, ``low``, ``high``, ``rounds`` played and ``resolved_worse``."""
-        wins = games = None
-        resolved_worse = False
-        played = 0
-        score = low = high = math.nan
-        for round_index in range(self.rounds):
-            round_wins, round_games = (np.asarray(part, dtype=np.float64) for part in play_round(round_index))
-            wins = round_wins if wins is None else wins + round_wins
-            games = round_games if games is None else games + round_games
-            played += 1
-            self.games += int(round_games.sum())
-            score, low, high = score_interval(wins, games, self.weights, self.level)
-            if self.best is not None and high + self.tolerance < self.best[1]:
-                resolved_worse = True
-                break
-        if not resolved_worse and (self.best is None or score > self.best[0]):
-            self.best = (score, low)
-        return {"wins": wins, "games": games, "score": score, "low": low, "high": high, "rounds": played,
-                "resolved_worse": resolved_worse}
+    def add(self, first_round: RoundResult) -> int:
+        """A new checkpoint with its first round's counts; return its index."""
+        wins, games = (np.asarray(part, dtype=np.float64) for part in first_round)
+        self.wins.append(wins)
+        self.played.append(games)
+        self.rounds_played.append(1)
+        self.dropped.append(False)
+        self.games += int(games.sum())
+        return len(self.wins) - 1
+
+    def interval(self, index: int) -> tuple[float, float, float]:
+        """Score, low and high of checkpoint ``index`` on its games so far."""
+        return score_interval(self.wins[index], self.played[index], self.weights, self.level)
+
+    def eliminate(self) -> list[int]:
+        """Drop the open checkpoints resolved worse than the best open one; return the open ones."""
+        open_ = [index for index, dropped in enumerate(self.dropped) if not dropped]
+        if not open_:
+            return open_
+        intervals = {index: self.interval(index) for index in open_}
+        best = max(open_, key=lambda index: intervals[index][0])
+        for index in open_:
+            if intervals[index][2] + self.tolerance < intervals[best][1]:
+                self.dropped[index] = True
+        return [index for index in open_ if not self.dropped[index]]
+
+    def race(self, play_round: Callable[[int, int], RoundResult]) -> None:
+        """Play rounds 1, 2, ... (``play_round(checkpoint, round)``) of the open checkpoints, eliminating
+        before each round and after the last, until every open one has played all rounds."""
+        for round_index in range(1, self.rounds):
+            for index in self.eliminate():
+                if self.rounds_played[index] > round_index:
+                    continue
+                wins, games = (np.asarray(part, dtype=np.float64) for part in play_round(index, round_index))
+                self.wins[index] = self.wins[index] + wins
+                self.played[index] = self.played[index] + games
+                self.rounds_played[index] += 1
+                self.games += int(games.sum())
+        self.eliminate()
+
+    def record(self, index: int) -> dict[str, Any]:
+        """Checkpoint ``index``'s counts (``wins``, ``games``: (C, K)), ``score``, ``low``, ``high``,
+        ``rounds`` and ``resolved_worse``."""
+        score, low, high = self.interval(index)
+        return {"wins": self.wins[index], "games": self.played[index], "score": score, "low": low,
+                "high": high, "rounds": self.rounds_played[index], "resolved_worse": self.dropped[index]}

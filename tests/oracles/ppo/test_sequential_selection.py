@@ -1,5 +1,6 @@
-"""Sequential checkpoint scoring: a clearly worse checkpoint stops after its first round, the kept one is
-full scoring's when the gap is large, and the oracle records the rounds and games it spent."""
+"""Sequential checkpoint scoring (successive elimination): a clearly worse checkpoint stops after its first
+round, the kept one is full scoring's when the gap is large, and the oracle records the rounds and games
+it spent."""
 
 from __future__ import annotations
 
@@ -31,34 +32,38 @@ def _rounds(rate: float, checkpoint: int):
 
 
 def _score_all(tolerance: float) -> tuple[SequentialScorer, list[dict]]:
-    """Score every constructed checkpoint in order with one scorer."""
+    """Each constructed checkpoint plays its first round when saved, then the open ones race."""
     scorer = SequentialScorer(ROUNDS, [1.0], tolerance)
-    return scorer, [scorer.score(_rounds(rate, k)) for k, rate in enumerate(TRUE_RATES)]
+    for checkpoint, rate in enumerate(TRUE_RATES):
+        scorer.add(_rounds(rate, checkpoint)(0))
+    scorer.race(lambda checkpoint, index: _rounds(TRUE_RATES[checkpoint], checkpoint)(index))
+    return scorer, [scorer.record(checkpoint) for checkpoint in range(len(TRUE_RATES))]
 
 
 def test_clearly_worse_checkpoints_stop_early_and_the_choice_is_full_scorings() -> None:
-    """The 0.30 and 0.62 checkpoints (more than 0.25 below the 0.90 one, or the 0.55 first best for the
-    0.30) play one round; the ones near the best play every round. Full scoring (a tolerance of 1 never
-    resolves anyone worse) keeps the same checkpoint, on more games."""
+    """The 0.30, 0.55 and 0.62 checkpoints (0.25 or more below the 0.90 one) play one round, the two
+    near the best every round. Full scoring (a tolerance of 1 never resolves anyone worse) keeps the same
+    checkpoint, on more games."""
     sequential, records = _score_all(tolerance=0.05)
     full, full_records = _score_all(tolerance=1.0)
-    assert [record["rounds"] for record in records] == [ROUNDS, 1, ROUNDS, 1, ROUNDS]
-    assert [record["resolved_worse"] for record in records] == [False, True, False, True, False]
+    assert [record["rounds"] for record in records] == [1, 1, ROUNDS, 1, ROUNDS]
+    assert [record["resolved_worse"] for record in records] == [True, True, False, True, False]
     assert all(record["rounds"] == ROUNDS for record in full_records)
     chosen = int(np.argmax([record["score"] for record in records]))
     assert chosen == int(np.argmax([record["score"] for record in full_records])) == 2
     assert full.games == 5 * ROUNDS * 2 * ROUND_GAMES  # 2,560 games
-    assert sequential.games == (3 * ROUNDS + 2) * 2 * ROUND_GAMES  # 1,792 games: 30% fewer
-    for record, whole in zip(records, full_records, strict=True):  # same games while both play
-        assert record["wins"][:, 0].sum() <= whole["wins"][:, 0].sum()
+    assert sequential.games == (2 * ROUNDS + 3) * 2 * ROUND_GAMES  # 1,408 games: 45% fewer
+    for record, whole in zip(records, full_records, strict=True):  # the same games while both play
+        assert (record["wins"] <= whole["wins"]).all()
+        if record["rounds"] == ROUNDS:
+            np.testing.assert_array_equal(record["wins"], whole["wins"])
 
 
 def test_a_dropped_checkpoint_is_never_one_the_rules_keep() -> None:
-    """A checkpoint resolved worse scores more than the tolerance below the best one kept."""
-    sequential, records = _score_all(tolerance=0.05)
+    """A checkpoint resolved worse scores more than the tolerance below the best one left open."""
+    _, records = _score_all(tolerance=0.05)
     best = max(record["score"] for record in records if not record["resolved_worse"])
     assert all(record["score"] < best - 0.05 for record in records if record["resolved_worse"])
-    assert sequential.best is not None and sequential.best[0] == best
 
 
 def test_interval_of_a_pooled_score_is_the_wilson_interval_of_the_pooled_games() -> None:
@@ -88,7 +93,8 @@ def test_sequential_fields_are_checked_and_default_off() -> None:
 @pytest.mark.parametrize("rule", ["mixture", "mixture_then_worst"])
 def test_oracle_records_rounds_and_games_spent(rule: str) -> None:
     """With sequential scoring the selection record counts every checkpoint's rounds, and the games spent
-    are exactly those rounds (two conditions, 16 games each); the kept checkpoint was never dropped."""
+    are exactly those rounds (two conditions, 16 games each); the kept checkpoint was never dropped, and
+    every checkpoint still open played all its rounds."""
     config = dataclasses.replace(PPOConfig.cpu(), actor_hidden=(16,), critic_hidden=(16,), num_envs=16,
                                  rollout_steps=8, num_mini_batches=2, selection_points=3, selection_games=32,
                                  selection_round_games=16, selection_sequential=True, selection_rule=rule,
@@ -105,3 +111,4 @@ def test_oracle_records_rounds_and_games_spent(rule: str) -> None:
     assert selection["games"] == sum(candidate["rounds"] for candidate in candidates) * 16 * 2
     kept = next(candidate for candidate in candidates if candidate["frames"] == selection["frames"])
     assert not kept["resolved_worse"]
+    assert all(candidate["rounds"] == 2 for candidate in candidates if not candidate["resolved_worse"])

@@ -70,3 +70,27 @@ def test_oracle_score_equals_the_two_separate_scorings(rule: str) -> None:
     assert list(record["opponents"].values()) == pytest.approx(list(rates), abs=1e-12)
     assert record["worst_win_rate"] == pytest.approx(float(np.min(rates)), abs=1e-12)
     assert record["win_rate"] == pytest.approx(float(np.dot([0.3, 0.7], rates)), abs=1e-12)
+
+
+def test_network_actors_play_the_same_games_batched() -> None:
+    """Untrained network actors (the learner and a learned opponent beside a handcrafted one) give the same
+    outcomes batched as alone: the actors' row results do not depend on the batch they are in."""
+    from skyduel.oracles.ppo import PPO, NeuralPolicy
+    from skyduel.oracles.ppo.networks import DeterministicActor
+
+    config = PPOConfig.cpu()
+
+    def actor(role: str, seed: int) -> NeuralPolicy:
+        return NeuralPolicy(DeterministicActor(PPO(24, 4, config, seed=seed).model), role, f"net{seed}")
+
+    def policies() -> tuple:
+        return actor("pursuer", 1), [make_policy("trajectories", 64, None, 4), actor("evader", 2)]
+
+    policy, opponents = policies()
+    batched = condition_outcomes(policy, "pursuer", opponents, [0.5, 0.5], 64, 7, None, CONDITIONS)
+    for index, condition in enumerate(CONDITIONS):
+        alone_policy, alone_opponents = policies()
+        outcome, opponent = _first_outcomes(alone_policy, "pursuer", alone_opponents, [0.5, 0.5], 64, 7, None,
+                                            condition)
+        np.testing.assert_array_equal(batched[index][0], outcome)
+        np.testing.assert_array_equal(batched[index][1], opponent)

@@ -43,3 +43,32 @@ def test_choice_follows_the_stream_and_the_override(monkeypatch) -> None:
     assert use_bars(io.StringIO())
     monkeypatch.setenv("SKYDUEL_PROGRESS", "lines")
     assert isinstance(progress_bar(total=5, desc="x", disable=True), LineProgress)
+
+
+def test_interval_comes_from_the_environment_and_is_at_most_a_minute(monkeypatch) -> None:
+    from skyduel.progress import progress_interval
+
+    monkeypatch.delenv("SKYDUEL_PROGRESS_SECONDS", raising=False)
+    assert progress_interval() == 30.0
+    monkeypatch.setenv("SKYDUEL_PROGRESS_SECONDS", "5")
+    assert progress_interval() == 5.0
+    monkeypatch.setenv("SKYDUEL_PROGRESS_SECONDS", "600")
+    assert progress_interval() == 60.0  # a log hears from a running counter at least once a minute
+    monkeypatch.setenv("SKYDUEL_PROGRESS_SECONDS", "soon")
+    assert progress_interval() == 30.0
+
+
+def test_a_line_is_one_write() -> None:
+    """Each line and its newline go out in one write call, so threads printing whole lines never mix."""
+    writes: list[str] = []
+
+    class Stream(io.StringIO):
+        def write(self, text: str) -> int:
+            writes.append(text)
+            return len(text)
+
+    bar = LineProgress(total=10, interval=0.0, stream=Stream(), desc="x")
+    bar.update(5)
+    bar.update(5)
+    bar.close()  # nothing new to print
+    assert len(writes) == 2 and all(text.endswith("\n") and text.count("\n") == 1 for text in writes)

@@ -87,7 +87,7 @@ class Timers:
         from skyduel.oracles.ppo.trainer import Trainer
 
         undo = [self.wrap(PPOOracle, "best_response", "ppo"), self.wrap(PPOOracle, "_score", "scoring"),
-                self.wrap(PPOOracle, "_score_sequentially", "scoring"),
+                self.wrap(PPOOracle, "_play_round", "scoring"),
                 self.wrap(PPOOracle, "_recheck_finalists", "finalists"),
                 self.wrap(KickstartBuffer, "distill", "distill"),
                 self.wrap(KickstartBuffer, "record", "teacher"), self.wrap(Trainer, "write_csv", "files"),

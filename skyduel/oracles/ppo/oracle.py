@@ -29,10 +29,11 @@ from skyduel.oracles.ppo.policy import NeuralPolicy
 from skyduel.oracles.ppo.selection import (
     Candidate,
     choose_candidate,
-    mixture_win_rate,
-    opponent_win_rates,
+    mixture_win_rates,
+    opponent_win_rates_by_condition,
     rank_candidates,
 )
+from skyduel.oracles.ppo.sequential import SequentialScorer
 from skyduel.oracles.ppo.trainer import Trainer
 from skyduel.policy import Policy, Role
 
@@ -42,6 +43,8 @@ OBS_SIZE = 24  # paper eq. (obs): o_t in R^24
 ACTION_SIZE = 4  # A = [-1, 1]^4: three body rates and collective thrust
 FINALIST_SEED_OFFSET = 1_000_003
 """Added to a best response's seed for the finalists' second scoring, so it plays games the first did not."""
+ROUND_SEED_OFFSET = 7_919
+"""Round ``r`` of sequential scoring plays the games of seed ``seed + r * ROUND_SEED_OFFSET``."""
 
 # Two spinning OpenMP threads on 2 shared cores collapse 4x (README "Threads on CPU"); set before OpenMP.
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
@@ -113,8 +116,14 @@ class PPOOracle:
         total = self.config.frames if frames is None else int(frames)
         metadata: dict[str, Any] = {}
         if self.config.selection_points > 0 and selection_opponents:
-            trained, metadata = self._learn_and_select(trainer, role, selection_opponents, probabilities,
-                                                       total, seed, select_start)
+            trainer.planned_frames = math.ceil(total / self.config.frames_per_rollout) * \
+                self.config.frames_per_rollout  # one bar over the segments and the scorings
+            try:
+                trained, metadata = self._learn_and_select(trainer, role, selection_opponents,
+                                                           probabilities, total, seed, select_start)
+            finally:
+                trainer.close_progress()
+                trainer.planned_frames = None
         else:
             trainer.learn(total)
             trained = trainer.frames
@@ -140,10 +149,15 @@ class PPOOracle:
         segments = [iterations // points + (1 if k < iterations % points else 0) for k in range(points)]
         candidates: list[Candidate] = []
         scores: list[dict[str, Any]] = []
+        scorer = self._sequential_scorer(probabilities) if self.config.selection_sequential else None
 
         def score() -> None:
             actor = NeuralPolicy(DeterministicActor(trainer.agent.model).cpu(), role, "candidate")
-            record = self._score(actor, role, opponents, probabilities, seed)
+            if scorer is None:
+                record = self._score(actor, role, opponents, probabilities, seed)
+            else:  # the first round now, the others raced after training
+                index = scorer.add(self._play_round(actor, role, opponents, probabilities, seed, 0))
+                record = self._sequential_record(scorer, index, opponents, probabilities)
             if trainer.history:
                 trainer.history[-1]["selection/win_rate"] = record["win_rate"]
                 if "worst_win_rate" in record:
@@ -160,15 +174,44 @@ class PPOOracle:
             score()
         if not candidates:  # no frames to train
             return trainer.frames, {}
-        if self.config.selection_finalists > 0 and len(candidates) > 1:
-            candidates = self._recheck_finalists(trainer, candidates, scores, role, opponents, probabilities,
-                                                 seed)
-        best = choose_candidate(candidates, self.config.selection_rule, self.config.selection_tolerance)
+        spent = len(candidates) * self.config.selection_games * len(self.config.selection_conditions)
+        open_candidates, open_scores = candidates, scores
+        if scorer is not None:
+            self._race(scorer, trainer, candidates, scores, role, opponents, probabilities, seed)
+            spent = scorer.games
+            kept = [index for index, record in enumerate(scores) if not record["resolved_worse"]]
+            open_candidates, open_scores = [candidates[k] for k in kept], [scores[k] for k in kept]
+        if self.config.selection_finalists > 0 and len(open_candidates) > 1:
+            open_candidates = self._recheck_finalists(trainer, open_candidates, open_scores, role, opponents,
+                                                      probabilities, seed)
+            spent += (len(open_candidates) * self.config.selection_final_games
+                      * len(self.config.selection_conditions))
+        best = choose_candidate(open_candidates, self.config.selection_rule, self.config.selection_tolerance)
         if trainer.log_dir is not None:
             trainer.write_csv(trainer.log_dir / "train_log.csv")
         trainer.agent.load_state_dict(best.state)
         return best.frames, {"selection": {"frames": best.frames, "win_rate": best.win_rate,
-                                           "rule": self.config.selection_rule, "candidates": scores}}
+                                           "rule": self.config.selection_rule, "games": spent,
+                                           "sequential": scorer is not None, "candidates": scores}}
+
+    def _race(self, scorer: SequentialScorer, trainer: Trainer, candidates: list[Candidate],
+              scores: list[dict[str, Any]], role: Role, opponents: Sequence[Policy],
+              probabilities: Sequence[float], seed: int) -> None:
+        """Sequential scoring after training: the open checkpoints play their further rounds (each from
+        its saved weights); every record and candidate then holds its final scores."""
+        model = copy.deepcopy(trainer.agent.model)
+
+        def play_round(index: int, round_index: int) -> tuple[np.ndarray, np.ndarray]:
+            model.load_state_dict(candidates[index].state["model"])
+            actor = NeuralPolicy(DeterministicActor(model).cpu(), role, "candidate")
+            return self._play_round(actor, role, opponents, probabilities, seed, round_index)
+
+        scorer.race(play_round)
+        for index, candidate in enumerate(candidates):
+            record = self._sequential_record(scorer, index, opponents, probabilities)
+            scores[index].update(record)
+            candidates[index] = dataclasses.replace(candidate, win_rate=record["win_rate"],
+                                                    worst_win_rate=record.get("worst_win_rate", float("nan")))
 
     def _recheck_finalists(self, trainer: Trainer, candidates: list[Candidate], scores: list[dict[str, Any]],
                            role: Role, opponents: Sequence[Policy], probabilities: Sequence[float],
@@ -179,7 +222,7 @@ class PPOOracle:
         chosen among them, so the luck of the first games (the best of many noisy scores is biased upwards)
         weighs less."""
         ranked = rank_candidates(candidates, self.config.selection_rule, self.config.selection_tolerance)
-        first, second = self.config.selection_games, self.config.selection_final_games
+        second = self.config.selection_final_games
         model = copy.deepcopy(trainer.agent.model)
         position = {id(candidate): index for index, candidate in enumerate(candidates)}
         finalists = []
@@ -188,6 +231,7 @@ class PPOOracle:
             actor = NeuralPolicy(DeterministicActor(model).cpu(), role, "candidate")
             again = self._score(actor, role, opponents, probabilities, seed + FINALIST_SEED_OFFSET, second)
             record = scores[position[id(candidate)]]
+            first = record.get("games_per_condition", self.config.selection_games)
             pooled = self._pool(record, again, first, second, probabilities)
             first_scores = {key: record[key] for key in ("win_rate", "worst_win_rate", "opponents")
                             if key in record}
@@ -215,18 +259,63 @@ class PPOOracle:
         its win rate per opponent of the mixture's support, the mixture's reweighting of those and the worst
         of them."""
         games = self.config.selection_games if games is None else games
-        conditions = self.config.selection_conditions
+        conditions = self.config.selection_conditions  # all played in one batched game
         if self.config.selection_rule == "mixture":
-            return {"win_rate": float(np.mean([mixture_win_rate(actor, role, opponents, probabilities, games,
-                                                                seed, self.game_config, condition)
-                                               for condition in conditions]))}
+            return {"win_rate": float(np.mean(mixture_win_rates(actor, role, opponents, probabilities, games,
+                                                                seed, self.game_config, conditions)))}
         weights = np.asarray(probabilities, dtype=np.float64)
         support = np.flatnonzero(weights > 0)
         judged = [opponents[k] for k in support]
-        per_condition = [opponent_win_rates(actor, role, judged, games, seed, self.game_config, condition)[0]
-                         for condition in conditions]
+        per_condition = opponent_win_rates_by_condition(actor, role, judged, games, seed, self.game_config,
+                                                        conditions)[0]
         names = [str(getattr(opponent, "name", k)) for k, opponent in zip(support, judged, strict=True)]
         return _support_scores(names, np.nanmean(per_condition, axis=0), weights[support])
+
+    def _sequential_scorer(self, probabilities: Sequence[float]) -> SequentialScorer:
+        """The scorer of one best response's checkpoints (``selection_sequential``)."""
+        weights = np.asarray(probabilities, dtype=np.float64)
+        rounds = math.ceil(self.config.selection_games / self.config.selection_round_games)
+        support = [1.0] if self.config.selection_rule == "mixture" else weights[weights > 0]
+        return SequentialScorer(rounds, support, self.config.selection_tolerance,
+                                self.config.selection_confidence)
+
+    def _play_round(self, actor: Policy, role: Role, opponents: Sequence[Policy],
+                    probabilities: Sequence[float], seed: int, index: int) -> tuple[np.ndarray, np.ndarray]:
+        """Round ``index`` of sequential scoring (``selection_round_games`` per condition, seed ``seed +
+        index x ROUND_SEED_OFFSET``): wins and games per condition (C, 1), or per condition and opponent
+        of the support (C, K) under ``mixture_then_worst``."""
+        games, conditions = self.config.selection_round_games, self.config.selection_conditions
+        round_seed = seed + index * ROUND_SEED_OFFSET
+        if self.config.selection_rule == "mixture":
+            rates = mixture_win_rates(actor, role, opponents, probabilities, games, round_seed,
+                                      self.game_config, conditions)
+            return np.round(rates * games)[:, None], np.full((len(conditions), 1), float(games))
+        weights = np.asarray(probabilities, dtype=np.float64)
+        judged = [opponents[k] for k in np.flatnonzero(weights > 0)]
+        rates, played = opponent_win_rates_by_condition(actor, role, judged, games, round_seed,
+                                                        self.game_config, conditions)
+        return np.round(np.nan_to_num(rates) * played), played.astype(np.float64)
+
+    def _sequential_record(self, scorer: SequentialScorer, index: int, opponents: Sequence[Policy],
+                           probabilities: Sequence[float]) -> dict[str, Any]:
+        """``_score``'s record of checkpoint ``index`` from its games so far, with its ``rounds``,
+        ``games_per_condition``, interval (``low``, ``high``) and ``resolved_worse``."""
+        result = scorer.record(index)
+        if self.config.selection_rule == "mixture":
+            record: dict[str, Any] = {"win_rate": result["score"]}
+        else:
+            weights = np.asarray(probabilities, dtype=np.float64)
+            support = np.flatnonzero(weights > 0)
+            names = [str(getattr(opponents[k], "name", k)) for k in support]
+            games = result["games"]
+            rates = np.where(games > 0, result["wins"] / np.maximum(games, 1), np.nan)
+            with np.errstate(all="ignore"):
+                record = _support_scores(names, np.nanmean(rates, axis=0), weights[support])
+        record.update({"rounds": result["rounds"],
+                       "games_per_condition": result["rounds"] * self.config.selection_round_games,
+                       "low": result["low"], "high": result["high"],
+                       "resolved_worse": result["resolved_worse"]})
+        return record
 
     @staticmethod
     def _payload(warm_start: WarmStart) -> dict[str, Any]:

@@ -22,8 +22,9 @@ PACKAGE = Path(skyduel.__file__).resolve().parent
 # ``skyduel.progress`` (progress bars) imports nothing of skyduel; ``skyduel.slots`` (per-game state of
 # stateful policies) serves the dynamics' cascade as much as the oracles. ``skyduel.scorecard``
 # scores policies for the reports and its verb; ``skyduel.replay`` reads a run's members or a trial log.
+# ``skyduel.plugins`` (entry points, plugin modules) serves every registry, the meta-solvers' first.
 BASE = ("skyduel", "skyduel.policy", "skyduel.errors", "skyduel.io", "skyduel.config", "skyduel.matchup",
-        "skyduel.progress", "skyduel.slots")
+        "skyduel.progress", "skyduel.slots", "skyduel.plugins")
 LAYERS: tuple[tuple[str, ...], ...] = (
     ("skyduel.dynamics",),
     ("skyduel.game",),

@@ -16,6 +16,7 @@ from typing import Any, ClassVar, Protocol, runtime_checkable
 
 import numpy as np
 
+from skyduel import plugins
 from skyduel.config import Checked, bounded, non_negative
 from skyduel.errors import ConfigError, UnknownNameError
 from skyduel.meta_solvers._validation import MetaSolverError
@@ -39,6 +40,7 @@ __all__ = [
     "meta_strategy_profile",
     "names",
     "register_meta_solver",
+    "sources",
 ]
 
 
@@ -261,6 +263,12 @@ class AlphaRank(Checked):
 
 _REGISTRY: dict[str, type] = {cls.name: cls for cls in (
     Uniform, Latest, Hedge, Nash, ProjectedReplicatorDynamics, RegretMatching, AlphaRank)}
+_SOURCES: dict[str, str] = dict.fromkeys(_REGISTRY, "built-in")
+
+
+def _load_plugins() -> None:
+    """The installed meta-solvers (entry-point group ``skyduel.meta_solvers``), once per process."""
+    plugins.load_entry_points("meta_solvers", register_meta_solver, _REGISTRY.__contains__)
 
 
 def register_meta_solver(name: str, cls: type) -> type:
@@ -270,7 +278,9 @@ def register_meta_solver(name: str, cls: type) -> type:
     ``skyduel.config.bounded`` and inherit ``skyduel.config.Checked`` to have them checked) and whose
     instances are called as ``solver(game, role)``, returning probabilities over the population opposite
     to ``role``. Its ``name`` class attribute is set to ``name``. Returns ``cls``, so it also works as a
-    decorator's body. Registering another class under a taken name raises ``ConfigError``. Example::
+    decorator's body. Registering another class under a taken name raises ``ConfigError``. An installed
+    package registers one with an entry point (group ``skyduel.meta_solvers``, ``skyduel.plugins``).
+    Example::
 
         import dataclasses
         import numpy as np
@@ -295,24 +305,35 @@ def register_meta_solver(name: str, cls: type) -> type:
     if not any("__call__" in vars(base) for base in cls.__mro__[:-1]):
         raise ConfigError(f"meta-solver {name!r}: {cls.__name__} has no __call__(game, role)")
     taken = _REGISTRY.get(str(name))
-    if taken is not None and taken is not cls:
+    if taken is not None and taken is not cls and (taken.__module__, taken.__qualname__) != (
+            cls.__module__, cls.__qualname__):
         raise ConfigError(f"meta-solver {name!r} is already registered ({taken.__name__})")
     cls.name = str(name)
     _REGISTRY[str(name)] = cls
+    _SOURCES[str(name)] = plugins.describe_source(cls)
     return cls
 
 
 def names() -> list[str]:
     """Return the registered meta-solver names."""
+    _load_plugins()
     return sorted(_REGISTRY)
 
 
+def sources() -> dict[str, str]:
+    """Where each registered meta-solver came from (``built-in``, an entry point, a plugin module)."""
+    _load_plugins()
+    return dict(sorted(_SOURCES.items()))
+
+
 def meta_solver_class(name: str) -> type:
-    """Return the dataclass registered as ``name``; an unknown name lists the known ones."""
+    """Return the dataclass registered as ``name``; an unknown name lists the known ones and their sources."""
+    _load_plugins()
     try:
         return _REGISTRY[str(name)]
     except KeyError:
-        raise UnknownNameError(f"unknown meta-solver {name!r}; known: {', '.join(names())}") from None
+        known = ", ".join(f"{known} ({source})" for known, source in sources().items())
+        raise UnknownNameError(f"unknown meta-solver {name!r}; known: {known}") from None
 
 
 def get(name: str, **params: Any) -> MetaSolver:

@@ -2,10 +2,12 @@
 
 Handcrafted policies (FRPN, trajectory evaders, APF, MPC) are built by name with ``make_policy`` and
 wrapped as fixed oracles with ``FixedOracle``. Oracles are built by name with ``make_oracle`` (``ppo``,
-``imitation:<teacher>``, ``frozen:<policy>``, or one registered with ``register_oracle``). Neither torch
+``imitation:<teacher>``, ``frozen:<policy>``, or one registered with ``register_oracle`` or installed as an
+entry point, ``skyduel.plugins``); the built-in ones register on import of this package. Neither torch
 nor the PPO subpackage is imported here.
 """
 
+from skyduel.oracles import best_responses  # noqa: F401  (registers the built-in oracles where defined)
 from skyduel.oracles.apf import APFEvader
 from skyduel.oracles.base import Arena, HandcraftedPolicy, ObservationView, decode_observation
 from skyduel.oracles.catalog import TRAJECTORY_EVADERS, TRAJECTORY_PATH_EVADERS  # registers the built-ins
@@ -15,6 +17,7 @@ from skyduel.oracles.registry import (
     OracleContext,
     make_oracle,
     make_policy,
+    oracle_entries,
     oracle_entry,
     oracle_names,
     policy_entry,
@@ -60,6 +63,7 @@ __all__ = [
     "frpn_velocity",
     "make_oracle",
     "make_policy",
+    "oracle_entries",
     "oracle_entry",
     "oracle_names",
     "play_matchup",

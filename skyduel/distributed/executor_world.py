@@ -82,8 +82,8 @@ def train_job(job: TrainJob) -> tuple[pd.DataFrame, FolderFiles]:
     request = job.request
     with tempfile.TemporaryDirectory(prefix="skyduel-train-") as scratch:
         world = _worker_world(job.config, job.members, job.members_root, Path(scratch))
-        out = Path(scratch) / "out"
-        out.mkdir()
+        out = Path(scratch) / "out" / request.folder.name  # the member's name, as in a local run
+        out.mkdir(parents=True)
         log = world.train(request.role, list(request.opponents), request.probabilities, request.frames,
                             request.warm_start, request.seed, out, oracle=request.oracle)
         return log, pack_folder(out)

@@ -28,6 +28,7 @@ from skyduel.egta.metrics import (
     triangularity,
 )
 from skyduel.egta.openspiel_game import OpenSpielGame, openspiel_available
+from skyduel.egta.oracle import BatchOracle, BestResponseRequest, LoggingOracle
 from skyduel.egta.persistence import GameFileError
 from skyduel.egta.psro import PSRO, Oracle, PSROGame, PSROIteration
 
@@ -35,11 +36,14 @@ __all__ = [
     "KINDS",
     "PSRO",
     "STAT_PREFIX",
+    "BatchOracle",
+    "BestResponseRequest",
     "EmpiricalGame",
     "EmpiricalGameError",
     "Executor",
     "GameFileError",
     "LocalExecutor",
+    "LoggingOracle",
     "Matchup",
     "MatchupEvaluator",
     "MatchupPlayer",

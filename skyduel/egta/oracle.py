@@ -24,8 +24,8 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-__all__ = ["BestResponseRequest", "Journal", "MemoryJournal", "MemoryStore", "OpponentMode", "Oracle",
-           "PopulationStore", "step_seed"]
+__all__ = ["BatchOracle", "BestResponseRequest", "Journal", "LoggingOracle", "MemoryJournal", "MemoryStore",
+           "OpponentMode", "Oracle", "PopulationStore", "step_seed"]
 
 
 class OpponentMode(str, enum.Enum):
@@ -72,6 +72,22 @@ class Oracle(Protocol):
                       folder: Path | None = None, generation: int = 0) -> Any:
         """Return the new member (a policy with a unique ``name``, or what the loop's store installs)."""
         ...
+
+
+@runtime_checkable
+class BatchOracle(Oracle, Protocol):
+    """An ``Oracle`` that also answers several requests at once (both roles of a generation, in workers)."""
+
+    def best_responses(self, requests: Sequence[BestResponseRequest]) -> list[Any]:
+        """Answer every request, in order (what ``best_response`` would return for each)."""
+        ...
+
+
+@runtime_checkable
+class LoggingOracle(Protocol):
+    """An oracle that keeps the rows of its last training (each with a ``frames`` column) in ``log``."""
+
+    log: list[dict[str, Any]]
 
 
 @runtime_checkable

@@ -34,6 +34,7 @@ from skyduel.egta.empirical_game import EmpiricalGame
 from skyduel.egta.executor import Executor, LocalExecutor
 from skyduel.egta.members import EmpiricalGameError, Member
 from skyduel.egta.oracle import (
+    BatchOracle,
     BestResponseRequest,
     Journal,
     MemoryJournal,
@@ -290,9 +291,8 @@ class PSRO:
             groups.setdefault(id(self.oracles[request.role]), []).append(index)
         for indices in groups.values():
             oracle = self.oracles[requests[indices[0]].role]
-            batch = getattr(oracle, "best_responses", None)
-            if callable(batch):
-                answers = batch([requests[i] for i in indices])
+            if isinstance(oracle, BatchOracle):  # a declared capability (skyduel.egta.oracle)
+                answers = oracle.best_responses([requests[i] for i in indices])
             else:
                 answers = self.executor.map(_oracle_job, [(oracle, requests[i]) for i in indices])
             for index, answer in zip(indices, answers, strict=True):

@@ -34,6 +34,7 @@ from skyduel.oracles.imitation_config import ImitationConfig
 from skyduel.oracles.ppo_config import PRESETS as PPO_PRESETS
 from skyduel.oracles.ppo_config import PPOConfig
 from skyduel.oracles.ppo_config import preset as ppo_preset
+from skyduel.plugins import load_plugins
 from skyduel.runner.oracle_config import OracleConfig, move_oracle_keys, renamed
 
 __all__ = [
@@ -244,6 +245,10 @@ class RunConfig(Checked):
     and ``frames`` are always the run's top-level ``num_envs``, ``device`` and ``frames_per_oracle``."""
     game: GameConfig = dataclasses.field(default_factory=GameConfig)
     """The game's settings (the paper's by default)."""
+    plugins: tuple[str, ...] = ()
+    """Modules imported before anything is built, in this process, in every worker and on Ray (e.g.
+    ``["mypackage.oracles"]``): code that registers oracles, meta-solvers or policies without being an
+    installed package (``skyduel.plugins``). They must be importable: on ``PYTHONPATH`` or installed."""
 
     def __post_init__(self) -> None:
         """Check the declared ranges; resolve ``ppo`` (None: the preset) and give it the top-level keys.
@@ -251,6 +256,7 @@ class RunConfig(Checked):
         ``ppo`` and ``game`` may also be given as tables (mappings), read as in TOML.
         """
         super().__post_init__()
+        load_plugins(_plugin_names(self.plugins))
         ppo = self.ppo if self.ppo is not None else ppo_preset(self.ppo_preset)
         owned = {key: getattr(self, top_level) for key, top_level in TOP_LEVEL_PPO_KEYS.items()}
         if isinstance(ppo, Mapping):
@@ -271,6 +277,7 @@ class RunConfig(Checked):
         (resolved, every default written out) does. Files written before ``[oracles]`` load too.
         """
         data = move_oracle_keys(renamed(dict(data), "backend", "world"))
+        load_plugins(_plugin_names(data.get("plugins", ()), _join(path, "plugins")))  # before [oracles]
         method = data.get("method")
         if isinstance(method, str):
             data["method"] = config_io.to_dict(method_preset(method))
@@ -324,6 +331,16 @@ def _ppo_table(table: Mapping[str, Any], preset: str, top: Mapping[str, Any],
         if key in table and table[key] != top.get(top_level):
             raise ConfigError(f"{path}.{key}: set it as the run's top-level {top_level!r} instead")
     return {**config_io.to_dict(ppo_preset(preset)), **table}
+
+
+def _plugin_names(value: Any, path: str = "plugins") -> tuple[str, ...]:
+    """The ``plugins`` key as module names (a list of non-empty strings)."""
+    if isinstance(value, str) or not isinstance(value, (list, tuple)):
+        raise ConfigError(f"{path}: expected a list of module names, got {value!r}")
+    for name in value:
+        if not isinstance(name, str) or not name.strip():
+            raise ConfigError(f"{path}: expected module names (strings), got {name!r}")
+    return tuple(value)
 
 
 def _join(path: str, key: str) -> str:

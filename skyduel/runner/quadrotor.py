@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from skyduel.egta.oracle import LoggingOracle
 from skyduel.oracles.registry import OracleContext, make_oracle
 from skyduel.oracles.stored import StoredMember, save_member_policy
 from skyduel.policy import Policy, Role
@@ -77,7 +78,7 @@ class QuadrotorWorld:
                                        warm_start=self.stored(warm_start) if warm_start is not None else None,
                                        seed=seed, folder=folder)
         save_member_policy(folder, result)
-        log = getattr(learner, "log", None)
+        log = learner.log if isinstance(learner, LoggingOracle) else None
         frame = pd.DataFrame(log) if log else pd.DataFrame(columns=["frames"])
         # The whole call: an imitation oracle's cloning and critic fit come before its PPO log starts.
         frame.attrs["seconds"] = time.perf_counter() - start

@@ -4,10 +4,16 @@ Each policy is a skill and a style angle. The pursuer wins an episode with proba
 ``sigmoid(skill_p - skill_e + 1.5 cos(style_p - style_e))``: skill grows with training frames, and the
 style term makes the game cyclic (the pursuer wants to match the evader's style, the evader to avoid it),
 so opponent mixtures matter. Training warm-starts the skill and picks the best-response style on a grid.
+
+The built-in oracle names (``ppo``, ``imitation:<teacher>``, ``frozen:<policy>``) all train that way; any
+other registered oracle (a user's, a plugin's) is called like in the quadrotor world, with ``ToyStrategy``
+opponents and warm start, and returns a ``ToyStrategy`` (or any object with ``skill`` and ``style``): the
+toy world is where a plugin's wiring (entry points, ``plugins``, workers, Ray) is tested in seconds.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from collections.abc import Sequence
 from pathlib import Path
@@ -15,14 +21,16 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from skyduel.errors import UnknownNameError
+from skyduel.egta.oracle import BestResponseRequest, LoggingOracle
+from skyduel.errors import ConfigError, UnknownNameError
 from skyduel.matchup import Matchup, matchup_rng
+from skyduel.oracles.registry import OracleContext, make_oracle, oracle_entry
 from skyduel.policy import Role
 from skyduel.runner.config import RunConfig
 from skyduel.runner.members import Member
 from skyduel.runner.world import Rollout
 
-__all__ = ["TOY_HANDCRAFTED", "ToyWorld"]
+__all__ = ["BUILT_IN_ORACLES", "TOY_HANDCRAFTED", "ToyStrategy", "ToyWorld"]
 
 # (skill, style) of the handcrafted members: weak, fixed strategies.
 TOY_HANDCRAFTED: dict[str, tuple[float, float]] = {
@@ -32,6 +40,22 @@ TOY_HANDCRAFTED: dict[str, tuple[float, float]] = {
 _STYLE_WEIGHT = 1.5
 _SKILL_PER_MILLION_FRAMES = 2.0
 _STYLES = np.linspace(0.0, 2.0 * np.pi, 64, endpoint=False)
+BUILT_IN_ORACLES = ("ppo", "imitation", "frozen")
+"""Oracle names the toy world trains analytically; every other registered oracle is called."""
+
+
+@dataclasses.dataclass(frozen=True)
+class ToyStrategy:
+    """A toy-world member as an oracle sees it: its name, role, skill and style angle."""
+
+    name: str
+    role: str
+    skill: float
+    style: float
+
+    def policy(self, num_envs: int | None = None, seed: int | None = None) -> ToyStrategy:
+        """The member itself (the toy game plays strategies, not observations)."""
+        return self
 
 
 def _sigmoid(x: np.ndarray) -> np.ndarray:
@@ -56,10 +80,22 @@ class ToyWorld:
         data = json.loads((self.members_root / member.role.value / member.name / "policy.json").read_text())
         return float(data["skill"]), float(data["style"])
 
+    def strategy(self, member: Member) -> ToyStrategy:
+        """``member`` as an oracle's opponent or warm start."""
+        skill, style = self._parameters(member)
+        return ToyStrategy(member.name, member.role.value, skill, style)
+
     def train(self, role: Role, opponents: Sequence[Member], probabilities: np.ndarray, frames: int,
               warm_start: Member | None, seed: int, folder: Path, oracle: str = "ppo") -> pd.DataFrame:
         """Grow the skill by the frame budget and choose the best-response style against the mixture
-        (the toy world has no teachers: every ``oracle`` trains the same way)."""
+        (the built-in oracles, which have no toy teachers, all train so); call any other oracle."""
+        entry, _ = oracle_entry(oracle)
+        if entry.name not in BUILT_IN_ORACLES:
+            request = BestResponseRequest(role.value, tuple(self.strategy(member) for member in opponents),
+                                          np.asarray(probabilities, dtype=np.float64), frames,
+                                          self.strategy(warm_start) if warm_start is not None else None,
+                                          seed, folder, 0)
+            return self._train_with(oracle, request)
         rng = np.random.default_rng(seed)
         skill = self._parameters(warm_start)[0] if warm_start is not None else 0.0
         opponent_skill = np.array([self._parameters(member)[0] for member in opponents])
@@ -79,6 +115,21 @@ class ToyWorld:
         folder.mkdir(parents=True, exist_ok=True)
         (folder / "policy.json").write_text(json.dumps({"skill": current, "style": style}))
         return pd.DataFrame(rows)
+
+    def _train_with(self, oracle: str, request: BestResponseRequest) -> pd.DataFrame:
+        """Run a registered (non-built-in) oracle and store the strategy it returns."""
+        learner = make_oracle(oracle, OracleContext())
+        result = request.call(learner)
+        try:
+            skill, style = float(result.skill), float(result.style)
+        except (AttributeError, TypeError, ValueError) as error:
+            raise ConfigError(f"oracle {oracle!r} returned {type(result).__name__}; in the toy world an "
+                              "oracle returns a ToyStrategy (skill, style)") from error
+        folder = Path(request.folder)
+        folder.mkdir(parents=True, exist_ok=True)
+        (folder / "policy.json").write_text(json.dumps({"skill": skill, "style": style}))
+        rows = learner.log if isinstance(learner, LoggingOracle) and learner.log else []
+        return pd.DataFrame(rows or [{"frames": int(request.budget or 0)}])
 
     def evaluate(self, pairs: Sequence[tuple[Member, Member]], episodes: int, condition: str,
                  seed: int) -> pd.DataFrame:

@@ -10,17 +10,18 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 import pandas as pd
 
 from skyduel.egta.oracle import step_seed  # re-exported: the seed of one named step of a run
+from skyduel.plugins import load_plugins
 from skyduel.policy import Role
 from skyduel.runner.config import RunConfig
 from skyduel.runner.members import Member
 
-__all__ = ["Rollout", "TrainRequest", "World", "make_world", "step_seed", "train_all"]
+__all__ = ["BatchWorld", "Rollout", "TrainRequest", "World", "make_world", "step_seed", "train_all"]
 
 Rollout = dict[str, Any]
 """One engagement for plots: ``pursuer`` (T,3), ``evader`` (T,3) positions, ``outcome`` int, labels."""
@@ -48,6 +49,15 @@ class World(Protocol):
         ...
 
 
+@runtime_checkable
+class BatchWorld(World, Protocol):
+    """A ``World`` that trains several independent requests at once (worker processes, Ray)."""
+
+    def train_many(self, requests: Sequence[TrainRequest]) -> list[pd.DataFrame]:
+        """Train every request (each into its folder); return their logs in order."""
+        ...
+
+
 @dataclasses.dataclass(frozen=True)
 class TrainRequest:
     """The arguments of one ``World.train`` call."""
@@ -64,16 +74,19 @@ class TrainRequest:
 
 
 def train_all(world: World, requests: Sequence[TrainRequest]) -> list[pd.DataFrame]:
-    """Train independent oracles: in parallel when ``world`` has ``train_many``, else one by one."""
-    many = getattr(world, "train_many", None)
-    if callable(many):
-        return list(many(requests))
+    """Train independent oracles: in parallel when ``world`` is a ``BatchWorld``, else one by one."""
+    if isinstance(world, BatchWorld):
+        return list(world.train_many(requests))
     return [world.train(r.role, list(r.opponents), r.probabilities, r.frames, r.warm_start, r.seed,
                           r.folder, oracle=r.oracle) for r in requests]
 
 
 def make_world(config: RunConfig, members_root: Path, progress: bool = False) -> World:
-    """Return the world named by ``config.world``, resolving learned members under ``members_root``."""
+    """Return the world named by ``config.world``, resolving learned members under ``members_root``.
+
+    The config's ``plugins`` are imported first: every process that builds a world (the run's, each worker's,
+    each Ray worker's) has the user's oracles registered before one is built."""
+    load_plugins(config.plugins)
     if config.world == "toy":
         from skyduel.runner.toy import ToyWorld
 

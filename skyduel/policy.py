@@ -13,7 +13,7 @@ from __future__ import annotations
 import enum
 from typing import Any, Protocol, runtime_checkable
 
-__all__ = ["ROLES", "Policy", "Role", "as_policy", "opposite"]
+__all__ = ["ROLES", "Policy", "PolicySource", "Role", "as_policy", "opposite"]
 
 
 class Role(str, enum.Enum):
@@ -60,8 +60,18 @@ class Policy(Protocol):
         ...
 
 
+@runtime_checkable
+class PolicySource(Protocol):
+    """A population member that builds fresh policy instances (``skyduel.oracles.StoredMember``)."""
+
+    name: str
+
+    def policy(self, num_envs: int | None, seed: int | None) -> Any:
+        """A fresh instance of the member's policy for ``num_envs`` game slots."""
+        ...
+
+
 def as_policy(member: Any, num_envs: int | None, seed: int | None) -> Policy:
     """A fresh policy of a population member for ``num_envs`` game slots: ``member.policy(num_envs, seed)``
-    for a member that builds its policy (``skyduel.oracles.StoredMember``); a plain ``Policy`` as is."""
-    build = getattr(member, "policy", None)
-    return build(num_envs, seed) if callable(build) else member
+    for a ``PolicySource`` (``skyduel.oracles.StoredMember``); a plain ``Policy`` as is."""
+    return member.policy(num_envs, seed) if isinstance(member, PolicySource) else member

@@ -47,7 +47,8 @@ from skyduel.egta.oracle import (
 from skyduel.egta.subgame import SubGame, reads_newest_row
 from skyduel.meta_solvers import MetaSolver, check_probabilities, nash_conv
 
-__all__ = ["PSRO", "OpponentMode", "Oracle", "PSROGame", "PSROIteration", "step_seed"]
+__all__ = ["PSRO", "BatchOracle", "OpponentMode", "Oracle", "PSROGame", "PSROIteration", "PairsGame",
+           "step_seed"]
 
 EVALUATION_MODES = ("full", "needed")
 
@@ -72,6 +73,15 @@ class PSROGame(Protocol):
 
     def evaluate(self, empirical: EmpiricalGame, policies: Mapping[str, Any], executor: Executor) -> None:
         """Measure every entry of ``empirical`` that has no episodes yet; ``policies`` maps name -> member."""
+        ...
+
+
+@runtime_checkable
+class PairsGame(PSROGame, Protocol):
+    """A ``PSROGame`` that also measures given pairs only (used in ``"needed"`` evaluation mode)."""
+
+    def evaluate_pairs(self, empirical: EmpiricalGame, pairs: Sequence[tuple[Any, Any]], seed: int) -> None:
+        """Measure the (row member, column member) ``pairs`` into ``empirical``."""
         ...
 
 
@@ -207,9 +217,8 @@ class PSRO:
 
     def _evaluate(self, pairs: list[tuple[Any, Any]], seed: int) -> None:
         """Measure ``pairs`` (row member, column member): only them when the game can, else all missing."""
-        evaluate_pairs = getattr(self.game, "evaluate_pairs", None)
-        if self.evaluation == "needed" and callable(evaluate_pairs):
-            evaluate_pairs(self.empirical, pairs, seed)
+        if self.evaluation == "needed" and isinstance(self.game, PairsGame):
+            self.game.evaluate_pairs(self.empirical, pairs, seed)
         else:
             self.update_empirical_game()
 

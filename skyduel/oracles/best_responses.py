@@ -18,14 +18,14 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
 from skyduel.errors import ConfigError
 from skyduel.oracles.registry import OracleContext, make_policy, policy_entry, register_oracle
 from skyduel.oracles.stored import write_handcrafted
-from skyduel.policy import Policy, Role, as_policy
+from skyduel.policy import Policy, PolicySource, Role, as_policy
 
 __all__ = ["FrozenOracle", "ImitationThenPPO", "PPOBestResponse"]
 
@@ -74,17 +74,31 @@ class PPOBestResponse:
         return self._train(Role(role), opponents, mixture, budget, _checkpoint(warm_start), seed, folder)
 
 
+@runtime_checkable
+class CheckpointMember(Protocol):
+    """A stored member that may have a PPO checkpoint (``StoredMember.checkpoint``: its ``policy.pt``)."""
+
+    checkpoint: Path | None
+
+
+@runtime_checkable
+class AgentPolicy(Protocol):
+    """A PPO policy in memory that carries its full agent (``NeuralPolicy.agent_state``)."""
+
+    agent_state: dict[str, Any] | None
+
+
 def _checkpoint(warm_start: Any | None) -> Any:
     """What ``PPOOracle`` warm-starts from: a member's ``policy.pt``, or the policy itself."""
     if warm_start is None:
         return None
-    checkpoint = getattr(warm_start, "checkpoint", None)
-    if isinstance(checkpoint, Path):
-        return checkpoint
-    if getattr(warm_start, "agent_state", None) is not None:
+    if isinstance(warm_start, CheckpointMember) and isinstance(warm_start.checkpoint, Path):
+        return warm_start.checkpoint
+    if isinstance(warm_start, AgentPolicy) and warm_start.agent_state is not None:
         return warm_start
-    raise ConfigError(f"warm start {getattr(warm_start, 'name', warm_start)!r} is not a PPO member "
-                      "(no policy.pt); the ppo oracle can only continue PPO members")
+    name = warm_start.name if isinstance(warm_start, PolicySource) else warm_start
+    raise ConfigError(f"warm start {name!r} is not a PPO member (no policy.pt); the ppo oracle can only "
+                      "continue PPO members")
 
 
 class ImitationThenPPO(PPOBestResponse):

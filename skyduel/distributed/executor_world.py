@@ -30,7 +30,7 @@ from skyduel.errors import ConfigError
 from skyduel.policy import Role
 from skyduel.runner.config import RunConfig
 from skyduel.runner.members import Member
-from skyduel.runner.world import Rollout, TrainRequest, World, make_world, train_all  # re-exported
+from skyduel.runner.world import Rollout, TrainRequest, World, make_world, train_all, train_one
 
 __all__ = ["EvaluateJob", "ExecutorWorld", "TrainJob", "TrainRequest", "evaluate_job", "train_all",
            "train_job"]
@@ -84,8 +84,7 @@ def train_job(job: TrainJob) -> tuple[pd.DataFrame, FolderFiles]:
         world = _worker_world(job.config, job.members, job.members_root, Path(scratch))
         out = Path(scratch) / "out" / request.folder.name  # the member's name, as in a local run
         out.mkdir(parents=True)
-        log = world.train(request.role, list(request.opponents), request.probabilities, request.frames,
-                            request.warm_start, request.seed, out, oracle=request.oracle)
+        log = train_one(world, dataclasses.replace(request, folder=out))
         return log, pack_folder(out)
 
 
@@ -151,7 +150,7 @@ class ExecutorWorld:
               warm_start: Member | None, seed: int, folder: Path, oracle: str = "ppo") -> pd.DataFrame:
         """Train one oracle as a job (see ``train_many``)."""
         request = TrainRequest(Role(role), tuple(opponents), np.asarray(probabilities), frames, warm_start,
-                               seed, Path(folder), oracle)
+                               seed, Path(folder), oracle=oracle)
         return self.train_many([request])[0]
 
     def _local_world(self) -> World:

@@ -45,7 +45,8 @@ def step_seed(seed: int, step: str) -> int:
 
 @dataclasses.dataclass(frozen=True)
 class BestResponseRequest:
-    """The arguments of one ``Oracle.best_response`` call."""
+    """The arguments of one ``Oracle.best_response`` call: the one request type from the PSRO loop through
+    the runner's worlds and executors (``skyduel.runner.TrainRequest`` is this class) to the oracle."""
 
     role: str
     opponents: tuple[Any, ...]  # the opposite population's members it trains against
@@ -54,7 +55,25 @@ class BestResponseRequest:
     warm_start: Any | None  # ``role``'s newest member made by this loop, None before the first
     seed: int
     folder: Path | None  # where the new member is written (its name is ``folder.name``); None: in memory
-    generation: int
+    generation: int = 0
+    oracle: str | None = None
+    """The registered oracle spec that answers it where a world builds oracles by name (``ppo``,
+    ``imitation:frpn``, a plugin's); None: whatever oracle object the loop holds (the runner: ``ppo``)."""
+
+    def __post_init__(self) -> None:
+        """Hold the opponents as a tuple and the mixture as float64 probabilities."""
+        object.__setattr__(self, "opponents", tuple(self.opponents))
+        object.__setattr__(self, "mixture", np.asarray(self.mixture, dtype=np.float64))
+
+    @property
+    def probabilities(self) -> np.ndarray:
+        """``mixture`` under the name ``TrainRequest`` gave it."""
+        return self.mixture
+
+    @property
+    def frames(self) -> int | None:
+        """``budget`` under the name ``TrainRequest`` gave it (environment frames in the runner)."""
+        return self.budget
 
     def call(self, oracle: Oracle) -> Any:
         """Run this request on ``oracle``."""

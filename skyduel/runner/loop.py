@@ -16,6 +16,7 @@ only after its results are on disk, so ``run`` resumes a killed run from its fir
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
@@ -52,13 +53,12 @@ class WorldOracle:
         self.specs = dict(specs)
 
     def _train_request(self, request: BestResponseRequest) -> TrainRequest:
-        """The world's form of one oracle call."""
+        """The request with the oracle its role's config names (the same type all the way down)."""
         role = Role(request.role)
         if request.budget is None:
             raise ConfigError(f"gen{request.generation:02d}/{role.value}/train: the run gives every oracle a "
                               "frame budget, got none")
-        return TrainRequest(role, tuple(request.opponents), np.asarray(request.mixture), int(request.budget),
-                            request.warm_start, request.seed, request.folder, self.specs[role])
+        return dataclasses.replace(request, oracle=self.specs[role])
 
     def best_responses(self, requests: Sequence[BestResponseRequest]) -> list[pd.DataFrame]:
         """Train every request (in parallel where the world can); return their training logs."""

@@ -7,7 +7,6 @@ analytic stand-in used by tests; ``quadrotor`` wires the paper's game, PPO and h
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, Protocol, runtime_checkable
@@ -15,13 +14,15 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 import pandas as pd
 
-from skyduel.egta.oracle import step_seed  # re-exported: the seed of one named step of a run
+from skyduel.egta.oracle import BestResponseRequest, step_seed  # step_seed: re-exported
+from skyduel.errors import ConfigError
 from skyduel.plugins import load_plugins
 from skyduel.policy import Role
 from skyduel.runner.config import RunConfig
 from skyduel.runner.members import Member
 
-__all__ = ["BatchWorld", "Rollout", "TrainRequest", "World", "make_world", "step_seed", "train_all"]
+__all__ = ["BatchWorld", "Rollout", "TrainRequest", "World", "make_world", "step_seed", "train_all",
+           "train_one"]
 
 Rollout = dict[str, Any]
 """One engagement for plots: ``pursuer`` (T,3), ``evader`` (T,3) positions, ``outcome`` int, labels."""
@@ -58,27 +59,25 @@ class BatchWorld(World, Protocol):
         ...
 
 
-@dataclasses.dataclass(frozen=True)
-class TrainRequest:
-    """The arguments of one ``World.train`` call."""
+TrainRequest = BestResponseRequest
+"""The world's request is the loop's: ``BestResponseRequest`` (``oracle`` names the registered oracle; its
+``probabilities`` and ``frames`` are ``mixture`` and ``budget``)."""
 
-    role: Role
-    opponents: tuple[Member, ...]
-    probabilities: np.ndarray
-    frames: int
-    warm_start: Member | None
-    seed: int
-    folder: Path
-    oracle: str = "ppo"
-    """``ppo``, or ``imitation:<teacher>`` (a DAgger warm start, then PPO; generation 0 only)."""
+
+def train_one(world: World, request: BestResponseRequest) -> pd.DataFrame:
+    """Run one request on ``world.train``; return the training log."""
+    if request.budget is None or request.folder is None:
+        raise ConfigError(f"{request.role}: a world trains with a frame budget into a folder, got budget "
+                          f"{request.budget!r} and folder {request.folder!r}")
+    return world.train(Role(request.role), list(request.opponents), request.mixture, int(request.budget),
+                       request.warm_start, request.seed, Path(request.folder), oracle=request.oracle or "ppo")
 
 
 def train_all(world: World, requests: Sequence[TrainRequest]) -> list[pd.DataFrame]:
     """Train independent oracles: in parallel when ``world`` is a ``BatchWorld``, else one by one."""
     if isinstance(world, BatchWorld):
         return list(world.train_many(requests))
-    return [world.train(r.role, list(r.opponents), r.probabilities, r.frames, r.warm_start, r.seed,
-                          r.folder, oracle=r.oracle) for r in requests]
+    return [train_one(world, request) for request in requests]
 
 
 def make_world(config: RunConfig, members_root: Path, progress: bool = False) -> World:

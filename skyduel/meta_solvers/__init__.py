@@ -4,7 +4,9 @@ alpha-Rank; plus the metrics that say how good a meta-strategy or a population i
 Plain functions (``hedge(win_rates, gamma, eta)``, ``nash_zero_sum(A)``, ...) sit under one interface,
 ``MetaSolver``: ``solver(game, role)`` returns probabilities over the population opposite to ``role``.
 ``get(name, **params)`` builds one by name; ``register_meta_solver(name, cls)`` adds a user's own (a
-frozen dataclass of its parameters) without touching the package. Imports numpy and scipy only.
+frozen dataclass of its parameters) without touching the package, and an installed package adds one with an
+entry point (group ``skyduel.meta_solvers``; ``sources()`` says where each came from). Imports numpy and
+scipy only.
 
 Uncertainty: ``hedge``, ``nash_zero_sum``, ``nash_conv``, ``relative_population_performance``,
 ``balanced_score`` and ``triangularity_index`` take an optional ``samples`` argument (bootstrap draws of
@@ -45,6 +47,7 @@ from skyduel.meta_solvers.solvers import (
     meta_strategy_profile,
     names,
     register_meta_solver,
+    sources,
 )
 
 __all__ = [
@@ -80,6 +83,7 @@ __all__ = [
     "register_meta_solver",
     "regret_matching",
     "relative_population_performance",
+    "sources",
     "triangularity_index",
     "uniform",
 ]

@@ -42,8 +42,8 @@ def dagger(seed: int) -> tuple[object, float]:
     """A DAgger clone of FRPN against the trajectory evaders; the policy and the wall seconds it took."""
     opponents = [make_policy("trajectories", 512, None, seed + 1)]
     start = time.perf_counter()
-    pursuer, _ = ImitationOracle("frpn", ppo_config=preset("cpu")).best_response("pursuer", opponents, [1.0],
-                                                                                seed=seed)
+    pursuer, _ = ImitationOracle("frpn", ppo_config=preset("cpu")).train("pursuer", opponents, [1.0],
+                                                                         seed=seed)
     return pursuer, time.perf_counter() - start
 
 
@@ -55,7 +55,7 @@ def ppo(seed: int, frames: int) -> tuple[object, float]:
     opponents = [make_policy("trajectories", config.num_envs, None, seed + 1)]
     judges = [make_policy("trajectories", config.selection_games, None, seed + 1)]
     start = time.perf_counter()
-    pursuer = learner.best_response("pursuer", opponents, [1.0], seed=seed, selection_opponents=judges)
+    pursuer = learner.train("pursuer", opponents, [1.0], seed=seed, selection_opponents=judges)
     return pursuer, time.perf_counter() - start
 
 

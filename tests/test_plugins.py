@@ -57,11 +57,20 @@ def _parameters(function: typing.Callable[..., typing.Any]) -> list[tuple[str, o
             for name, parameter in inspect.signature(function).parameters.items() if name != "self"]
 
 
-@pytest.mark.parametrize("spec", ["ppo", "imitation:frpn", "frozen:apf"])
+def _learner(name: str) -> object:
+    """The PPO and imitation learners themselves (they import torch)."""
+    from skyduel.oracles.imitation import ImitationOracle
+    from skyduel.oracles.ppo import PPOOracle
+
+    return {"PPOOracle": PPOOracle, "ImitationOracle": ImitationOracle}[name]()
+
+
+@pytest.mark.parametrize("spec", ["ppo", "imitation:frpn", "frozen:apf", "PPOOracle", "ImitationOracle"])
 def test_built_in_oracles_have_the_oracle_signature_exactly(spec: str) -> None:
     """Same parameter names, kinds, defaults and resolved types as ``Oracle.best_response`` (not only the
-    method name a ``runtime_checkable`` check looks at), and a return type that is a policy."""
-    oracle = make_oracle(spec)
+    method name a ``runtime_checkable`` check looks at), and a return type that is a policy: the registered
+    oracles and the two learners they drive."""
+    oracle = _learner(spec) if spec.endswith("Oracle") else make_oracle(spec)
     assert isinstance(oracle, Oracle)
     method = type(oracle).best_response
     assert _parameters(method) == _parameters(Oracle.best_response)

@@ -126,7 +126,7 @@ def run(args: argparse.Namespace) -> int:
     atomic_write_text(args.out / "config.toml", tomli_w.dumps(document))
     oracle = PPOOracle(ppo_config, game_config, progress=not args.no_progress)
     start = time.perf_counter()
-    oracle.best_response(role, opponents, [1.0 / len(opponents)] * len(opponents),
+    oracle.train(role, opponents, [1.0 / len(opponents)] * len(opponents),
                          frames=ppo_config.frames, warm_start=args.warm_start, seed=args.seed,
                          log_dir=args.out, name=args.out.name)
     elapsed = time.perf_counter() - start

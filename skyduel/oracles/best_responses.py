@@ -18,14 +18,15 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Protocol, runtime_checkable
+from typing import Any
 
 import numpy as np
 
 from skyduel.errors import ConfigError
 from skyduel.oracles.registry import OracleContext, make_policy, policy_entry, register_oracle
 from skyduel.oracles.stored import write_handcrafted
-from skyduel.policy import Policy, PolicySource, Role, as_policy
+from skyduel.oracles.warm_start import ppo_warm_start
+from skyduel.policy import Policy, Role, as_policy
 
 __all__ = ["FrozenOracle", "ImitationThenPPO", "PPOBestResponse"]
 
@@ -59,7 +60,7 @@ class PPOBestResponse:
         if self.ppo.selection_points > 0:  # separate instances: stateful opponents keep per-slot state
             judges = [as_policy(member, self.ppo.selection_games, seed + index)
                       for index, member in enumerate(opponents)]
-        policy = learner.best_response(role, policies, [float(p) for p in mixture], frames=budget,
+        policy = learner.train(role, policies, [float(p) for p in mixture], frames=budget,
                                        warm_start=start, seed=seed, log_dir=folder,
                                        name=folder.name if folder is not None else None, warm_start_mode=mode,
                                        selection_opponents=judges, select_start=select_start,
@@ -71,34 +72,10 @@ class PPOBestResponse:
                       budget: int | None = None, warm_start: Any | None = None, seed: int = 0,
                       folder: Path | None = None, generation: int = 0) -> Policy:
         """Train a PPO best response; with ``folder``: policy.pt, policy.onnx and train_log.csv there."""
-        return self._train(Role(role), opponents, mixture, budget, _checkpoint(warm_start), seed, folder)
+        return self._train(Role(role), opponents, mixture, budget, ppo_warm_start(warm_start), seed, folder)
 
 
-@runtime_checkable
-class CheckpointMember(Protocol):
-    """A stored member that may have a PPO checkpoint (``StoredMember.checkpoint``: its ``policy.pt``)."""
-
-    checkpoint: Path | None
-
-
-@runtime_checkable
-class AgentPolicy(Protocol):
-    """A PPO policy in memory that carries its full agent (``NeuralPolicy.agent_state``)."""
-
-    agent_state: dict[str, Any] | None
-
-
-def _checkpoint(warm_start: Any | None) -> Any:
-    """What ``PPOOracle`` warm-starts from: a member's ``policy.pt``, or the policy itself."""
-    if warm_start is None:
-        return None
-    if isinstance(warm_start, CheckpointMember) and isinstance(warm_start.checkpoint, Path):
-        return warm_start.checkpoint
-    if isinstance(warm_start, AgentPolicy) and warm_start.agent_state is not None:
-        return warm_start
-    name = warm_start.name if isinstance(warm_start, PolicySource) else warm_start
-    raise ConfigError(f"warm start {name!r} is not a PPO member (no policy.pt); the ppo oracle can only "
-                      "continue PPO members")
+_checkpoint = ppo_warm_start  # the earlier private name
 
 
 class ImitationThenPPO(PPOBestResponse):
@@ -134,7 +111,7 @@ class ImitationThenPPO(PPOBestResponse):
         policies = [as_policy(member, self.imitation.num_envs, seed + index)
                     for index, member in enumerate(opponents)]
         oracle = ImitationOracle(self.teacher, self.imitation, self.ppo, self.context.game)
-        _, payload = oracle.best_response(role, policies, [float(p) for p in mixture], seed=seed,
+        _, payload = oracle.train(role, policies, [float(p) for p in mixture], seed=seed,
                                           name=folder.name if folder is not None else None)
         if folder is not None:
             frame = pd.DataFrame(oracle.history)
@@ -152,7 +129,7 @@ class ImitationThenPPO(PPOBestResponse):
             return self._train(role, opponents, mixture, budget, start, seed, folder, mode="policy",
                                select_start=True, kickstart=self._kickstart(seed))
         kickstart = self._kickstart(seed) if self.imitation.kickstart_members == "all" else None
-        return self._train(role, opponents, mixture, budget, _checkpoint(warm_start), seed, folder,
+        return self._train(role, opponents, mixture, budget, ppo_warm_start(warm_start), seed, folder,
                            kickstart=kickstart)
 
 

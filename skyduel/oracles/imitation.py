@@ -42,7 +42,7 @@ from skyduel.oracles.ppo.checkpoint import checkpoint_payload, export_onnx
 from skyduel.oracles.ppo.config import PPOConfig
 from skyduel.oracles.ppo.networks import DeterministicActor
 from skyduel.oracles.ppo.policy import NeuralPolicy
-from skyduel.policy import Policy, Role
+from skyduel.policy import Policy, Role, as_policy
 
 __all__ = ["ImitationConfig", "ImitationOracle"]
 
@@ -62,9 +62,20 @@ class ImitationOracle:
         self.game_config = game_config
         self.history: list[dict[str, float]] = []
 
-    def best_response(self, role: Role | str, opponents: Sequence[Policy], probabilities: Sequence[float],
-                      seed: int = 0, log_dir: str | Path | None = None,
-                      name: str | None = None) -> tuple[NeuralPolicy, dict[str, Any]]:
+    def best_response(self, role: str, opponents: Sequence[Any], mixture: np.ndarray, *,
+                      budget: int | None = None, warm_start: Any | None = None, seed: int = 0,
+                      folder: Path | None = None, generation: int = 0) -> Policy:
+        """The ``skyduel.egta.Oracle`` call: the clone (``train``) into ``folder``, named ``folder.name``; the
+        DAgger rounds are ``config``'s (``budget`` and ``warm_start`` do not apply to a clone)."""
+        policies = [as_policy(member, self.config.num_envs, seed + index)
+                    for index, member in enumerate(opponents)]
+        policy, _ = self.train(role, policies, [float(p) for p in mixture], seed, folder,
+                               folder.name if folder is not None else None)
+        return policy
+
+    def train(self, role: Role | str, opponents: Sequence[Policy], probabilities: Sequence[float],
+              seed: int = 0, log_dir: str | Path | None = None,
+              name: str | None = None) -> tuple[NeuralPolicy, dict[str, Any]]:
         """Clone the teacher against the mixture; return the frozen policy and its checkpoint dict."""
         from skyduel.game import OpponentMixtureEnv, PursuitEvasionEnv
         from skyduel.oracles.registry import make_policy, policy_entry

@@ -22,7 +22,7 @@ def cloned(tmp_path_factory: pytest.TempPathFactory) -> tuple:
     """One small DAgger run of FRPN against hovering evaders (shared by the tests of this module)."""
     folder = tmp_path_factory.mktemp("imitation")
     oracle = ImitationOracle("frpn", SMALL, NETS)
-    policy, payload = oracle.best_response("pursuer", [make_policy("hover", 128, None, 1)], [1.0], seed=0,
+    policy, payload = oracle.train("pursuer", [make_policy("hover", 128, None, 1)], [1.0], seed=0,
                                            log_dir=folder)
     return oracle, policy, payload, folder
 
@@ -55,7 +55,7 @@ def test_checkpoint_is_a_ppo_agent_ppo_continues_from(cloned: tuple) -> None:
     assert (folder / "policy.onnx").is_file() and (folder / "imitation_log.csv").is_file()
     config = PPOConfig.cpu().__class__(**{**PPOConfig.cpu().__dict__, "num_envs": 16, "rollout_steps": 8})
     learner = PPOOracle(config, progress=False, tensorboard=False)
-    tuned = learner.best_response("pursuer", [make_policy("hover", 16, None, 3)], [1.0], frames=128,
+    tuned = learner.train("pursuer", [make_policy("hover", 16, None, 3)], [1.0], frames=128,
                                   warm_start=payload, warm_start_mode="policy", seed=1)
     observation = np.zeros((1, 24), dtype=np.float32)
     assert tuned.act(observation).shape == (1, 4)
@@ -66,7 +66,7 @@ def test_a_teacher_of_the_other_role_is_refused() -> None:
     """Cloning an evader policy into a pursuer names the teacher and both roles."""
     oracle = ImitationOracle("hover", SMALL, NETS)
     with pytest.raises(ConfigError, match="'hover' is a evader policy"):
-        oracle.best_response("pursuer", [make_policy("hover", 4, None, 1)], [1.0])
+        oracle.train("pursuer", [make_policy("hover", 4, None, 1)], [1.0])
 
 
 @pytest.mark.parametrize(("field", "value"), [("rounds", 0), ("teacher_decay", 1.5), ("init_std", 0.0),

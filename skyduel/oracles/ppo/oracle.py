@@ -34,7 +34,8 @@ from skyduel.oracles.ppo.selection import (
     rank_candidates,
 )
 from skyduel.oracles.ppo.trainer import Trainer
-from skyduel.policy import Policy, Role
+from skyduel.oracles.warm_start import ppo_warm_start
+from skyduel.policy import Policy, Role, as_policy
 
 __all__ = ["ACTION_SIZE", "OBS_SIZE", "PPOOracle", "WarmStart"]
 
@@ -84,12 +85,24 @@ class PPOOracle:
         game = self.env_factory(self.config.num_envs, seed)
         return OpponentMixtureEnv(game, Role(role), list(opponents), list(probabilities), seed=seed)
 
-    def best_response(self, role: Role | str, opponents: Sequence[Policy], probabilities: Sequence[float],
-                      frames: int | None = None, warm_start: WarmStart = None, seed: int = 0,
-                      log_dir: str | Path | None = None, *, warm_start_mode: WarmStartMode | None = None,
-                      name: str | None = None, selection_opponents: Sequence[Policy] | None = None,
-                      select_start: bool = False, kickstart: Kickstart | None = None) -> NeuralPolicy:
-        """Train ``role`` for ``frames`` learner frames against the mixture; return the frozen policy.
+    def best_response(self, role: str, opponents: Sequence[Any], mixture: np.ndarray, *,
+                      budget: int | None = None, warm_start: Any | None = None, seed: int = 0,
+                      folder: Path | None = None, generation: int = 0) -> Policy:
+        """The ``skyduel.egta.Oracle`` call: ``train`` for ``budget`` frames (None: ``config.frames``) from
+        ``warm_start`` (a member, a policy with its agent, a ``policy.pt``), into ``folder`` (policy.pt,
+        policy.onnx, train_log.csv; the policy is named ``folder.name``)."""
+        policies = [as_policy(member, self.config.num_envs, seed + index)
+                    for index, member in enumerate(opponents)]
+        return self.train(role, policies, [float(p) for p in mixture], budget, ppo_warm_start(warm_start),
+                          seed, folder, name=folder.name if folder is not None else None)
+
+    def train(self, role: Role | str, opponents: Sequence[Policy], probabilities: Sequence[float],
+              frames: int | None = None, warm_start: WarmStart = None, seed: int = 0,
+              log_dir: str | Path | None = None, *, warm_start_mode: WarmStartMode | None = None,
+              name: str | None = None, selection_opponents: Sequence[Policy] | None = None,
+              select_start: bool = False, kickstart: Kickstart | None = None) -> NeuralPolicy:
+        """Train ``role`` for ``frames`` learner frames against the mixture; return the frozen policy (the
+        learner's own call, with its options; ``best_response`` is the ``Oracle`` one).
 
         ``warm_start`` (a ``policy.pt`` path or folder, a ``NeuralPolicy`` carrying its agent, or a checkpoint
         dict) is loaded per ``warm_start_mode`` (default ``config.warm_start_mode``): "full" agent (networks,

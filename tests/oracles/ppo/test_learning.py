@@ -71,7 +71,7 @@ def test_pursuer_cloned_from_frpn_captures_every_handcrafted_evader():
     from skyduel.oracles.imitation import ImitationOracle
 
     opponents = [make_policy(name, 512, None, index) for index, name in enumerate(("trajectories", "apf"))]
-    pursuer, _ = ImitationOracle("frpn", ppo_config=preset("cpu")).best_response("pursuer", opponents,
+    pursuer, _ = ImitationOracle("frpn", ppo_config=preset("cpu")).train("pursuer", opponents,
                                                                                 [0.5, 0.5], seed=0)
     bounds = {"hover": 0.95, "circle": 0.95, "lemniscate": 0.9, "apf": 0.7}
     for name, bound in bounds.items():

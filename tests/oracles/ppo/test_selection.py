@@ -32,7 +32,7 @@ def test_the_kept_checkpoint_is_the_best_scored_one(tmp_path) -> None:
     oracle = PPOOracle(_config(3), progress=False, tensorboard=False)
     judges = [make_policy("hover", 32, None, 4), make_policy("circle", 32, None, 5)]
     opponents = [make_policy("hover", 16, None, 1), make_policy("circle", 16, None, 2)]
-    policy = oracle.best_response("pursuer", opponents, [0.5, 0.5], frames=3 * 128, seed=2, log_dir=tmp_path,
+    policy = oracle.train("pursuer", opponents, [0.5, 0.5], frames=3 * 128, seed=2, log_dir=tmp_path,
                                   selection_opponents=judges)
     selection = policy.agent_state["metadata"]["selection"]
     rates = [candidate["win_rate"] for candidate in selection["candidates"]]
@@ -47,7 +47,7 @@ def test_the_kept_checkpoint_is_the_best_scored_one(tmp_path) -> None:
 def test_without_selection_the_last_agent_is_kept() -> None:
     """selection_points = 0 (the paper): no selection record, every frame trained is counted."""
     oracle = PPOOracle(_config(0), progress=False, tensorboard=False)
-    policy = oracle.best_response("pursuer", [make_policy("hover", 16, None, 1)], [1.0], frames=256, seed=0,
+    policy = oracle.train("pursuer", [make_policy("hover", 16, None, 1)], [1.0], frames=256, seed=0,
                                   selection_opponents=[make_policy("hover", 32, None, 3)])
     assert "selection" not in policy.agent_state["metadata"]
     assert policy.agent_state["frames"] == 256
@@ -113,7 +113,7 @@ def _robust_selection(config: PPOConfig, tmp_path) -> tuple[PPOOracle, NeuralPol
     oracle = PPOOracle(config, progress=False, tensorboard=False)
     judges = [make_policy(name, 32, None, seed) for name, seed in JUDGES]
     opponents = [make_policy("hover", 16, None, 1), make_policy("circle", 16, None, 2)]
-    policy = oracle.best_response("pursuer", opponents, [0.3, 0.7], frames=config.selection_points * 128,
+    policy = oracle.train("pursuer", opponents, [0.3, 0.7], frames=config.selection_points * 128,
                                   seed=2, log_dir=tmp_path, selection_opponents=judges)
     return oracle, policy, policy.agent_state["metadata"]["selection"]
 

@@ -86,4 +86,4 @@ nav:
       - skyduel.runner: reference/runner.md
       - skyduel.hardware: reference/hardware.md
       - skyduel.distributed: reference/distributed.md
-      - skyduel.policy and skyduel.errors: reference/core.md
+      - skyduel.policy, skyduel.errors, skyduel.plugins: reference/core.md

@@ -187,3 +187,56 @@ def test_missing_plugin_module_is_a_config_error(tmp_path: Path) -> None:
     assert done.returncode == 2
     assert "plugins: cannot import 'no_such_plugin_module'" in done.stderr
     assert not (tmp_path / "runs").exists()
+
+
+def test_plugins_key_registers_before_the_names_are_checked(tmp_path: Path,
+                                                            monkeypatch: pytest.MonkeyPatch) -> None:
+    """In this process: one plugin module registers an oracle and a meta-solver that the same mapping names;
+    both keep the plugin module as their source, and the key round-trips through TOML."""
+    from skyduel.meta_solvers import sources
+    from skyduel.oracles import oracle_entry
+    from skyduel.runner import RunConfig, load_run_config
+
+    (tmp_path / "inprocess_plugin_29.py").write_text(textwrap.dedent('''
+        import dataclasses
+
+        import numpy as np
+
+        from skyduel.meta_solvers import register_meta_solver
+        from skyduel.oracles import register_oracle
+
+
+        @register_oracle("inprocess-29", "an oracle of this test")
+        def build(argument, context):
+            raise NotImplementedError
+
+
+        @dataclasses.dataclass(frozen=True)
+        class Even29:
+            def __call__(self, game, role):
+                other = next(r for r in game.roles if r != role)
+                return np.full(len(game.members(other)), 1.0 / len(game.members(other)))
+
+
+        register_meta_solver("even-29", Even29)
+        '''))
+    monkeypatch.syspath_prepend(str(tmp_path))
+    data = config_io.to_dict(build_toy_config())
+    data.update(plugins=["inprocess_plugin_29"], oracles={**data["oracles"], "pursuer": "inprocess-29"},
+                method={"name": "even", "meta_solver": {"name": "even-29"}})
+    config = RunConfig.from_mapping(data)
+    assert config.plugins == ("inprocess_plugin_29",) and config.oracles.pursuer == "inprocess-29"
+    assert oracle_entry("inprocess-29")[0].source == "plugin module inprocess_plugin_29"
+    assert sources()["even-29"] == "plugin module inprocess_plugin_29"
+    (tmp_path / "run.toml").write_text(config.to_toml())
+    assert load_run_config(tmp_path / "run.toml") == config
+
+
+@pytest.mark.parametrize("value", ["my_module", [""], [3]])
+def test_plugins_key_must_list_module_names(value: object) -> None:
+    """A string instead of a list, an empty name or a number fails naming the key."""
+    from skyduel.errors import ConfigError
+    from skyduel.runner import RunConfig
+
+    with pytest.raises(ConfigError, match="plugins: expected"):
+        RunConfig.from_mapping({**config_io.to_dict(build_toy_config()), "plugins": value})

@@ -77,6 +77,13 @@ def known_policies() -> tuple[str, ...]:
     return _SPECIFIED_POLICIES
 
 
+def _with_sources(known: tuple[str, ...]) -> str:
+    """The known policy names, each with where it was registered (``frpn (built-in)``)."""
+    from skyduel.oracles import policy_entry
+
+    return ", ".join(f"{name} ({policy_entry(name).source})" for name in known)
+
+
 @dataclasses.dataclass(frozen=True)
 class MethodConfig(Checked):
     """How opponent mixtures are formed: the meta-solver (with its parameters) and the opponent mode.
@@ -172,7 +179,7 @@ class PretrainConfig(Checked):
             for name in names:
                 if name not in known:
                     raise UnknownNameError(f"pretrain.{field}: unknown policy {name!r}; "
-                                           f"known: {', '.join(known)}")
+                                           f"known: {_with_sources(known)}")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -204,7 +211,7 @@ class EvaluationConfig(Checked):
         for name in self.final_opponents:
             if name not in known:
                 raise UnknownNameError(f"evaluation.final_opponents: unknown policy {name!r}; "
-                                       f"known: {', '.join(known)}")
+                                       f"known: {_with_sources(known)}")
 
 
 TOP_LEVEL_PPO_KEYS = {"num_envs": "num_envs", "device": "device", "frames": "frames_per_oracle"}

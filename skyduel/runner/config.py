@@ -52,10 +52,6 @@ __all__ = [
     "quick_default",
 ]
 
-# Handcrafted policy names of the oracles registry (issue: make_policy), used as a fallback list.
-_SPECIFIED_POLICIES = ("frpn", "hover", "circle", "lemniscate", "trajectories", "apf",
-                       "mpc_pursuer", "mpc_evader")
-
 
 def known_meta_solvers() -> tuple[str, ...]:
     """Return the registered meta-solver names (``skyduel.meta_solvers.register_meta_solver`` adds more)."""
@@ -63,18 +59,10 @@ def known_meta_solvers() -> tuple[str, ...]:
 
 
 def known_policies() -> tuple[str, ...]:
-    """Return the handcrafted policy names (the oracles registry's, or the specified list)."""
-    try:
-        from skyduel import oracles
-    except ImportError:  # pragma: no cover
-        return _SPECIFIED_POLICIES
-    names = getattr(oracles, "policy_names", None)
-    if callable(names):
-        return tuple(names())
-    registry = getattr(oracles, "POLICIES", None)
-    if isinstance(registry, dict) and registry:
-        return tuple(sorted(registry))
-    return _SPECIFIED_POLICIES
+    """Return the registered handcrafted policy names (built-in, entry points, plugin modules)."""
+    from skyduel.oracles import policy_names
+
+    return tuple(policy_names())
 
 
 def _with_sources(known: tuple[str, ...]) -> str:

@@ -4,7 +4,7 @@ with the registered ones and their sources before the run directory exists.
 
 The plugin is a small package written into a temporary folder and put on ``PYTHONPATH`` with a hand-written
 ``*.dist-info`` (what ``pip install`` leaves), which ``importlib.metadata.entry_points`` finds. Its oracle
-writes ``made_by.json`` (its name and process id) beside each member it makes.
+writes ``made_by.json`` (its name, process id and folder name) beside each member it makes.
 """
 
 from __future__ import annotations
@@ -49,7 +49,8 @@ class StyleMatcher:
         style = top.style if role == "pursuer" else top.style + math.pi
         skill = (warm_start.skill if warm_start is not None else 0.0) + 1.0
         folder.mkdir(parents=True, exist_ok=True)
-        (folder / "made_by.json").write_text(json.dumps({"oracle": self.name, "pid": os.getpid()}))
+        (folder / "made_by.json").write_text(json.dumps({"oracle": self.name, "pid": os.getpid(),
+                                                          "folder": folder.name}))
         self.log = [{"frames": int(budget or 0), "skill": skill}]
         return ToyStrategy(folder.name, role, skill, style)
 
@@ -121,7 +122,7 @@ def assert_made_by(run: Path, oracle: str, parent_pid: int, workers: bool = True
         folder = run / "members" / "pursuer" / f"P-gen{generation:02d}"
         assert json.loads((folder / "member.json").read_text())["oracle"] == oracle
         made = json.loads((folder / "made_by.json").read_text())
-        assert made["oracle"] == oracle
+        assert made["oracle"] == oracle and made["folder"] == folder.name  # the member's name, in workers too
         if workers:
             assert made["pid"] != parent_pid  # a worker process made it, with the plugin loaded there
         assert (folder / "policy.json").is_file() and (folder / "train_log.csv").is_file()

@@ -28,7 +28,7 @@ from skyduel.egta.metrics import (
     triangularity,
 )
 from skyduel.egta.openspiel_game import OpenSpielGame, openspiel_available
-from skyduel.egta.oracle import BatchOracle, BestResponseRequest, LoggingOracle
+from skyduel.egta.oracle import BatchOracle, BestResponseRequest, BestResponseResult, LoggingOracle
 from skyduel.egta.persistence import GameFileError
 from skyduel.egta.psro import PSRO, Oracle, PSROGame, PSROIteration
 
@@ -38,6 +38,7 @@ __all__ = [
     "STAT_PREFIX",
     "BatchOracle",
     "BestResponseRequest",
+    "BestResponseResult",
     "EmpiricalGame",
     "EmpiricalGameError",
     "Executor",

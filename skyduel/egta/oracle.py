@@ -24,8 +24,8 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-__all__ = ["BatchOracle", "BestResponseRequest", "Journal", "LoggingOracle", "MemoryJournal", "MemoryStore",
-           "OpponentMode", "Oracle", "PopulationStore", "step_seed"]
+__all__ = ["BatchOracle", "BestResponseRequest", "BestResponseResult", "Journal", "LoggingOracle",
+           "MemoryJournal", "MemoryStore", "OpponentMode", "Oracle", "PopulationStore", "step_seed"]
 
 
 class OpponentMode(str, enum.Enum):
@@ -80,6 +80,18 @@ class BestResponseRequest:
         return oracle.best_response(self.role, list(self.opponents), self.mixture, budget=self.budget,
                                     warm_start=self.warm_start, seed=self.seed, folder=self.folder,
                                     generation=self.generation)
+
+
+@dataclasses.dataclass(frozen=True)
+class BestResponseResult:
+    """What one request produced, as a loop's store installs it (an oracle may return the member alone)."""
+
+    member: Any | None = None
+    """The new member; None where the oracle wrote it into ``request.folder`` (the runner's worlds)."""
+    log: Any | None = None
+    """Its training log: a pandas ``DataFrame`` (or rows) with a ``frames`` column; None: no log."""
+    seconds: float | None = None
+    """Its own training seconds (None: unknown)."""
 
 
 @runtime_checkable
@@ -155,7 +167,8 @@ class PopulationStore(Protocol):
         ...
 
     def install(self, request: BestResponseRequest, result: Any) -> tuple[Any, float | None]:
-        """Add what the oracle returned; return the member and its own training seconds (None: unknown)."""
+        """Add what the oracle returned (a ``BestResponseResult`` or the member); return the member and its
+        own training seconds (None: unknown)."""
         ...
 
     def set_mixture(self, generation: int, role: str, opponents: Sequence[Any], probabilities: np.ndarray,
@@ -191,7 +204,10 @@ class MemoryStore:
         return None
 
     def install(self, request: BestResponseRequest, result: Any) -> tuple[Any, float | None]:
-        """Keep the returned policy."""
+        """Keep the returned policy (a ``BestResponseResult``'s member)."""
+        if isinstance(result, BestResponseResult):
+            self.members[(request.role, request.generation)] = result.member
+            return result.member, result.seconds
         self.members[(request.role, request.generation)] = result
         return result, None
 

@@ -26,13 +26,13 @@ import pandas as pd
 
 from skyduel.egta import EmpiricalGame
 from skyduel.egta.executor import Executor
-from skyduel.egta.oracle import BestResponseRequest
+from skyduel.egta.oracle import BestResponseRequest, BestResponseResult
 from skyduel.egta.psro import PSRO
 from skyduel.errors import ConfigError
 from skyduel.game.outcome import PURSUIT_EVASION
 from skyduel.policy import ROLES, Role
 from skyduel.runner.members import Member, handcrafted_role
-from skyduel.runner.population import KILL_ENV, RunJournal, RunStore
+from skyduel.runner.population import KILL_ENV, RunJournal, RunStore, training_seconds
 from skyduel.runner.rundir import RunDirectory
 from skyduel.runner.store import COUNT_COLUMNS, export_empirical_games, pursuer_win_rate, record_rows
 from skyduel.runner.world import TrainRequest, World, step_seed, train_all
@@ -60,14 +60,15 @@ class WorldOracle:
                               "frame budget, got none")
         return dataclasses.replace(request, oracle=self.specs[role])
 
-    def best_responses(self, requests: Sequence[BestResponseRequest]) -> list[pd.DataFrame]:
-        """Train every request (in parallel where the world can); return their training logs."""
-        return train_all(self.world, [self._train_request(request) for request in requests])
+    def best_responses(self, requests: Sequence[BestResponseRequest]) -> list[BestResponseResult]:
+        """Train every request (in parallel where the world can); the members are in their folders."""
+        logs = train_all(self.world, [self._train_request(request) for request in requests])
+        return [BestResponseResult(None, log, training_seconds(log)) for log in logs]
 
     def best_response(self, role: str, opponents: Sequence[Any], mixture: np.ndarray, *,
                       budget: int | None = None, warm_start: Any | None = None, seed: int = 0,
-                      folder: Any | None = None, generation: int = 0) -> pd.DataFrame:
-        """Train one request; return its training log (the member is in ``folder``)."""
+                      folder: Any | None = None, generation: int = 0) -> BestResponseResult:
+        """Train one request; return its training log and seconds (the member is in ``folder``)."""
         request = BestResponseRequest(role, tuple(opponents), np.asarray(mixture), budget, warm_start, seed,
                                       folder, generation)
         return self.best_responses([request])[0]

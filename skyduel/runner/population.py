@@ -20,14 +20,14 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from skyduel.egta.oracle import BestResponseRequest
+from skyduel.egta.oracle import BestResponseRequest, BestResponseResult
 from skyduel.errors import ConfigError
 from skyduel.io import atomic_write_with
 from skyduel.policy import ROLES, Role, opposite
 from skyduel.runner.members import Member, handcrafted_role, learned_name, read_member, write_member_json
 from skyduel.runner.rundir import RunDirectory
 
-__all__ = ["KILL_ENV", "RunJournal", "RunStore", "handcrafted_populations"]
+__all__ = ["KILL_ENV", "RunJournal", "RunStore", "handcrafted_populations", "training_seconds"]
 
 KILL_ENV = "SKYDUEL_RUNNER_KILL_AT"
 """Test hook: ``<step id>:staged`` or ``<step id>:written`` makes the process SIGKILL itself there."""
@@ -104,7 +104,10 @@ class RunStore:
     def install(self, request: BestResponseRequest, result: Any) -> tuple[Member, float | None]:
         """Write the member's log and ``member.json`` into its staging folder, then move it into place."""
         role = Role(request.role)
-        log = result if isinstance(result, pd.DataFrame) else pd.DataFrame(columns=["frames"])
+        seconds = result.seconds if isinstance(result, BestResponseResult) else None
+        log = result.log if isinstance(result, BestResponseResult) else result
+        if not isinstance(log, pd.DataFrame):
+            log = pd.DataFrame(log) if isinstance(log, list) and log else pd.DataFrame(columns=["frames"])
         step = f"gen{request.generation:02d}/{role.value}/train"
         name = learned_name(role, request.generation)
         staging = Path(request.folder)
@@ -124,7 +127,7 @@ class RunStore:
             shutil.rmtree(folder)
         os.replace(staging, folder)
         self.write_members_table()
-        return member, _training_seconds(log)
+        return member, seconds if seconds is not None else training_seconds(log)
 
     def write_members_table(self) -> None:
         """Snapshot both populations to ``game/members.parquet``."""
@@ -147,7 +150,7 @@ class RunStore:
         return list(frame["opponent"]), frame["probability"].to_numpy(dtype=np.float64)
 
 
-def _training_seconds(log: pd.DataFrame) -> float | None:
+def training_seconds(log: pd.DataFrame) -> float | None:
     """A best response's own training time: the wall seconds its world measured around the whole oracle
     call (``log.attrs["seconds"]``), else the last ``time/total_s`` of its log (None without either)."""
     seconds = log.attrs.get("seconds")

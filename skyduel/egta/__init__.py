@@ -28,6 +28,7 @@ from skyduel.egta.metrics import (
     triangularity,
 )
 from skyduel.egta.openspiel_game import OpenSpielGame, openspiel_available
+from skyduel.egta.oracle import BatchOracle, BestResponseRequest, BestResponseResult, LoggingOracle
 from skyduel.egta.persistence import GameFileError
 from skyduel.egta.psro import PSRO, Oracle, PSROGame, PSROIteration
 
@@ -35,11 +36,15 @@ __all__ = [
     "KINDS",
     "PSRO",
     "STAT_PREFIX",
+    "BatchOracle",
+    "BestResponseRequest",
+    "BestResponseResult",
     "EmpiricalGame",
     "EmpiricalGameError",
     "Executor",
     "GameFileError",
     "LocalExecutor",
+    "LoggingOracle",
     "Matchup",
     "MatchupEvaluator",
     "MatchupPlayer",

@@ -24,8 +24,8 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-__all__ = ["BestResponseRequest", "Journal", "MemoryJournal", "MemoryStore", "OpponentMode", "Oracle",
-           "PopulationStore", "step_seed"]
+__all__ = ["BatchOracle", "BestResponseRequest", "BestResponseResult", "Journal", "LoggingOracle",
+           "MemoryJournal", "MemoryStore", "OpponentMode", "Oracle", "PopulationStore", "step_seed"]
 
 
 class OpponentMode(str, enum.Enum):
@@ -45,7 +45,8 @@ def step_seed(seed: int, step: str) -> int:
 
 @dataclasses.dataclass(frozen=True)
 class BestResponseRequest:
-    """The arguments of one ``Oracle.best_response`` call."""
+    """The arguments of one ``Oracle.best_response`` call: the one request type from the PSRO loop through
+    the runner's worlds and executors (``skyduel.runner.TrainRequest`` is this class) to the oracle."""
 
     role: str
     opponents: tuple[Any, ...]  # the opposite population's members it trains against
@@ -54,13 +55,43 @@ class BestResponseRequest:
     warm_start: Any | None  # ``role``'s newest member made by this loop, None before the first
     seed: int
     folder: Path | None  # where the new member is written (its name is ``folder.name``); None: in memory
-    generation: int
+    generation: int = 0
+    oracle: str | None = None
+    """The registered oracle spec that answers it where a world builds oracles by name (``ppo``,
+    ``imitation:frpn``, a plugin's); None: whatever oracle object the loop holds (the runner: ``ppo``)."""
+
+    def __post_init__(self) -> None:
+        """Hold the opponents as a tuple and the mixture as float64 probabilities."""
+        object.__setattr__(self, "opponents", tuple(self.opponents))
+        object.__setattr__(self, "mixture", np.asarray(self.mixture, dtype=np.float64))
+
+    @property
+    def probabilities(self) -> np.ndarray:
+        """``mixture`` under the name ``TrainRequest`` gave it."""
+        return self.mixture
+
+    @property
+    def frames(self) -> int | None:
+        """``budget`` under the name ``TrainRequest`` gave it (environment frames in the runner)."""
+        return self.budget
 
     def call(self, oracle: Oracle) -> Any:
         """Run this request on ``oracle``."""
         return oracle.best_response(self.role, list(self.opponents), self.mixture, budget=self.budget,
                                     warm_start=self.warm_start, seed=self.seed, folder=self.folder,
                                     generation=self.generation)
+
+
+@dataclasses.dataclass(frozen=True)
+class BestResponseResult:
+    """What one request produced, as a loop's store installs it (an oracle may return the member alone)."""
+
+    member: Any | None = None
+    """The new member; None where the oracle wrote it into ``request.folder`` (the runner's worlds)."""
+    log: Any | None = None
+    """Its training log: a pandas ``DataFrame`` (or rows) with a ``frames`` column; None: no log."""
+    seconds: float | None = None
+    """Its own training seconds (None: unknown)."""
 
 
 @runtime_checkable
@@ -72,6 +103,22 @@ class Oracle(Protocol):
                       folder: Path | None = None, generation: int = 0) -> Any:
         """Return the new member (a policy with a unique ``name``, or what the loop's store installs)."""
         ...
+
+
+@runtime_checkable
+class BatchOracle(Oracle, Protocol):
+    """An ``Oracle`` that also answers several requests at once (both roles of a generation, in workers)."""
+
+    def best_responses(self, requests: Sequence[BestResponseRequest]) -> list[Any]:
+        """Answer every request, in order (what ``best_response`` would return for each)."""
+        ...
+
+
+@runtime_checkable
+class LoggingOracle(Protocol):
+    """An oracle that keeps the rows of its last training (each with a ``frames`` column) in ``log``."""
+
+    log: list[dict[str, Any]]
 
 
 @runtime_checkable
@@ -120,7 +167,8 @@ class PopulationStore(Protocol):
         ...
 
     def install(self, request: BestResponseRequest, result: Any) -> tuple[Any, float | None]:
-        """Add what the oracle returned; return the member and its own training seconds (None: unknown)."""
+        """Add what the oracle returned (a ``BestResponseResult`` or the member); return the member and its
+        own training seconds (None: unknown)."""
         ...
 
     def set_mixture(self, generation: int, role: str, opponents: Sequence[Any], probabilities: np.ndarray,
@@ -156,7 +204,10 @@ class MemoryStore:
         return None
 
     def install(self, request: BestResponseRequest, result: Any) -> tuple[Any, float | None]:
-        """Keep the returned policy."""
+        """Keep the returned policy (a ``BestResponseResult``'s member)."""
+        if isinstance(result, BestResponseResult):
+            self.members[(request.role, request.generation)] = result.member
+            return result.member, result.seconds
         self.members[(request.role, request.generation)] = result
         return result, None
 

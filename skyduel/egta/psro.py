@@ -34,6 +34,7 @@ from skyduel.egta.empirical_game import EmpiricalGame
 from skyduel.egta.executor import Executor, LocalExecutor
 from skyduel.egta.members import EmpiricalGameError, Member
 from skyduel.egta.oracle import (
+    BatchOracle,
     BestResponseRequest,
     Journal,
     MemoryJournal,
@@ -46,7 +47,8 @@ from skyduel.egta.oracle import (
 from skyduel.egta.subgame import SubGame, reads_newest_row
 from skyduel.meta_solvers import MetaSolver, check_probabilities, nash_conv
 
-__all__ = ["PSRO", "OpponentMode", "Oracle", "PSROGame", "PSROIteration", "step_seed"]
+__all__ = ["PSRO", "BatchOracle", "OpponentMode", "Oracle", "PSROGame", "PSROIteration", "PairsGame",
+           "step_seed"]
 
 EVALUATION_MODES = ("full", "needed")
 
@@ -71,6 +73,15 @@ class PSROGame(Protocol):
 
     def evaluate(self, empirical: EmpiricalGame, policies: Mapping[str, Any], executor: Executor) -> None:
         """Measure every entry of ``empirical`` that has no episodes yet; ``policies`` maps name -> member."""
+        ...
+
+
+@runtime_checkable
+class PairsGame(PSROGame, Protocol):
+    """A ``PSROGame`` that also measures given pairs only (used in ``"needed"`` evaluation mode)."""
+
+    def evaluate_pairs(self, empirical: EmpiricalGame, pairs: Sequence[tuple[Any, Any]], seed: int) -> None:
+        """Measure the (row member, column member) ``pairs`` into ``empirical``."""
         ...
 
 
@@ -206,9 +217,8 @@ class PSRO:
 
     def _evaluate(self, pairs: list[tuple[Any, Any]], seed: int) -> None:
         """Measure ``pairs`` (row member, column member): only them when the game can, else all missing."""
-        evaluate_pairs = getattr(self.game, "evaluate_pairs", None)
-        if self.evaluation == "needed" and callable(evaluate_pairs):
-            evaluate_pairs(self.empirical, pairs, seed)
+        if self.evaluation == "needed" and isinstance(self.game, PairsGame):
+            self.game.evaluate_pairs(self.empirical, pairs, seed)
         else:
             self.update_empirical_game()
 
@@ -290,9 +300,8 @@ class PSRO:
             groups.setdefault(id(self.oracles[request.role]), []).append(index)
         for indices in groups.values():
             oracle = self.oracles[requests[indices[0]].role]
-            batch = getattr(oracle, "best_responses", None)
-            if callable(batch):
-                answers = batch([requests[i] for i in indices])
+            if isinstance(oracle, BatchOracle):  # a declared capability (skyduel.egta.oracle)
+                answers = oracle.best_responses([requests[i] for i in indices])
             else:
                 answers = self.executor.map(_oracle_job, [(oracle, requests[i]) for i in indices])
             for index, answer in zip(indices, answers, strict=True):

@@ -34,6 +34,7 @@ from skyduel.oracles.imitation_config import ImitationConfig
 from skyduel.oracles.ppo_config import PRESETS as PPO_PRESETS
 from skyduel.oracles.ppo_config import PPOConfig
 from skyduel.oracles.ppo_config import preset as ppo_preset
+from skyduel.plugins import load_plugins
 from skyduel.runner.oracle_config import OracleConfig, move_oracle_keys, renamed
 
 __all__ = [
@@ -51,10 +52,6 @@ __all__ = [
     "quick_default",
 ]
 
-# Handcrafted policy names of the oracles registry (issue: make_policy), used as a fallback list.
-_SPECIFIED_POLICIES = ("frpn", "hover", "circle", "lemniscate", "trajectories", "apf",
-                       "mpc_pursuer", "mpc_evader")
-
 
 # The held-out pool (skyduel.oracles.heldout.HELDOUT_POOL, evaders then pursuers) that the quick default's
 # final evaluation plays, written out so that this module imports no policy; tests/runner/test_heldout_run.py
@@ -68,18 +65,17 @@ def known_meta_solvers() -> tuple[str, ...]:
 
 
 def known_policies() -> tuple[str, ...]:
-    """Return the handcrafted policy names (the oracles registry's, or the specified list)."""
-    try:
-        from skyduel import oracles
-    except ImportError:  # pragma: no cover
-        return _SPECIFIED_POLICIES
-    names = getattr(oracles, "policy_names", None)
-    if callable(names):
-        return tuple(names())
-    registry = getattr(oracles, "POLICIES", None)
-    if isinstance(registry, dict) and registry:
-        return tuple(sorted(registry))
-    return _SPECIFIED_POLICIES
+    """Return the registered handcrafted policy names (built-in, entry points, plugin modules)."""
+    from skyduel.oracles import policy_names
+
+    return tuple(policy_names())
+
+
+def _with_sources(known: tuple[str, ...]) -> str:
+    """The known policy names, each with where it was registered (``frpn (built-in)``)."""
+    from skyduel.oracles import policy_entry
+
+    return ", ".join(f"{name} ({policy_entry(name).source})" for name in known)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -180,7 +176,7 @@ class PretrainConfig(Checked):
             for name in names:
                 if name not in known:
                     raise UnknownNameError(f"pretrain.{field}: unknown policy {name!r}; "
-                                           f"known: {', '.join(known)}")
+                                           f"known: {_with_sources(known)}")
             check_not_heldout(f"pretrain.{field}", names)  # the held-out pool never trains
 
 
@@ -214,7 +210,7 @@ class EvaluationConfig(Checked):
         for name in self.final_opponents:
             if name not in known:
                 raise UnknownNameError(f"evaluation.final_opponents: unknown policy {name!r}; "
-                                       f"known: {', '.join(known)}")
+                                       f"known: {_with_sources(known)}")
 
 
 TOP_LEVEL_PPO_KEYS = {"num_envs": "num_envs", "device": "device", "frames": "frames_per_oracle"}
@@ -255,6 +251,10 @@ class RunConfig(Checked):
     and ``frames`` are always the run's top-level ``num_envs``, ``device`` and ``frames_per_oracle``."""
     game: GameConfig = dataclasses.field(default_factory=GameConfig)
     """The game's settings (the paper's by default)."""
+    plugins: tuple[str, ...] = ()
+    """Modules imported before anything is built, in this process, in every worker and on Ray (e.g.
+    ``["mypackage.oracles"]``): code that registers oracles, meta-solvers or policies without being an
+    installed package (``skyduel.plugins``). They must be importable: on ``PYTHONPATH`` or installed."""
 
     def __post_init__(self) -> None:
         """Check the declared ranges; resolve ``ppo`` (None: the preset) and give it the top-level keys.
@@ -262,6 +262,7 @@ class RunConfig(Checked):
         ``ppo`` and ``game`` may also be given as tables (mappings), read as in TOML.
         """
         super().__post_init__()
+        load_plugins(_plugin_names(self.plugins))
         ppo = self.ppo if self.ppo is not None else ppo_preset(self.ppo_preset)
         owned = {key: getattr(self, top_level) for key, top_level in TOP_LEVEL_PPO_KEYS.items()}
         if isinstance(ppo, Mapping):
@@ -282,6 +283,7 @@ class RunConfig(Checked):
         (resolved, every default written out) does. Files written before ``[oracles]`` load too.
         """
         data = move_oracle_keys(renamed(dict(data), "backend", "world"))
+        load_plugins(_plugin_names(data.get("plugins", ()), _join(path, "plugins")))  # before [oracles]
         method = data.get("method")
         if isinstance(method, str):
             data["method"] = config_io.to_dict(method_preset(method))
@@ -335,6 +337,16 @@ def _ppo_table(table: Mapping[str, Any], preset: str, top: Mapping[str, Any],
         if key in table and table[key] != top.get(top_level):
             raise ConfigError(f"{path}.{key}: set it as the run's top-level {top_level!r} instead")
     return {**config_io.to_dict(ppo_preset(preset)), **table}
+
+
+def _plugin_names(value: Any, path: str = "plugins") -> tuple[str, ...]:
+    """The ``plugins`` key as module names (a list of non-empty strings)."""
+    if isinstance(value, str) or not isinstance(value, (list, tuple)):
+        raise ConfigError(f"{path}: expected a list of module names, got {value!r}")
+    for name in value:
+        if not isinstance(name, str) or not name.strip():
+            raise ConfigError(f"{path}: expected module names (strings), got {name!r}")
+    return tuple(value)
 
 
 def _join(path: str, key: str) -> str:

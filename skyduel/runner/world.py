@@ -7,20 +7,22 @@ analytic stand-in used by tests; ``quadrotor`` wires the paper's game, PPO and h
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 import pandas as pd
 
-from skyduel.egta.oracle import step_seed  # re-exported: the seed of one named step of a run
+from skyduel.egta.oracle import BestResponseRequest, step_seed  # step_seed: re-exported
+from skyduel.errors import ConfigError
+from skyduel.plugins import load_plugins
 from skyduel.policy import Role
 from skyduel.runner.config import RunConfig
 from skyduel.runner.members import Member
 
-__all__ = ["Rollout", "TrainRequest", "World", "make_world", "step_seed", "train_all"]
+__all__ = ["BatchWorld", "Rollout", "TrainRequest", "World", "make_world", "step_seed", "train_all",
+           "train_one"]
 
 Rollout = dict[str, Any]
 """One engagement for plots: ``pursuer`` (T,3), ``evader`` (T,3) positions, ``outcome`` int, labels."""
@@ -48,38 +50,49 @@ class World(Protocol):
         ...
 
 
-@dataclasses.dataclass(frozen=True)
-class TrainRequest:
-    """The arguments of one ``World.train`` call."""
+@runtime_checkable
+class BatchWorld(World, Protocol):
+    """A ``World`` that trains several independent requests at once (worker processes, Ray)."""
 
-    role: Role
-    opponents: tuple[Member, ...]
-    probabilities: np.ndarray
-    frames: int
-    warm_start: Member | None
-    seed: int
-    folder: Path
-    oracle: str = "ppo"
-    """``ppo``, or ``imitation:<teacher>`` (a DAgger warm start, then PPO; generation 0 only)."""
+    def train_many(self, requests: Sequence[TrainRequest]) -> list[pd.DataFrame]:
+        """Train every request (each into its folder); return their logs in order."""
+        ...
+
+
+TrainRequest = BestResponseRequest
+"""The world's request is the loop's: ``BestResponseRequest`` (``oracle`` names the registered oracle; its
+``probabilities`` and ``frames`` are ``mixture`` and ``budget``)."""
+
+
+def train_one(world: World, request: BestResponseRequest) -> pd.DataFrame:
+    """Run one request on ``world.train``; return the training log."""
+    if request.budget is None or request.folder is None:
+        raise ConfigError(f"{request.role}: a world trains with a frame budget into a folder, got budget "
+                          f"{request.budget!r} and folder {request.folder!r}")
+    return world.train(Role(request.role), list(request.opponents), request.mixture, int(request.budget),
+                       request.warm_start, request.seed, Path(request.folder), oracle=request.oracle or "ppo")
 
 
 def train_all(world: World, requests: Sequence[TrainRequest]) -> list[pd.DataFrame]:
-    """Train independent oracles: in parallel when ``world`` has ``train_many``, else one by one."""
-    many = getattr(world, "train_many", None)
-    if callable(many):
-        return list(many(requests))
-    from skyduel.progress import progress_label  # bars named for the member they train, e.g. P-gen01
+    """Train independent oracles: in parallel when ``world`` is a ``BatchWorld``, else one by one (each
+    progress bar named for the member it trains, e.g. P-gen01)."""
+    if isinstance(world, BatchWorld):
+        return list(world.train_many(requests))
+    from skyduel.progress import progress_label
 
     logs = []
-    for r in requests:
-        with progress_label(Path(r.folder).name):
-            logs.append(world.train(r.role, list(r.opponents), r.probabilities, r.frames, r.warm_start,
-                                    r.seed, r.folder, oracle=r.oracle))
+    for request in requests:
+        with progress_label(Path(request.folder).name if request.folder is not None else request.role):
+            logs.append(train_one(world, request))
     return logs
 
 
 def make_world(config: RunConfig, members_root: Path, progress: bool = False) -> World:
-    """Return the world named by ``config.world``, resolving learned members under ``members_root``."""
+    """Return the world named by ``config.world``, resolving learned members under ``members_root``.
+
+    The config's ``plugins`` are imported first: every process that builds a world (the run's, each worker's,
+    each Ray worker's) has the user's oracles registered before one is built."""
+    load_plugins(config.plugins)
     if config.world == "toy":
         from skyduel.runner.toy import ToyWorld
 

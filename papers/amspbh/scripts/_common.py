@@ -44,6 +44,18 @@ def markdown_table(frame: pd.DataFrame, index: bool = True) -> str:
     return "\n".join(lines)
 
 
+def write_machine_table(frame: pd.DataFrame, path: str | Path) -> None:
+    """Write ``frame`` as a markdown table headed by the machine to ``path`` and print both."""
+    import os
+    import platform
+
+    machine = f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
+    text = markdown_table(frame)
+    Path(path).write_text(f"Machine: {machine}\n\n{text}\n")
+    print(f"Machine: {machine}")
+    print(text)
+
+
 def read_mixtures(run: str | Path) -> pd.DataFrame:
     """The opponent mixtures of a run directory (``mixtures.parquet``)."""
     path = Path(run) / "mixtures.parquet"

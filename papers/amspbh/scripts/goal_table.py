@@ -24,13 +24,11 @@ never tune a setting on them. Writes ``OUT/goal_table.csv`` and ``OUT/goal_table
 from __future__ import annotations
 
 import argparse
-import os
-import platform
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from _common import evaluation_win_rates, markdown_table
+from _common import evaluation_win_rates, write_machine_table
 from quick_seeds import run_seed
 
 from skyduel.egta.deployable import agent_win_rates
@@ -172,11 +170,7 @@ def main() -> int:
     exploit = None if args.no_exploit else {"frames": args.exploit_frames, "seeds": args.exploit_seeds}
     numbers, display = goal_table(out, args.seeds, exploit)
     numbers.to_csv(out / "goal_table.csv")
-    machine = f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
-    text = markdown_table(display)
-    (out / "goal_table.md").write_text(f"Machine: {machine}\n\n{text}\n")
-    print(f"Machine: {machine}")
-    print(text)
+    write_machine_table(display, out / "goal_table.md")
     return 0
 
 

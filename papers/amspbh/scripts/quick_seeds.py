@@ -16,13 +16,12 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import subprocess
 import sys
 from pathlib import Path
 
 import pandas as pd
-from _common import evaluation_win_rates, markdown_table
+from _common import evaluation_win_rates, write_machine_table
 
 from skyduel.meta_solvers import triangularity_index
 from skyduel.runner import load_run_config
@@ -88,11 +87,7 @@ def main() -> int:
             run_seed(out, seed, args.config)
     frame = table(out, args.seeds)
     frame.to_csv(out / "quick_seeds.csv")
-    machine = f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
-    text = markdown_table(frame)
-    (out / "quick_seeds.md").write_text(f"Machine: {machine}\n\n{text}\n")
-    print(f"Machine: {machine}")
-    print(text)
+    write_machine_table(frame, out / "quick_seeds.md")
     return 0
 
 

@@ -185,8 +185,8 @@ def lone_role(role: str, config: Any, spawned_at: float, results: Any) -> None:
     oracle = PPOOracle(ppo, config.game, progress=False)
     with tempfile.TemporaryDirectory(prefix="skyduel-lone-") as scratch:
         start = time.perf_counter()
-        oracle.best_response(role, opponents, [1.0 / len(opponents)] * len(opponents),
-                             frames=config.pretrain_frames, seed=0, log_dir=scratch, name="lone")
+        oracle.train(role, opponents, [1.0 / len(opponents)] * len(opponents),
+                     frames=config.pretrain_frames, seed=0, log_dir=scratch, name="lone")
         whole = time.perf_counter() - start
     history = oracle.last_trainer.history
     learner = sum(row["time/rollout_s"] + row["time/update_s"] for row in history)

@@ -183,8 +183,8 @@ def _merge(base: dict[str, Any], overrides: dict[str, Any]) -> dict[str, Any]:
 
 
 def total_steps(point: SweepPoint) -> int:
-    """Steps of a complete run: mixture + train per role and generation, final evaluation, report."""
-    return 4 * (point.config.generations + 1) + 1 + int(point.report)
+    """Steps of a complete run: mixture + train per role and generation, final evaluation, agents, report."""
+    return 4 * (point.config.generations + 1) + 2 + int(point.report)
 
 
 def _completed(point: SweepPoint) -> list[str]:

@@ -74,7 +74,7 @@ def test_local_sweep_runs_normal_run_directories_and_resumes(tmp_path) -> None:
     results = run_sweep(sweep, only=names, echo=lines.append)
     assert [r["status"] for r in results] == ["finished", "finished"]
     first = next(point for point in sweep.points if point.name == names[0])
-    assert point_status(first)[0] == total_steps(first) == 13
+    assert point_status(first)[0] == total_steps(first) == 14
     assert any(line.startswith(f"[{names[0]}] done gen02/evader/train") for line in lines)
     # the run directory is a normal run: the same as `skyduel run` of that config
     direct = start_run(first.config, tmp_path / "direct", report=False)
@@ -90,7 +90,7 @@ def test_local_sweep_runs_normal_run_directories_and_resumes(tmp_path) -> None:
     progress.write_text(json.dumps(data))
     before = RunDirectory.open(first.out).outcomes.frame
     resumed = run_sweep(sweep, only=[names[0]], echo=lines.append)
-    assert resumed[0]["status"] == "finished" and point_status(first)[0] == 13
+    assert resumed[0]["status"] == "finished" and point_status(first)[0] == 14
     pd.testing.assert_frame_equal(RunDirectory.open(first.out).outcomes.frame, before)
 
 
@@ -111,8 +111,8 @@ def test_sweep_cli_lists_and_runs(tmp_path, capsys) -> None:
     out = str(tmp_path / "runs")
     assert main(["sweep", str(EXAMPLE_SWEEP), "--out", out, "--list"]) == 0
     listed = capsys.readouterr().out
-    assert "6 runs" in listed and "0/13" in listed and names[0] in listed
+    assert "6 runs" in listed and "0/14" in listed and names[0] in listed
     assert main(["sweep", str(EXAMPLE_SWEEP), "--out", out, "--only", names[1]]) == 0
     assert f"{names[1]}" in capsys.readouterr().out
     assert main(["sweep", str(EXAMPLE_SWEEP), "--out", out, "--list"]) == 0
-    assert re.search(rf"{names[1]}\s+13/13\s+finished", capsys.readouterr().out)
+    assert re.search(rf"{names[1]}\s+14/14\s+finished", capsys.readouterr().out)

@@ -102,8 +102,8 @@ def test_oracle_records_rounds_and_games_spent(rule: str) -> None:
     oracle = PPOOracle(config, progress=False, tensorboard=False)
     judges = [make_policy("hover", 32, None, 4), make_policy("circle", 32, None, 5)]
     opponents = [make_policy("hover", 16, None, 1), make_policy("circle", 16, None, 2)]
-    policy = oracle.best_response("pursuer", opponents, [0.3, 0.7], frames=3 * 128, seed=2,
-                                  selection_opponents=judges)
+    policy = oracle.train("pursuer", opponents, [0.3, 0.7], frames=3 * 128, seed=2,
+                          selection_opponents=judges)
     selection = policy.agent_state["metadata"]["selection"]
     candidates = selection["candidates"]
     assert selection["sequential"] is True and len(candidates) == 3

@@ -119,7 +119,9 @@ def deployable_agents(game: EmpiricalGame,
 def agent_win_rates(game: EmpiricalGame, agent: DeployableAgent, level: float = 0.95) -> pd.DataFrame:
     """The agent's expected win rate against every opponent of ``game`` it has games against: the
     mixture-weighted win rate of its members, with a normal-approximation interval (the members' binomial
-    variances weighted by the squared probabilities). Rows: opponents; columns ``win_rate, low, high``."""
+    variances weighted by the squared probabilities; each variance uses the Jeffreys-smoothed rate
+    (wins + 1/2) / (games + 1), so a member that won every game or none still has one). Rows: opponents;
+    columns ``win_rate, low, high``."""
     from scipy import stats
 
     table = game.win_rates(agent.role)
@@ -135,7 +137,9 @@ def agent_win_rates(game: EmpiricalGame, agent: DeployableAgent, level: float = 
     played = (episodes > 0).all(axis=0)
     rates, episodes = rates.loc[:, played], episodes.loc[:, played]
     mean = (weights * rates.to_numpy()).sum(axis=0)
-    variance = (weights**2 * rates.to_numpy() * (1 - rates.to_numpy()) / episodes.to_numpy()).sum(axis=0)
+    games = episodes.to_numpy()
+    smoothed = (rates.to_numpy() * games + 0.5) / (games + 1.0)
+    variance = (weights**2 * smoothed * (1 - smoothed) / games).sum(axis=0)
     half = stats.norm.ppf(0.5 + level / 2) * np.sqrt(variance)
     low, high = np.clip(mean - half, 0.0, 1.0), np.clip(mean + half, 0.0, 1.0)
     return pd.DataFrame({"win_rate": mean, "low": low, "high": high},

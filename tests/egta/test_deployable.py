@@ -88,3 +88,13 @@ def test_the_agents_expected_win_rate_is_the_mixture_weighted_rate_of_its_member
     assert table.loc["unseen", "win_rate"] == pytest.approx(expected)
     assert table.loc["unseen", "low"] < expected < table.loc["unseen", "high"]
     assert set(table.index) == {"E0", "E1", "unseen"}
+
+
+def test_an_agent_that_never_wins_still_has_an_interval() -> None:
+    """A member that lost every game gives a rate of 0 with an upper bound above 0 (smoothed variance)."""
+    from skyduel.egta.deployable import agent_win_rates
+
+    game = _game(np.array([[0.0, 0.6]]), ["P0"], ["unseen", "E0"], episodes=256)
+    agent = deployable_agents(game, {"pursuer": ["P0"], "evader": ["E0"]})["pursuer"]
+    row = agent_win_rates(game, agent).loc["unseen"]
+    assert row["win_rate"] == 0.0 and row["low"] == 0.0 and 0.0 < row["high"] < 0.02

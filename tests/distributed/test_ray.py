@@ -122,7 +122,7 @@ def test_sweep_runs_concurrently_on_ray_with_progress(ray_instance, tmp_path) ->
     lines: list[str] = []
     results = run_sweep(sweep, RayExecutor(), only=names, echo=lines.append, poll_seconds=0.5)
     assert [result["status"] for result in results] == ["finished", "finished"]
-    assert any(names[0] in line and "13/13" in line for line in lines)
+    assert any(names[0] in line and "14/14" in line for line in lines)
     local = load_sweep(EXAMPLE_SWEEP, tmp_path / "local")
     run_sweep(local, only=names, echo=lambda line: None)
     for name in names:

@@ -30,4 +30,4 @@ def test_own_instance_is_started_and_shut_down(tmp_path, capsys) -> None:
     code = main(["sweep", str(EXAMPLE_SWEEP), "--out", str(tmp_path), "--only", "amspb-seed0",
                  "--executor", "ray", "--task-cpus", "1", "--poll", "0.5"])
     assert code == 0 and not ray.is_initialized()
-    assert re.search(r"amspb-seed0\s+13/13\s+finished", capsys.readouterr().out)
+    assert re.search(r"amspb-seed0\s+14/14\s+finished", capsys.readouterr().out)

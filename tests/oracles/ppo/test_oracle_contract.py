@@ -11,26 +11,16 @@ import pytest
 
 from skyduel.egta.oracle import BestResponseRequest
 from skyduel.errors import ConfigError
-from skyduel.oracles.ppo import NeuralPolicy, PPOOracle
+from skyduel.oracles.ppo import NeuralPolicy
 from skyduel.oracles.stored import StoredMember
 from skyduel.policy import Role
-
-
-class _ToyOracle(PPOOracle):
-    """The PPO oracle on the toy env (the opponent mixture is ignored)."""
-
-    def __init__(self, config, env_class):
-        super().__init__(config, progress=False, tensorboard=False)
-        self.env_class = env_class
-
-    def make_env(self, role, opponents, probabilities, seed):
-        return self.env_class(self.config.num_envs, seed=seed)
+from tests.oracles.ppo.test_trainer import ToyOracle
 
 
 def test_best_response_takes_a_request_of_members(toy_env_factory, tiny_config, tmp_path: Path) -> None:
     """The loop's request runs as is: budget in frames, the member folder, then a warm start from it."""
     config = dataclasses.replace(tiny_config, frames=tiny_config.frames_per_rollout * 2)
-    oracle = _ToyOracle(config, toy_env_factory)
+    oracle = ToyOracle(config, toy_env_factory)
     hover = StoredMember("hover", Role.EVADER, "handcrafted")
     first = BestResponseRequest("pursuer", (hover,), np.array([1.0]), config.frames_per_rollout, None, 0,
                                 tmp_path / "P-gen00")

@@ -64,7 +64,7 @@ def test_trainer_learns_toy_task_and_logs(toy_env_factory, tiny_config, tmp_path
         assert column in rows[0]
 
 
-class _ToyOracle(PPOOracle):
+class ToyOracle(PPOOracle):
     """The PPO oracle on the toy env (the opponent mixture is ignored)."""
 
     def __init__(self, config, env_class):
@@ -87,7 +87,7 @@ class _Idle:
 
 def test_oracle_writes_outputs_and_warm_starts(toy_env_factory, tiny_config, tmp_path):
     config = dataclasses.replace(tiny_config, frames=tiny_config.frames_per_rollout * 2)
-    oracle = _ToyOracle(config, toy_env_factory)
+    oracle = ToyOracle(config, toy_env_factory)
     first = oracle.train("pursuer", [_Idle()], [1.0], seed=0, log_dir=tmp_path / "g0")
     assert isinstance(first, NeuralPolicy) and first.role is Role.PURSUER
     for name in ("policy.pt", "policy.onnx", "train_log.csv"):

@@ -240,9 +240,9 @@ class GenerationLoop:
         from skyduel.runner.agents import write_agents
         from skyduel.runner.summary import load_evaluation_game
 
-        final = self.config.generations
-        populations = {role: [member.name for member in self.population(role, final)] for role in ROLES}
-        learned = {member.name for role in ROLES for member in self.population(role, final) if member.learned}
+        members = {role: self.population(role, self.config.generations) for role in ROLES}
+        populations = {role: [member.name for member in found] for role, found in members.items()}
+        learned = {member.name for found in members.values() for member in found if member.learned}
         write_agents(self.directory.root, load_evaluation_game(self.directory.root), populations, learned)
 
     # ----- the run -------------------------------------------------------------------------------

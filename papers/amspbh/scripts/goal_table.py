@@ -75,7 +75,13 @@ def forgetting_margin(rates: pd.DataFrame, generations: int, handcrafted: dict[s
 
 def exploit_cells(folder: Path, out: Path, frames: int, seeds: list[int]) -> dict[str, tuple[float, str]]:
     """Exploit both agents of a run and FRPN (cached once in ``out``); the goal cells."""
-    from skyduel.runner.exploit import ExploitRequest, exploit_in_world, reference_target, resolve_target
+    from skyduel.runner.exploit import (
+        ExploitRequest,
+        exploit_folder,
+        exploit_in_world,
+        reference_target,
+        resolve_target,
+    )
 
     cells = {}
     results = {}
@@ -83,7 +89,7 @@ def exploit_cells(folder: Path, out: Path, frames: int, seeds: list[int]) -> dic
         resolved = resolve_target(str(folder / "agents" / role))
         request = ExploitRequest(frames, tuple(seeds), resolved.config.evaluation.final_episodes)
         results[role] = exploit_in_world(resolved.config, resolved.target, resolved.target_root,
-                                         folder / "exploit" / f"{role}-agent-{frames}" / "target", request)
+                                         exploit_folder(resolved, frames) / "target", request)
     config = load_run_config(folder / "config.toml")
     request = ExploitRequest(frames, tuple(seeds), config.evaluation.final_episodes)
     frpn = exploit_in_world(config, reference_target("pursuer"), Path("."),

@@ -37,9 +37,9 @@ os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 import numpy as np
 import torch
 
-REFERENCE_MACHINE = "not yet calibrated"
+REFERENCE_MACHINE = 'AMD EPYC, 2 cores, torch 2.13.0+cpu, numpy 2.4.6, 1 torch thread(s), idle (2026-12-23)'
 """What ``REFERENCE_SECONDS`` was measured on (CPU model, cores, versions), as ``--calibrate`` prints it."""
-REFERENCE_SECONDS: dict[str, float] | None = None
+REFERENCE_SECONDS: dict[str, float] | None = {'matmul': 1.3698, 'simulator': 1.0193, 'update': 1.7501}
 """Best wall seconds of each part on the reference machine (``--calibrate`` prints this dict)."""
 
 MATMUL_BATCH = 3072

@@ -86,7 +86,7 @@ class Timers:
         from skyduel.oracles.ppo.oracle import PPOOracle
         from skyduel.oracles.ppo.trainer import Trainer
 
-        undo = [self.wrap(PPOOracle, "best_response", "ppo"), self.wrap(PPOOracle, "_score", "scoring"),
+        undo = [self.wrap(PPOOracle, "train", "ppo"), self.wrap(PPOOracle, "_score", "scoring"),
                 self.wrap(PPOOracle, "_play_round", "scoring"),
                 self.wrap(PPOOracle, "_recheck_finalists", "finalists"),
                 self.wrap(KickstartBuffer, "distill", "distill"),

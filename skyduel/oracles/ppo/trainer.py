@@ -26,6 +26,10 @@ from skyduel.oracles.ppo.kickstart import Kickstart, KickstartBuffer
 from skyduel.oracles.ppo.storage import RolloutStorage
 from skyduel.policy import Role
 
+CSV_WRITE_SECONDS = 10.0
+"""Least wall time between two rewrites of ``train_log.csv`` during ``learn`` (it is always written when
+``learn`` returns), so a long run's log on disk is at most this much behind."""
+
 __all__ = ["Trainer"]
 
 
@@ -69,6 +73,7 @@ class Trainer:
         one progress bar then spans every segment, open (so a log keeps hearing of it) while checkpoints
         are scored between and after them, until ``close_progress``; None: a bar per ``learn`` call."""
         self._bar: Any = None
+        self._csv_written_at = -math.inf  # perf_counter of the last train_log.csv write
         self._episode_return = torch.zeros(self.num_envs, device=self.device)
         self._episode_length = torch.zeros(self.num_envs, device=self.device)
 
@@ -117,6 +122,8 @@ class Trainer:
             self.close_progress()
             raise
         finally:
+            if self.log_dir is not None:  # every row of this call is on disk when it returns
+                self._write_log()
             if self._writer is not None:
                 self._writer.flush()
         if self.planned_frames is None:
@@ -218,14 +225,21 @@ class Trainer:
         return result
 
     def _log(self, row: dict[str, float]) -> None:
-        """Keep the row; rewrite the CSV atomically and add TensorBoard scalars."""
+        """Keep the row, add TensorBoard scalars and rewrite the CSV atomically at most every
+        ``CSV_WRITE_SECONDS`` (each rewrite holds every row so far: rewriting it after every iteration made
+        the writes quadratic in the iterations, 3% of a quick-default best response)."""
         self.history.append(row)
         if self._writer is not None:
             for key, value in row.items():
                 if key not in ("iteration", "frames"):
                     self._writer.add_scalar(key, value, int(row["frames"]))
-        if self.log_dir is not None:
-            self.write_csv(self.log_dir / "train_log.csv")
+        if self.log_dir is not None and time.perf_counter() - self._csv_written_at >= CSV_WRITE_SECONDS:
+            self._write_log()
+
+    def _write_log(self) -> None:
+        """Rewrite ``log_dir/train_log.csv`` with every row so far."""
+        self.write_csv(self.log_dir / "train_log.csv")
+        self._csv_written_at = time.perf_counter()
 
     def write_csv(self, path: str | Path) -> None:
         """Write the log rows so far to ``path`` as CSV (atomically)."""

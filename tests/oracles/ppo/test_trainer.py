@@ -64,6 +64,27 @@ def test_trainer_learns_toy_task_and_logs(toy_env_factory, tiny_config, tmp_path
         assert column in rows[0]
 
 
+def test_the_log_is_rewritten_at_most_every_interval_and_complete_when_learn_returns(
+        toy_env_factory, tiny_config, tmp_path, monkeypatch):
+    import skyduel.oracles.ppo.trainer as trainer_module
+
+    env = toy_env_factory(tiny_config.num_envs, seed=1)
+    trainer = Trainer(env, PPO(24, 4, tiny_config, seed=1), Role.PURSUER, env_seed=1, log_dir=tmp_path,
+                      progress=False, tensorboard=False)
+    writes = []
+    original = trainer.write_csv
+    monkeypatch.setattr(trainer, "write_csv", lambda path: (writes.append(len(trainer.history)),
+                                                            original(path)))
+    monkeypatch.setattr(trainer_module, "CSV_WRITE_SECONDS", 3600.0)
+    history = trainer.learn(tiny_config.frames_per_rollout * 4)
+    history = trainer.learn(tiny_config.frames_per_rollout * 2)
+    # the first row (no write yet), then only the end of each call (the interval is long): not one per
+    # iteration
+    assert writes == [1, 4, 6], writes
+    with open(tmp_path / "train_log.csv") as stream:
+        assert len(list(csv.DictReader(stream))) == len(history) == 6
+
+
 class ToyOracle(PPOOracle):
     """The PPO oracle on the toy env (the opponent mixture is ignored)."""
 

@@ -25,10 +25,11 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
-from _common import evaluation_win_rates, write_machine_table
+from _common import evaluation_win_rates, read_outcomes, write_machine_table
 from quick_seeds import run_seed
 
 from skyduel.egta.deployable import agent_win_rates
@@ -71,6 +72,24 @@ def forgetting_margin(rates: pd.DataFrame, generations: int, handcrafted: dict[s
             own = (rates.loc[names, opponent] if role == "pursuer" else 1.0 - rates.loc[opponent, names])
             margins.append(float(own.iloc[-1] - own.iloc[:-1].max()))
     return min(margins) if margins else float("nan")
+
+
+def own_oob_share(folder: Path, agent: Any, opponents: tuple[str, ...]) -> float:
+    """Of the agent's expected losses to ``opponents`` (final evaluation), the share it lost by flying out
+    of the arena itself (``pursuer_oob`` for a pursuer agent, ``evader_oob`` for an evader agent)."""
+    frame = read_outcomes(folder)
+    frame = frame[frame["condition"] == "evaluation"]
+    pursuer = agent.role == "pursuer"
+    own_column, own_side, other_side = ("pursuer_oob", "pursuer", "evader") if pursuer else \
+        ("evader_oob", "evader", "pursuer")
+    win_columns = ("capture", "evader_oob") if pursuer else ("escape", "pursuer_oob")
+    lost = own = 0.0
+    for member, probability in agent.support().items():
+        rows = frame[(frame[own_side] == member) & frame[other_side].isin(opponents)]
+        losses = rows["episodes"] - rows[list(win_columns)].sum(axis=1)
+        lost += probability * float(losses.sum())
+        own += probability * float(rows[own_column].sum())
+    return own / lost if lost > 0 else float("nan")
 
 
 def exploit_cells(folder: Path, out: Path, frames: int, seeds: list[int]) -> dict[str, tuple[float, str]]:
@@ -123,6 +142,9 @@ def seed_cells(folder: Path) -> dict[str, tuple[float, str]]:
     handcrafted = {"pursuer": list(config.pretrain.pursuer_opponents),
                    "evader": list(config.pretrain.evader_opponents)}
     cells["forgetting margin"] = cell(forgetting_margin(rates, config.generations, handcrafted))
+    # Diagnostics without a goal: how much of each agent's held-out losses are its own out-of-bounds.
+    cells["P held-out losses by own OOB"] = cell(own_oob_share(folder, agents["pursuer"], heldout["pursuer"]))
+    cells["E held-out losses by own OOB"] = cell(own_oob_share(folder, agents["evader"], heldout["evader"]))
     return cells
 
 

@@ -7,6 +7,7 @@ and ``skyduel.game.PURSUIT_EVASION``), a matrix game and an OpenSpiel game (``py
 run on the same loop.
 """
 
+from skyduel.egta.convergence import nash_conv_by_generation
 from skyduel.egta.empirical_game import STAT_PREFIX, EmpiricalGame
 from skyduel.egta.evaluation import Matchup, MatchupEvaluator, MatchupPlayer, evaluate_missing, plan_missing
 from skyduel.egta.executor import Executor, LocalExecutor, ProcessExecutor
@@ -62,6 +63,7 @@ __all__ = [
     "evaluate_missing",
     "game_nash_conv",
     "generation_win_rates",
+    "nash_conv_by_generation",
     "openspiel_available",
     "plan_missing",
     "population_balanced_score",

@@ -4,6 +4,7 @@ A report reads a run's final-evaluation ``EmpiricalGame`` and a ``RunSummary``; 
 plain functions of DataFrames.
 """
 
+from skyduel.reports.exploit import CachedExploit
 from skyduel.reports.figures import (
     ablation_figure,
     cross_method_figure,
@@ -26,6 +27,7 @@ from skyduel.reports.tables import (
 from skyduel.reports.writer import Report, build_report, markdown_table, write_report
 
 __all__ = [
+    "CachedExploit",
     "Report",
     "RunMember",
     "RunSummary",

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import base64
 import html
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -24,6 +25,8 @@ from skyduel.io import atomic_write_bytes, atomic_write_text, atomic_write_with
 from skyduel.oracles.heldout import HELDOUT_NAMES
 from skyduel.reports import figures, tables
 from skyduel.reports.agents import agent_items
+from skyduel.reports.convergence import nash_conv_items
+from skyduel.reports.exploit import CachedExploit, exploit_items
 from skyduel.reports.run import RunSummary
 
 __all__ = ["Media", "Report", "Verdict", "build_report", "markdown_table", "write_report"]
@@ -146,13 +149,15 @@ def _outcomes(game: EmpiricalGame) -> pd.DataFrame:
 
 
 def build_report(game: EmpiricalGame, summary: RunSummary, folder: str | Path, *,
-                 scorecard_episodes: int | None = None, replays: bool = True) -> Path:
+                 scorecard_episodes: int | None = None, replays: bool = True,
+                 exploits: Sequence[CachedExploit] | None = None) -> Path:
     """Write the report of the run ``summary`` with final-evaluation ``game`` into ``folder``; return the
     path of ``report.md``.
 
     ``scorecard_episodes``: compute the final members' scorecards with that many games per opponent (cached
     in ``folder/scorecard``; without it, cached scorecards are used if present). ``replays``: embed GIF
-    replays of the recorded engagements (cached in ``folder/replays``).
+    replays of the recorded engagements (cached in ``folder/replays``). ``exploits``: the cached exploits
+    to show in an "Exploitability" section (None: no section; empty: a section saying what to run).
     """
     from skyduel.reports import final
 
@@ -174,6 +179,8 @@ def build_report(game: EmpiricalGame, summary: RunSummary, folder: str | Path, *
     report.section("Run", _run_summary(summary))
     if agent_section:
         report.section("Deployable agents", *agent_section)
+    if exploits is not None:
+        report.section("Exploitability", *exploit_items(exploits, summary.name, summary.frames_per_oracle))
     _final_section(report, outcomes, cards, generations)
     if not matrix.empty:
         matrix.attrs["name"] = "generation_win_rates"
@@ -189,6 +196,9 @@ def build_report(game: EmpiricalGame, summary: RunSummary, folder: str | Path, *
                        "cells (hatched) have an interval that crosses 0.5, so their winner is not resolved.",
                        ("heatmap", figures.heatmap_figure(matrix, f"{method}: pursuer win rate", low, high)),
                        matrix)
+    convergence = nash_conv_items(game, summary)
+    if convergence:
+        report.section("NashConv by generation", *convergence)
     mixtures = summary.mixtures
     if not mixtures.empty:
         mixture_tables = {f"{role} training": tables.mixture_matrix(mixtures, role, generations)

@@ -2,13 +2,14 @@
 
 This module is the one place that knows which files of a run directory the report needs
 (``config.toml``, ``progress.json``, ``mixtures.parquet``, ``members/<role>/<member>/``, the
-``game/evaluation`` empirical game and the recorded engagements under ``report/tables``);
-``skyduel.reports`` gets plain objects and never opens a run's files.
+``game/evaluation`` empirical game, the recorded engagements under ``report/tables`` and, on request, the
+exploits cached under ``exploit/``); ``skyduel.reports`` gets plain objects and never opens a run's files.
 """
 
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 from pathlib import Path
 
 import pandas as pd
@@ -18,11 +19,13 @@ from skyduel.egta import EmpiricalGame
 from skyduel.errors import ConfigError
 from skyduel.game.outcome import PURSUIT_EVASION
 from skyduel.policy import ROLES
+from skyduel.reports.exploit import CachedExploit
 from skyduel.reports.run import RunMember, RunSummary
 from skyduel.runner.agents import read_agents
 from skyduel.runner.members import read_member
 
-__all__ = ["load_evaluation_game", "load_run_summary", "load_training_logs", "write_run_report"]
+__all__ = ["load_evaluation_game", "load_exploits", "load_run_summary", "load_training_logs",
+           "write_run_report"]
 
 _ROLES = ("pursuer", "evader")
 
@@ -125,14 +128,32 @@ def load_run_summary(root: str | Path, game: EmpiricalGame | None = None) -> Run
         agents={role.value: agent for role, agent in read_agents(root).items()})
 
 
-def write_run_report(root: str | Path, *, scorecard_episodes: int | None = None,
-                     replays: bool = True) -> Path:
-    """Rebuild ``root/report`` from the run directory; return the path of ``report.md``."""
+def load_exploits(root: str | Path, labels: Sequence[str] | None = None) -> tuple[CachedExploit, ...]:
+    """The exploits cached under ``root/exploit`` (all, or the cache folders ``labels`` name), read with
+    ``skyduel.runner.exploit``'s readers; an unknown label or a damaged file is a ``ConfigError``."""
+    from skyduel.runner.exploit import cached_exploits, read_exploit_result, read_manifest
+
+    exploits = []
+    for label, kind, folder in cached_exploits(Path(root), labels):
+        manifest = read_manifest(folder)
+        exploits.append(CachedExploit(label, kind, read_exploit_result(folder), int(manifest["games"]),
+                                      str(manifest.get("oracle", ""))))
+    return tuple(exploits)
+
+
+def write_run_report(root: str | Path, *, scorecard_episodes: int | None = None, replays: bool = True,
+                     exploit_labels: Sequence[str] | None = None) -> Path:
+    """Rebuild ``root/report`` from the run directory; return the path of ``report.md``.
+
+    ``exploit_labels``: add the "Exploitability" section over the cached exploits those labels name (empty:
+    every cached one; None: no section). The cache is read before anything is written, so a bad label
+    leaves the report as it was."""
     from skyduel.reports import build_report
 
     root = Path(root)
     if not (root / "config.toml").is_file():
         raise ConfigError(f"{root} is not a run directory (no config.toml)")
+    exploits = load_exploits(root, exploit_labels) if exploit_labels is not None else None
     game = load_evaluation_game(root)
     return build_report(game, load_run_summary(root, game), root / "report",
-                        scorecard_episodes=scorecard_episodes, replays=replays)
+                        scorecard_episodes=scorecard_episodes, replays=replays, exploits=exploits)

@@ -1,12 +1,14 @@
 """Report figures as functions of DataFrames; each returns a ``matplotlib.figure.Figure`` (no pyplot state).
 
 Heatmaps of pursuer win rate over generations (one run, or several methods side by side), cross-method
-bars, Hedge opponent-mixture stacked bars per generation, the (gamma_h, eta_h) ablation grid relative to
-AMSPB, training curves, and top-view trajectories of representative engagements.
+bars, the per-generation claim curves over seeds (``generation_claim_figure``), Hedge opponent-mixture
+stacked bars per generation, the (gamma_h, eta_h) ablation grid relative to AMSPB, training curves, and
+top-view trajectories of representative engagements.
 """
 
 from __future__ import annotations
 
+import re
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -19,6 +21,7 @@ __all__ = [
     "ablation_figure",
     "cross_method_figure",
     "crosses",
+    "generation_claim_figure",
     "heatmap_figure",
     "heatmaps_figure",
     "mixture_figure",
@@ -201,6 +204,60 @@ def ablation_figure(ablation: pd.DataFrame) -> Figure:
                 ax.text(col, row, f"{value:+.2f}" if column == "delta_vs_amspb" else f"{value:.2f}",
                         ha="center", va="center", fontsize=8)
         figure.colorbar(image, ax=ax)
+    return figure
+
+
+def generation_claim_figure(estimates: pd.DataFrame) -> Figure:
+    """Per generation and method, the mean over seeds with its interval as error bars: one panel per role
+    and measured quantity (``skyduel.reports.claims.estimates_frame`` rows of claim (i) that carry a
+    generation: the new member against the earlier ones, and exploiter win rates where cached, members as
+    lines and the final deployable agent as a square).
+
+    The new-member panels mark 0.5 (beating the earlier population); an exploitability panel falls where
+    later generations are harder to exploit.
+    """
+    rows = estimates[(estimates["claim"] == "i") & estimates["generation"].notna()].copy()
+    panels, kinds = [], []
+    for role, metric in zip(rows["role"], rows["metric"], strict=True):
+        exploited = re.match(r"^[PE] exploited, gen \d+ (member|agent) \((.+)\)$", str(metric))
+        panels.append(f"{role}: exploited ({exploited.group(2)})" if exploited
+                      else f"{role}: new member vs earlier members")
+        kinds.append(exploited.group(1) if exploited else "member")
+    rows["panel"], rows["kind"] = panels, kinds
+    order = sorted(dict.fromkeys(rows["panel"]), key=lambda panel: "exploited" in panel)  # stable
+    order = order or ["(no generations measured)"]
+    figure = Figure(figsize=(4.2 * len(order), 3.2), layout="constrained")
+    axes = figure.subplots(1, len(order), squeeze=False)[0]
+    methods = list(dict.fromkeys(rows["method"]))
+    colors = {method: f"C{index % 10}" for index, method in enumerate(methods)}
+    for ax, panel in zip(axes, order, strict=True):
+        frame = rows[rows["panel"] == panel]
+        for index, method in enumerate(methods):
+            for kind, marker, style in (("member", "o", "-"), ("agent", "s", "none")):
+                line = frame[(frame["method"] == method) & (frame["kind"] == kind)].sort_values("generation")
+                if line.empty:
+                    continue
+                offset = (index - (len(methods) - 1) / 2) * 0.06
+                x = line["generation"].to_numpy(dtype=np.float64) + offset
+                mean = line["mean"].to_numpy(dtype=np.float64)
+                errors = np.vstack([mean - line["low"].to_numpy(dtype=np.float64),
+                                    line["high"].to_numpy(dtype=np.float64) - mean])
+                ax.errorbar(x, mean, yerr=np.clip(np.nan_to_num(errors), 0.0, None), marker=marker,
+                            markersize=3.5, capsize=2, linestyle=style, color=colors[method],
+                            label=method if kind == "member" else f"{method} agent")
+        if "new member" in panel:
+            ax.axhline(0.5, color="gray", linestyle="--", linewidth=0.8)
+        ax.set_title(panel, fontsize=9)
+        ax.set_xlabel("generation")
+        ax.set_ylabel("win rate")
+        ax.set_ylim(-0.02, 1.02)
+        generations = sorted({int(g) for g in frame["generation"]})
+        if generations:
+            ax.set_xticks(generations)
+            ax.set_xlim(generations[0] - 0.5, generations[-1] + 0.5)
+        ax.grid(alpha=0.3)
+        if not frame.empty:
+            ax.legend(fontsize=7)
     return figure
 
 

@@ -1,0 +1,117 @@
+"""RESULTS.md: the paper's three claims measured on finished runs of every method and seed.
+
+    python papers/amspbh/scripts/results.py RUNS_ROOT [--out papers/amspbh/RESULTS.md]
+        [--methods amspbh amspb amsdrl nash] [--seeds 0 1 2] [--run METHOD=DIR ...]
+        [--compare DIR] [--evaluate] [--episodes N] [--draws 2000] [--seed 0]
+
+Runs are found under RUNS_ROOT by their own config (``[method] name`` and ``seed``; the convention is
+``RUNS_ROOT/<method>-s<seed>/``, see ``skyduel.runner.results``) or given as ``--run METHOD=DIR`` (the
+label is METHOD, the seed the run's). Every method must have every seed, else the script stops naming
+what is missing. The cross-method games (final members against the other methods' final members) are read
+from ``--compare`` (default ``RUNS_ROOT/compare``, a ``skyduel compare`` folder); ``--evaluate`` plays
+them first when that folder is missing or evaluated other runs (``skyduel.runner.cross_method.compare_runs``:
+evaluation games only, no training). Exploitability is read where ``skyduel exploit`` cached it in a run.
+
+Writes ``--out`` (default ``papers/amspbh/RESULTS.md``), the figures it links under ``results/`` beside it
+(``results_generations.png``: each generation's new member against the earlier ones and the cached
+exploitability, per method with intervals; ``results_cross_method.png``: the claim (ii) headline bars
+with intervals), and ``results/results_estimates.csv`` / ``results_differences.csv`` with every number.
+Measurement: ``skyduel.reports.claims`` (hierarchical bootstrap over seeds, then games; verdicts).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+DEFAULT_OUT = HERE.parent / "RESULTS.md"
+METHODS = ("amspbh", "amspb", "amsdrl", "nash")
+SEEDS = (0, 1, 2)
+
+
+def parse_runs(values: list[str]) -> dict[str, list[Path]]:
+    """``METHOD=DIR`` arguments by method (several seeds of one method repeat its label)."""
+    from skyduel.errors import ConfigError
+
+    runs: dict[str, list[Path]] = {}
+    for value in values:
+        method, sep, folder = value.partition("=")
+        if not sep or not method or not folder:
+            raise ConfigError(f"--run {value!r}: give METHOD=DIR")
+        runs.setdefault(method, []).append(Path(folder))
+    return runs
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The command line."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0],
+                                     formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
+    parser.add_argument("runs_root", nargs="?", help="folder of run directories (<method>-s<seed>/)")
+    parser.add_argument("--out", type=Path, default=DEFAULT_OUT, help="the markdown file to write")
+    parser.add_argument("--methods", nargs="+", default=list(METHODS),
+                        help="methods in table order; the first is the reference of every difference")
+    parser.add_argument("--seeds", type=int, nargs="+", default=list(SEEDS))
+    parser.add_argument("--run", action="append", default=[], metavar="METHOD=DIR",
+                        help="an explicit run directory (repeat per run)")
+    parser.add_argument("--compare", type=Path, help="skyduel compare folder (default RUNS_ROOT/compare)")
+    parser.add_argument("--evaluate", action="store_true",
+                        help="play the cross-method games when the compare folder is missing or stale")
+    parser.add_argument("--episodes", type=int, help="episodes per cross-method matchup (with --evaluate)")
+    parser.add_argument("--draws", type=int, default=2000, help="bootstrap draws per estimate")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the bootstrap")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Measure the claims and write RESULTS.md with its figures and tables."""
+    from skyduel.errors import ConfigError
+    from skyduel.reports import cross_method_figure
+    from skyduel.reports.claims import UNSEEN_HEADLINES, claims_markdown, measure_claims
+    from skyduel.reports.figures import generation_claim_figure
+    from skyduel.runner.results import COMPARE_FOLDER, compared_folders, find_runs, read_comparison, read_runs
+
+    args = build_parser().parse_args(argv)
+    try:
+        explicit = parse_runs(args.run)
+        methods = list(dict.fromkeys([*args.methods, *explicit]))
+        if args.runs_root is None and not explicit:
+            raise ConfigError("give RUNS_ROOT or --run METHOD=DIR")
+        found = find_runs(args.runs_root, methods, args.seeds, explicit)
+        runs = read_runs(found)
+        compare = args.compare or (Path(args.runs_root) / COMPARE_FOLDER if args.runs_root else None)
+        folders = [path for seeds in found.values() for path in seeds.values()]
+        stale = compare is not None and compared_folders(compare) != {path.resolve() for path in folders}
+        if args.evaluate and stale:
+            from skyduel.runner.cross_method import compare_runs
+
+            compare_runs(folders, compare, episodes=args.episodes, bar=True)
+        cross = read_comparison(compare, found) if compare is not None else None
+        claims = measure_claims(runs, cross, reference=methods[0], draws=args.draws, seed=args.seed)
+    except ConfigError as error:
+        print(f"results: {error}", file=sys.stderr)
+        return 2
+    out = Path(args.out)
+    figures_dir = out.parent / "results"
+    figures_dir.mkdir(parents=True, exist_ok=True)
+    figures = {}
+    generation_figure = generation_claim_figure(claims.estimates)
+    generation_figure.savefig(figures_dir / "results_generations.png", dpi=150)
+    figures["generations"] = "results/results_generations.png"
+    unseen = claims.estimates[claims.estimates["metric"].isin(UNSEEN_HEADLINES)]
+    if not unseen.empty:
+        cross_method_figure(unseen).savefig(figures_dir / "results_cross_method.png", dpi=150)
+        figures["cross_method"] = "results/results_cross_method.png"
+    claims.estimates.to_csv(figures_dir / "results_estimates.csv", index=False)
+    claims.differences_frame().to_csv(figures_dir / "results_differences.csv", index=False)
+    listed = ", ".join(f"{method} s{seed}: `{os.path.relpath(path, out.parent)}`"
+                       for method, seeds in found.items() for seed, path in seeds.items())
+    out.write_text(claims_markdown(claims, figures, runs=listed), encoding="utf-8")
+    print(f"wrote {out} and {figures_dir}/results_*")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,665 @@
+"""The paper's three claims measured over seeds: hierarchical bootstrap, differences, verdicts.
+
+Input is plain data (``RunData`` per method and seed, a ``CrossEvaluation`` from ``skyduel compare``);
+``skyduel.runner.results`` reads them from run directories. Every quantity is a statistic of one run's
+outcome counts (its *cells*: matchups with counts per outcome), averaged over the method's seeds:
+
+- claim (i), per generation ``g >= 1``: the new member's win rate against every earlier member of the
+  other role (pursuer ``P-gen g`` against ``E-gen j``, ``j < g``; the evader alike), and the exploiter
+  win rate against each generation's cached target (a member, or the final deployable agent);
+- claim (ii), the final members against opponents they never trained with: APF (pursuer; under the
+  paper's pretraining it is evaluation-only), the held-out pool (``skyduel.oracles.heldout.HELDOUT_POOL``)
+  and the other methods' final members (``P vs learned``, ``E vs learned``, ``balanced``: as in
+  ``skyduel.runner.cross_method.cross_method_scores``);
+- claim (iii), behavioural diversity: the number of distinct outcome profiles among a role's learned
+  members, a profile being the most frequent outcome (capture, escape, pursuer_oob, evader_oob) against
+  each held-out opponent.
+
+Intervals come from a two-level (hierarchical) bootstrap: each draw resamples the method's seeds with
+replacement, then each chosen seed's games (a multinomial draw of every cell's counts at its observed
+shares), and recomputes the mean over seeds; the interval is the equal-tailed percentile interval of the
+draws (``numpy.random.Generator``, seeded). A difference of two methods combines independent draws of
+both means (paired by seed for two quantities of the same runs). Its verdict: "resolved: A > B" when the
+interval lies above 0, "resolved: A < B" below 0, else "not resolved at this scale", with the seeds per
+method that would resolve it if the half-width shrank as ``sqrt(n_now / n)``; one seed has no spread
+over seeds and resolves nothing.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import zlib
+from collections.abc import Callable, Mapping, Sequence
+
+import numpy as np
+import pandas as pd
+
+from skyduel.errors import ConfigError
+from skyduel.game.outcome import WINNING_OUTCOMES
+from skyduel.oracles.heldout import HELDOUT_POOL
+from skyduel.policy import Role, opposite
+
+__all__ = [
+    "DRAWS",
+    "OUTCOMES",
+    "UNSEEN_HEADLINES",
+    "Claims",
+    "CrossEvaluation",
+    "Difference",
+    "RunData",
+    "SeedEstimate",
+    "Statistic",
+    "claims_markdown",
+    "difference",
+    "distinct_profiles",
+    "estimate",
+    "estimates_frame",
+    "measure_claims",
+    "seeds_to_resolve",
+    "verdict",
+    "win_share",
+]
+
+OUTCOMES = ("capture", "escape", "pursuer_oob", "evader_oob")
+"""The outcome columns of ``outcomes.parquet``, in the order of a cell's counts."""
+DRAWS = 2000
+"""Bootstrap draws per estimate."""
+Statistic = Callable[[np.ndarray], np.ndarray]
+"""``statistic(counts) -> values``: counts of shape ``(draws, cells, outcomes)`` to one value per draw."""
+UNSEEN_HEADLINES = ("P vs learned", "E vs learned", "balanced", "P vs APF", "P vs held-out", "E vs held-out")
+"""The claim (ii) metrics compared between methods and drawn as bars (per held-out opponent: tables only)."""
+_PREFIX = {Role.PURSUER: "P", Role.EVADER: "E"}
+_Built = tuple[np.ndarray, Statistic] | None  # a run's cells and their statistic, None when not played
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class RunData:
+    """One finished run as the claims read it."""
+
+    method: str
+    seed: int
+    generations: int
+    outcomes: pd.DataFrame
+    """Final-evaluation counts: pursuer, evader and the ``OUTCOMES`` columns and ``episodes``."""
+    exploits: pd.DataFrame = dataclasses.field(default_factory=pd.DataFrame)
+    """Cached exploits: role, generation, kind (member/agent), frames, exploiter, member, wins, games."""
+    folder: str = ""
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class CrossEvaluation:
+    """A ``skyduel compare`` result: its outcome counts and its runs (run, method, seed, pursuer, evader)."""
+
+    outcomes: pd.DataFrame
+    runs: pd.DataFrame
+
+
+def _final(role: Role, run: RunData) -> str:
+    """The name of ``run``'s final learned member of ``role``."""
+    return f"{_PREFIX[role]}-gen{run.generations:02d}"
+
+
+def win_share(role: Role | str, weights: Sequence[float], columns: Sequence[str] = OUTCOMES) -> Statistic:
+    """Weighted mean over cells of ``role``'s win share (its winning outcomes among ``columns``)."""
+    wins = [columns.index(outcome.name.lower()) for outcome in WINNING_OUTCOMES[Role(role)]]
+    weight = np.asarray(weights, dtype=np.float64)
+
+    def statistic(counts: np.ndarray) -> np.ndarray:
+        share = counts[..., wins].sum(axis=-1) / counts.sum(axis=-1)
+        return share @ weight
+
+    return statistic
+
+
+def _share_of(column: int, weights: Sequence[float]) -> Statistic:
+    """Weighted mean over cells of the share of one count column (an exploiter's wins)."""
+    weight = np.asarray(weights, dtype=np.float64)
+    return lambda counts: (counts[..., column] / counts.sum(axis=-1)) @ weight
+
+
+def distinct_profiles(members: int, opponents: int) -> Statistic:
+    """Distinct rows among ``members`` profiles; cells are member-major, a row's entries the most frequent
+    outcome against each of ``opponents`` opponents (ties: the first in ``OUTCOMES``)."""
+
+    def statistic(counts: np.ndarray) -> np.ndarray:
+        kinds = counts.shape[-1]
+        majority = counts.argmax(axis=-1).reshape(counts.shape[0], members, opponents)
+        codes = (majority * kinds ** np.arange(opponents)).sum(axis=-1)
+        ordered = np.sort(codes, axis=1)
+        return 1.0 + (np.diff(ordered, axis=1) != 0).sum(axis=1)
+
+    return statistic
+
+
+def _rng(seed: int, *labels: str) -> np.random.Generator:
+    """A generator of its own for ``labels`` under the base ``seed`` (independent streams per estimate)."""
+    return np.random.default_rng([int(seed), *(zlib.crc32(label.encode()) for label in labels)])
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class SeedEstimate:
+    """A statistic of one method over its seeds: per-seed values and their game-resampled draws."""
+
+    method: str
+    metric: str
+    seeds: tuple[int, ...]
+    values: np.ndarray  # (S,) the statistic on each seed's observed counts
+    game_draws: np.ndarray  # (S, D) the statistic on each seed's resampled games
+    claim: str = ""
+    level: float = 0.95
+    seed: int = 0
+    role: str = ""  # the role measured ("" when both)
+    generation: int | None = None  # the generation measured (claim i)
+
+    @property
+    def mean(self) -> float:
+        """The mean over seeds."""
+        return float(np.mean(self.values))
+
+    def draws(self, picks: np.ndarray | None = None) -> np.ndarray:
+        """Hierarchical draws of the mean: seeds resampled (``picks``, shape (D, S), or fresh), then games."""
+        count, size = self.game_draws.shape
+        rng = _rng(self.seed, "draws", self.method, self.metric)
+        if picks is None:
+            picks = rng.integers(0, count, size=(size, count))
+        games = rng.integers(0, size, size=picks.shape)
+        return self.game_draws[picks, games].mean(axis=1)
+
+    def interval(self) -> tuple[float, float]:
+        """The equal-tailed ``level`` percentile interval of the mean over seeds."""
+        tail = (1.0 - self.level) / 2.0
+        low, high = np.quantile(self.draws(), [tail, 1.0 - tail])
+        return float(low), float(high)
+
+
+def estimate(method: str, metric: str, cells: Mapping[int, np.ndarray],
+             statistic: Statistic | Mapping[int, Statistic], *, claim: str = "", draws: int = DRAWS,
+             level: float = 0.95, seed: int = 0, role: str = "",
+             generation: int | None = None) -> SeedEstimate:
+    """Estimate ``statistic`` (one, or one per seed) of ``method`` from each seed's cell counts (seed ->
+    ``(cells, outcomes)``): the mean over seeds and its hierarchical bootstrap draws."""
+    if not cells:
+        raise ConfigError(f"{method}: no seeds to estimate {metric!r} from")
+    seeds = tuple(sorted(cells))
+    values, game_draws = [], []
+    for run_seed in seeds:
+        counts = np.asarray(cells[run_seed], dtype=np.int64)
+        totals = counts.sum(axis=-1)
+        if counts.ndim != 2 or (totals <= 0).any():
+            raise ConfigError(f"{method} seed {run_seed}: {metric!r} needs games in every cell")
+        rng = _rng(seed, "games", method, metric, str(run_seed))
+        resampled = rng.multinomial(totals, counts / totals[:, None], size=(draws, counts.shape[0]))
+        function = statistic[run_seed] if isinstance(statistic, Mapping) else statistic
+        values.append(float(function(counts[None].astype(np.float64))[0]))
+        game_draws.append(function(resampled.astype(np.float64)))
+    return SeedEstimate(method, metric, seeds, np.asarray(values), np.vstack(game_draws), claim, level, seed,
+                        role, generation)
+
+
+def verdict(low: float, high: float, first: str, second: str, seeds: int) -> str:
+    """The verdict on ``A - B``: "resolved: A > B" or "resolved: A < B" when its interval excludes 0."""
+    if seeds < 2:
+        return "not resolved at this scale (one seed: no spread over seeds)"
+    if low > 0:
+        return f"resolved: {first} > {second}"
+    if high < 0:
+        return f"resolved: {first} < {second}"
+    return "not resolved at this scale"
+
+
+def seeds_to_resolve(point: float, low: float, high: float, seeds: int) -> int | None:
+    """Seeds per method at which the interval's half-width, shrinking as ``sqrt(seeds / n)``, falls below
+    ``|point|`` (None: one seed, or a zero or missing estimate)."""
+    half = (high - low) / 2.0
+    if seeds < 2 or not (np.isfinite(point) and np.isfinite(half)) or point == 0:
+        return None
+    return max(math.ceil(seeds * (half / abs(point)) ** 2), seeds + 1)
+
+
+@dataclasses.dataclass(frozen=True)
+class Difference:
+    """``first - second`` of one metric with its interval and verdict."""
+
+    metric: str
+    first: str
+    second: str
+    point: float
+    low: float
+    high: float
+    seeds: int  # the fewer seeds of the two sides
+    claim: str = ""
+
+    @property
+    def verdict(self) -> str:
+        """The verdict sentence (``verdict``)."""
+        return verdict(self.low, self.high, self.first, self.second, self.seeds)
+
+    @property
+    def seeds_needed(self) -> int | None:
+        """Seeds per method that would resolve an unresolved difference (None once resolved)."""
+        if self.verdict.startswith("resolved"):
+            return None
+        return seeds_to_resolve(self.point, self.low, self.high, self.seeds)
+
+
+def difference(first: SeedEstimate, second: SeedEstimate | float, *, label: str | None = None,
+               paired: bool = False, metric: str | None = None) -> Difference:
+    """``first - second`` (another estimate, or a constant such as 0.5) with its percentile interval.
+
+    ``paired``: both estimates come from the same runs (same seeds), and each draw resamples them together.
+    """
+    tail = (1.0 - first.level) / 2.0
+    if isinstance(second, SeedEstimate):
+        if paired and first.seeds != second.seeds:
+            raise ConfigError(f"{first.metric} and {second.metric}: paired estimates need the same seeds "
+                              f"({list(first.seeds)} vs {list(second.seeds)})")
+        if paired:
+            count, size = first.game_draws.shape
+            picks = _rng(first.seed, "paired", first.method, first.metric, second.metric).integers(
+                0, count, size=(size, count))
+            draws = first.draws(picks) - second.draws(picks)
+        else:
+            draws = first.draws() - second.draws()
+        point, seeds, name = first.mean - second.mean, min(len(first.seeds), len(second.seeds)), second.method
+    else:
+        draws = first.draws() - float(second)
+        point, seeds, name = first.mean - float(second), len(first.seeds), f"{float(second):g}"
+    low, high = np.quantile(draws, [tail, 1.0 - tail])
+    return Difference(metric or first.metric, first.method, label or name, float(point), float(low),
+                      float(high), seeds, first.claim)
+
+
+def estimates_frame(estimates: Sequence[SeedEstimate]) -> pd.DataFrame:
+    """Rows method x metric: claim, role, generation, mean, low, high, min (worst seed), std and seeds (the
+    columns of ``skyduel.reports.tables.cross_method_summary``, so ``cross_method_figure`` draws them)."""
+    rows = []
+    for item in estimates:
+        low, high = item.interval()
+        rows.append({"method": item.method, "metric": item.metric, "claim": item.claim, "role": item.role,
+                     "generation": item.generation, "mean": item.mean,
+                     "low": low, "high": high, "min": float(np.min(item.values)),
+                     "std": float(np.std(item.values, ddof=1)) if len(item.values) > 1 else 0.0,
+                     "seeds": len(item.seeds)})
+    return pd.DataFrame(rows, columns=["method", "metric", "claim", "role", "generation", "mean", "low",
+                                       "high", "min", "std", "seeds"])
+
+
+def _counts_by_pair(outcomes: pd.DataFrame) -> dict[tuple[str, str], np.ndarray]:
+    """Outcome counts per (pursuer, evader), summed over repeated rows."""
+    if outcomes.empty:
+        return {}
+    summed = outcomes.groupby(["pursuer", "evader"])[list(OUTCOMES)].sum()
+    return {(str(p), str(e)): row.to_numpy(np.int64) for (p, e), row in summed.iterrows()}
+
+
+def _cells(pairs: Mapping[tuple[str, str], np.ndarray],
+           wanted: Sequence[tuple[str, str]]) -> np.ndarray | None:
+    """The counts of ``wanted`` pairs in order; None when one was not played."""
+    rows = [pairs.get(pair) for pair in wanted]
+    if not rows or any(row is None or row.sum() == 0 for row in rows):
+        return None
+    return np.vstack(rows)
+
+
+@dataclasses.dataclass
+class _Collector:
+    """Builds the estimates of one metric over a method's runs, noting what could not be measured."""
+
+    draws: int
+    level: float
+    seed: int
+    estimates: list[SeedEstimate] = dataclasses.field(default_factory=list)
+    notes: list[str] = dataclasses.field(default_factory=list)
+
+    def add(self, method: str, metric: str, claim: str, runs: Sequence[RunData],
+            build: Callable[[RunData], _Built], role: Role | None = None,
+            generation: int | None = None) -> SeedEstimate | None:
+        """Estimate ``metric`` from ``build(run)`` per run; note the runs where it is missing."""
+        cells, statistics, missing = {}, {}, []
+        for run in runs:
+            built = build(run)
+            if built is None:
+                missing.append(f"seed {run.seed}")
+                continue
+            cells[run.seed], statistics[run.seed] = built
+        if missing:
+            self.notes.append(f"{method}: {metric!r} not measured ({', '.join(missing)} lack its games)")
+            return None
+        item = estimate(method, metric, cells, statistics, claim=claim, draws=self.draws, level=self.level,
+                        seed=self.seed, role=role.value if role is not None else "", generation=generation)
+        self.estimates.append(item)
+        return item
+
+
+def _generation_cells(run: RunData, role: Role, generations: Sequence[int]) -> _Built:
+    """Cells of the new members of ``generations`` against every earlier member of the other role; the
+    statistic is the mean over those generations of each one's mean win rate."""
+    pairs = _counts_by_pair(run.outcomes)
+    wanted, weights = [], []
+    for g in generations:
+        for j in range(g):
+            new, old = f"{_PREFIX[role]}-gen{g:02d}", f"{_PREFIX[opposite(role)]}-gen{j:02d}"
+            wanted.append((new, old) if role is Role.PURSUER else (old, new))
+            weights.append(1.0 / (g * len(generations)))
+    cells = _cells(pairs, wanted)
+    return None if cells is None else (cells, win_share(role, weights))
+
+
+def _opponent_cells(run: RunData, role: Role, opponents: Sequence[str]) -> _Built:
+    """The final member of ``role`` against each of ``opponents``; their mean win rate."""
+    final = _final(role, run)
+    wanted = [(final, name) if role is Role.PURSUER else (name, final) for name in opponents]
+    cells = _cells(_counts_by_pair(run.outcomes), wanted)
+    return None if cells is None else (cells, win_share(role, np.full(len(opponents), 1.0 / len(opponents))))
+
+
+def _profile_cells(run: RunData, role: Role, opponents: Sequence[str]) -> _Built:
+    """Every learned member of ``role`` against each held-out opponent; distinct outcome profiles."""
+    members = [f"{_PREFIX[role]}-gen{g:02d}" for g in range(run.generations + 1)]
+    wanted = [(m, o) if role is Role.PURSUER else (o, m) for m in members for o in opponents]
+    cells = _cells(_counts_by_pair(run.outcomes), wanted)
+    return None if cells is None else (cells, distinct_profiles(len(members), len(opponents)))
+
+
+def _exploit_cells(run: RunData, role: Role, generation: int, kind: str, frames: int) -> _Built:
+    """Each exploiter's games against the target members; the mean over exploiters of their win rate."""
+    frame = run.exploits
+    if frame.empty:
+        return None
+    rows = frame[(frame["role"] == role.value) & (frame["generation"] == generation) & (frame["kind"] == kind)
+                 & (frame["frames"] == frames) & (frame["games"] > 0)]
+    if rows.empty:
+        return None
+    totals = rows.groupby("exploiter")["games"].transform("sum").to_numpy(np.float64)
+    weights = rows["games"].to_numpy(np.float64) / totals / rows["exploiter"].nunique()
+    counts = np.column_stack([rows["wins"], rows["games"] - rows["wins"]]).astype(np.int64)
+    return counts, _share_of(0, weights)
+
+
+def _cross_cells(cross: CrossEvaluation, run: RunData, metric: str) -> _Built:
+    """``P vs learned`` / ``E vs learned`` / ``balanced`` of one run from the compare outcomes (learned
+    opponents: the final members of the other methods' runs, as ``cross_method_scores`` defines them)."""
+    table = cross.runs
+    me = table[(table["method"] == run.method) & (table["seed"] == run.seed)]
+    if me.empty:
+        return None
+    me = me.iloc[0]
+    single_method = table["method"].nunique() == 1
+    others = table[(table["run"] != me["run"]) if single_method else (table["method"] != run.method)]
+    if others.empty:
+        return None
+    pairs = _counts_by_pair(cross.outcomes)
+    pursuer = [(me["pursuer"], evader) for evader in others["evader"]]
+    evader = [(pursuer_name, me["evader"]) for pursuer_name in others["pursuer"]]
+    count = len(others)
+    if metric == "P vs learned":
+        cells = _cells(pairs, pursuer)
+        return None if cells is None else (cells, win_share(Role.PURSUER, np.full(count, 1.0 / count)))
+    if metric == "E vs learned":
+        cells = _cells(pairs, evader)
+        return None if cells is None else (cells, win_share(Role.EVADER, np.full(count, 1.0 / count)))
+    cells = _cells(pairs, pursuer + evader)
+    if cells is None:
+        return None
+    p_stat = win_share(Role.PURSUER, np.r_[np.full(count, 1.0 / count), np.zeros(count)])
+    e_stat = win_share(Role.EVADER, np.r_[np.zeros(count), np.full(count, 1.0 / count)])
+    return cells, lambda counts: np.minimum(p_stat(counts), e_stat(counts))
+
+
+@dataclasses.dataclass(frozen=True)
+class Claims:
+    """Everything ``RESULTS.md`` states: the estimates, the differences with verdicts, and notes."""
+
+    estimates: pd.DataFrame  # estimates_frame rows
+    differences: tuple[Difference, ...]
+    notes: tuple[str, ...]
+    methods: tuple[str, ...]
+    seeds: Mapping[str, tuple[int, ...]]
+    level: float = 0.95
+
+    def differences_frame(self) -> pd.DataFrame:
+        """One row per difference: claim, metric, comparison, point, low, high, verdict, seeds needed."""
+        return pd.DataFrame([{"claim": d.claim, "metric": d.metric, "comparison": f"{d.first} - {d.second}",
+                              "difference": d.point, "low": d.low, "high": d.high, "verdict": d.verdict,
+                              "seeds needed": d.seeds_needed} for d in self.differences],
+                            columns=["claim", "metric", "comparison", "difference", "low", "high", "verdict",
+                                     "seeds needed"])
+
+
+def _generation_metric(role: Role, generation: int | None) -> str:
+    """``P new vs earlier, gen 2`` (or ``..., mean`` over every generation)."""
+    return f"{_PREFIX[role]} new vs earlier, {'mean' if generation is None else f'gen {generation}'}"
+
+
+def _exploit_metric(role: Role, generation: int, kind: str, frames: int) -> str:
+    """``P exploited, gen 2 agent (4M frames)``: the exploiters' win rate against that target."""
+    budget = f"{frames / 1e6:g}M" if frames >= 1_000_000 else f"{frames:d}"
+    return f"{_PREFIX[role]} exploited, gen {generation} {kind} ({budget} frames)"
+
+
+def measure_claims(runs: Mapping[str, Sequence[RunData]], cross: CrossEvaluation | None = None, *,
+                   reference: str | None = None, draws: int = DRAWS, level: float = 0.95,
+                   seed: int = 0) -> Claims:
+    """Measure the three claims for each method's runs; differences are ``reference`` (default: the first
+    method) minus each other method, and, per method, first against last cached exploit."""
+    methods = tuple(runs)
+    if not methods or any(not runs[m] for m in methods):
+        raise ConfigError("measure_claims needs at least one run of every method")
+    reference = reference or methods[0]
+    if reference not in runs:
+        raise ConfigError(f"reference method {reference!r} has no runs; methods: {', '.join(methods)}")
+    collect = _Collector(draws, level, seed)
+    by_key: dict[tuple[str, str], SeedEstimate] = {}
+    differences: list[Difference] = []
+    heldout = {role: tuple(HELDOUT_POOL[role]) for role in (Role.PURSUER, Role.EVADER)}
+    for method, method_runs in runs.items():
+        generations = sorted({run.generations for run in method_runs})
+        if len(generations) != 1:
+            raise ConfigError(f"{method}: its runs have different generation counts {generations}")
+        count = generations[0]
+        for role in (Role.PURSUER, Role.EVADER):
+            for g in range(1, count + 1):
+                metric = _generation_metric(role, g)
+                item = collect.add(method, metric, "i", method_runs,
+                                   lambda run, role=role, g=g: _generation_cells(run, role, [g]), role, g)
+                if item is not None:
+                    by_key[method, metric] = item
+            if count >= 1:
+                metric = _generation_metric(role, None)
+                item = collect.add(method, metric, "i", method_runs,
+                                   lambda run, role=role: _generation_cells(
+                                       run, role, range(1, run.generations + 1)), role)
+                if item is not None:
+                    by_key[method, metric] = item
+                    differences.append(difference(item, 0.5))
+            exploit_keys = _exploit_keys(method_runs, role)
+            for generation, kind, frames in exploit_keys:
+                metric = _exploit_metric(role, generation, kind, frames)
+                item = collect.add(method, metric, "i", method_runs,
+                                   lambda run, a=(role, generation, kind, frames): _exploit_cells(run, *a),
+                                   role, generation)
+                if item is not None:
+                    by_key[method, metric] = item
+            for frames in sorted({key[2] for key in exploit_keys}):
+                cached = [key for key in exploit_keys if key[2] == frames]
+                if len(cached) >= 2:
+                    first, last = cached[0], cached[-1]
+                    a = by_key.get((method, _exploit_metric(role, *last)))
+                    b = by_key.get((method, _exploit_metric(role, *first)))
+                    if a is not None and b is not None:
+                        differences.append(dataclasses.replace(
+                            difference(a, b, paired=True, metric=f"{_PREFIX[role]} exploited: gen {last[0]} "
+                                       f"{last[1]} - gen {first[0]} {first[1]} ({a.metric.split('(')[-1]}"),
+                            first=f"{method} gen {last[0]}", second=f"{method} gen {first[0]}"))
+        for role in (Role.PURSUER, Role.EVADER):
+            names = heldout[role]
+            for name in (("apf",) if role is Role.PURSUER else ()) + names:
+                metric = f"{_PREFIX[role]} vs {'APF' if name == 'apf' else name}"
+                item = collect.add(method, metric, "ii", method_runs,
+                                   lambda run, role=role, name=name: _opponent_cells(run, role, [name]), role)
+                if item is not None:
+                    by_key[method, metric] = item
+            metric = f"{_PREFIX[role]} vs held-out"
+            item = collect.add(method, metric, "ii", method_runs,
+                               lambda run, role=role, names=names: _opponent_cells(run, role, names), role)
+            if item is not None:
+                by_key[method, metric] = item
+        if cross is not None:
+            for metric in ("P vs learned", "E vs learned", "balanced"):
+                item = collect.add(method, metric, "ii", method_runs,
+                                   lambda run, metric=metric: _cross_cells(cross, run, metric))
+                if item is not None:
+                    by_key[method, metric] = item
+        for role in (Role.PURSUER, Role.EVADER):
+            metric = f"{_PREFIX[role]} distinct held-out profiles"
+            item = collect.add(method, metric, "iii", method_runs,
+                               lambda run, role=role: _profile_cells(run, role, heldout[role]), role)
+            if item is not None:
+                by_key[method, metric] = item
+    if cross is None:
+        collect.notes.append("no cross-method evaluation (skyduel compare): P/E vs learned not measured")
+    for (method, metric), item in list(by_key.items()):
+        per_generation = "new vs earlier" in metric and not metric.endswith(", mean")
+        if method == reference or per_generation or (item.claim == "ii" and metric not in UNSEEN_HEADLINES):
+            continue
+        base = by_key.get((reference, metric))
+        if base is not None:
+            differences.append(difference(base, item))
+    claims_order = {"i": 0, "ii": 1, "iii": 2}
+    metric_order: dict[str, int] = {}
+    for _, metric in by_key:
+        metric_order.setdefault(metric, len(metric_order))
+    differences.sort(key=lambda d: (claims_order.get(d.claim, 3), metric_order.get(d.metric, len(by_key))))
+    return Claims(estimates_frame(collect.estimates), tuple(differences), tuple(collect.notes), methods,
+                  {m: tuple(sorted(run.seed for run in r)) for m, r in runs.items()}, level)
+
+
+def _exploit_keys(runs: Sequence[RunData], role: Role) -> list[tuple[int, str, int]]:
+    """(generation, kind, frames) of the exploits cached for ``role`` in every one of ``runs``, by
+    generation (a member before the agent of the same generation)."""
+    sets = []
+    for run in runs:
+        frame = run.exploits
+        if frame.empty:
+            return []
+        rows = frame[frame["role"] == role.value]
+        sets.append({(int(g), str(k), int(f)) for g, k, f in zip(rows["generation"], rows["kind"],
+                                                                  rows["frames"], strict=True)})
+    common = set.intersection(*sets) if sets else set()
+    return sorted(common, key=lambda key: (key[2], key[0], key[1] != "member"))
+
+
+def _cell(row: pd.Series, digits: int = 2) -> str:
+    """``0.82 [0.77, 0.86]`` from a row with mean, low and high."""
+    return f"{row['mean']:.{digits}f} [{row['low']:.{digits}f}, {row['high']:.{digits}f}]"
+
+
+def _table(frame: pd.DataFrame, columns: Sequence[str]) -> str:
+    """A GitHub markdown table of ``columns`` of ``frame`` (no index)."""
+    lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
+    for _, row in frame.iterrows():
+        lines.append("| " + " | ".join(_text(row[column]) for column in columns) + " |")
+    return "\n".join(lines)
+
+
+def _text(value: object) -> str:
+    """A table cell: floats with two decimals (signed), missing values empty."""
+    if value is None or (isinstance(value, float) and not np.isfinite(value)):
+        return ""
+    if isinstance(value, float):
+        return f"{value:+.2f}"
+    return str(value)
+
+
+def _wide(estimates: pd.DataFrame, metrics: Sequence[str], methods: Sequence[str]) -> str:
+    """``metrics`` as rows, methods as columns, cells ``mean [low, high]`` (empty where not measured)."""
+    lines = ["| metric | " + " | ".join(methods) + " |", "|---|" + "---|" * len(methods)]
+    indexed = estimates.set_index(["method", "metric"])
+    for metric in metrics:
+        cells = [_cell(indexed.loc[(m, metric)]) if (m, metric) in indexed.index else "" for m in methods]
+        lines.append(f"| {metric} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def _seeds_text(item: Difference) -> str:
+    """The seeds-to-resolve cell: empty once resolved, "~12", or why no count can be given."""
+    if item.verdict.startswith("resolved"):
+        return ""
+    if item.seeds_needed is not None:
+        return f"~{item.seeds_needed}"
+    return "none: one seed" if item.seeds < 2 else "none: the estimate is 0"
+
+
+def _comparisons(differences: Sequence[Difference]) -> str:
+    """The differences as a markdown table."""
+    frame = pd.DataFrame([{"metric": d.metric, "difference": f"{d.first} - {d.second}", "estimate": d.point,
+                           "95% interval": f"[{d.low:+.2f}, {d.high:+.2f}]", "verdict": d.verdict,
+                           "seeds to resolve": _seeds_text(d)}
+                          for d in differences])
+    if frame.empty:
+        return "(no comparison could be made)"
+    return _table(frame, list(frame.columns))
+
+
+def claims_markdown(claims: Claims, figures: Mapping[str, str] | None = None, runs: str = "") -> str:
+    """``RESULTS.md``: one section per claim with its tables, figures (name -> relative path) and verdicts."""
+    figures = dict(figures or {})
+    estimates = claims.estimates
+    methods = list(claims.methods)
+    seeds = "; ".join(f"{m}: {', '.join(map(str, s))}" for m, s in claims.seeds.items())
+    level = f"{claims.level:.0%}"
+
+    def metrics(claim: str, keep: Callable[[str], bool] = lambda _: True) -> list[str]:
+        return [m for m in dict.fromkeys(estimates.loc[estimates["claim"] == claim, "metric"]) if keep(m)]
+
+    def compared(claim: str) -> list[Difference]:
+        return [d for d in claims.differences if d.claim == claim]
+
+    out = ["# AMSPBH: the paper's claims at this scale", "",
+           "Generated by `papers/amspbh/scripts/results.py` from finished run directories; do not edit by "
+           "hand.", "", f"Seeds per method: {seeds}.{(' Runs: ' + runs) if runs else ''}", "",
+           f"Cells: mean over seeds [{level} interval]. Intervals: hierarchical bootstrap (seeds resampled "
+           "with replacement, then each seed's games), percentile, seeded. A difference is resolved when "
+           "its interval excludes 0; otherwise the seeds per method that would resolve it assume the "
+           "half-width shrinks as sqrt(n_now / n).", ""]
+    generation = metrics("i", lambda m: "new vs earlier" in m)
+    exploited = metrics("i", lambda m: "exploited" in m)
+    out += ["## (i) Each generation against the earlier ones", "",
+            "Win rate of each generation's new member against every earlier member of the other role "
+            "(final evaluation: evaluation spawn, nominal dynamics, deterministic actors); the paper "
+            "claims each new member beats the earlier population (above 0.5).", ""]
+    if generation:
+        out += [_wide(estimates, generation, methods), ""]
+    if "generations" in figures:
+        out += [f"![new member against earlier members]({figures['generations']})", ""]
+    if exploited:
+        out += ["Exploitability where cached (`skyduel exploit`, `RUN/exploit/<target>-<frames>`): the "
+                "win rate of fresh exploiters against each generation's member or the final deployable "
+                "agent (lower is harder to exploit; the claim: it falls or flattens).", "",
+                _wide(estimates, exploited, methods), ""]
+    else:
+        out += ["No exploitability is cached in every run of a method (`skyduel exploit RUN/agents/pursuer`, "
+                "`skyduel exploit RUN/members/pursuer/P-gen01`, ...).", ""]
+    out += [_comparisons(compared("i")), ""]
+    unseen = metrics("ii")
+    out += ["## (ii) Final members against unseen opponents", "",
+            "The final pursuer against APF and the held-out evaders, the final evader against the held-out "
+            "pursuers (`skyduel.oracles.heldout`), both against the other methods' final members "
+            "(`skyduel compare`; balanced = per seed the minimum of P and E vs learned).", ""]
+    if unseen:
+        out += [_wide(estimates, unseen, methods), ""]
+    if "cross_method" in figures:
+        out += [f"![cross-method bars]({figures['cross_method']})", ""]
+    out += [_comparisons(compared("ii")), ""]
+    diverse = metrics("iii")
+    out += ["## (iii) Behavioural diversity", "",
+            "Distinct outcome profiles among a role's learned members (generation 0 to the last): a profile "
+            "is the most frequent outcome (capture, escape, pursuer_oob, evader_oob) against each held-out "
+            "opponent; more distinct profiles, more diverse engagements.", ""]
+    if diverse:
+        out += [_wide(estimates, diverse, methods), ""]
+    out += [_comparisons(compared("iii")), ""]
+    if claims.notes:
+        out += ["## Not measured", "", *(f"- {note}" for note in claims.notes), ""]
+    return "\n".join(out)

@@ -1,0 +1,219 @@
+"""Claims over constructed run directories: finding runs by method and seed, reading outcomes, exploits and
+a comparison, and ``papers/amspbh/scripts/results.py`` writing RESULTS.md with its figures."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from skyduel.errors import ConfigError
+from skyduel.oracles.heldout import HELDOUT_POOL
+from skyduel.policy import Role
+from skyduel.reports.claims import CrossEvaluation, measure_claims
+from skyduel.runner.cross_method import cross_method_scores
+from skyduel.runner.results import find_runs, read_comparison, read_run, read_runs
+from skyduel.runner.rundir import RunDirectory
+from tests.runner.conftest import build_toy_config
+
+SCRIPT = Path(__file__).resolve().parents[2] / "papers" / "amspbh" / "scripts" / "results.py"
+GAMES = 200
+
+
+def _row(pursuer: str, evader: str, pursuer_rate: float, games: int = GAMES) -> dict:
+    """Outcome counts of one matchup: the pursuer captures ``pursuer_rate`` of the games."""
+    capture = round(pursuer_rate * games)
+    return {"pursuer": pursuer, "evader": evader, "condition": "evaluation", "capture": capture,
+            "escape": games - capture, "pursuer_oob": 0, "evader_oob": 0, "episodes": games}
+
+
+def make_run(root: Path, method: str, seed: int, *, apf: float = 0.5, new: float = 0.8,
+             generations: int = 2, heldout: bool = True) -> Path:
+    """A finished run directory with a hand-written final evaluation: every later learned member beats
+    the earlier ones with win rate ``new``, the final pursuer beats APF with ``apf``."""
+    folder = root / f"{method}-s{seed}"
+    RunDirectory.create(folder, build_toy_config(method, generations, seed))
+    (folder / "progress.json").write_text(json.dumps({"completed": ["final/evaluate"]}))
+    rows = []
+    for i in range(generations + 1):
+        for j in range(generations + 1):
+            rate = 0.5 if i == j else (new if i > j else 1.0 - new)
+            rows.append(_row(f"P-gen{i:02d}", f"E-gen{j:02d}", rate))
+        rows.append(_row(f"P-gen{i:02d}", "apf", apf if i == generations else 0.3))
+        if heldout:
+            for k, name in enumerate(HELDOUT_POOL[Role.PURSUER]):
+                rows.append(_row(f"P-gen{i:02d}", name, 0.9 if (i + k) % 2 else 0.1))
+            for name in HELDOUT_POOL[Role.EVADER]:
+                rows.append(_row(name, f"E-gen{i:02d}", 0.4))
+    pd.DataFrame(rows).to_parquet(folder / "game" / "outcomes.parquet", index=False)
+    return folder
+
+
+def make_exploit(folder: Path, target: str, role: str, frames: int, rates: list[float]) -> None:
+    """A cached ``skyduel exploit`` target folder: one exploiter per rate, 100 games against one member."""
+    path = folder / "exploit" / f"{target}-{frames}" / "target"
+    path.mkdir(parents=True)
+    member = "P-gen02" if role == "pursuer" else "E-gen02"
+    (path / "manifest.json").write_text(json.dumps({"target": target, "role": role, "frames": frames}))
+    pd.DataFrame({"seed": range(len(rates)), "exploiter": [f"X-seed{k}" for k in range(len(rates))],
+                  "member": member, "wins": [round(100 * r) for r in rates], "games": 100}
+                 ).to_csv(path / "scores.csv", index=False)
+
+
+def _apf(claims, method: str = "amspbh") -> pd.Series:
+    """The ``P vs APF`` estimate row of ``method``."""
+    rows = claims.estimates
+    return rows[(rows["method"] == method) & (rows["metric"] == "P vs APF")].iloc[0]
+
+
+def test_bootstrap_over_run_directories_gives_the_mean_and_shrinks_with_seeds(tmp_path: Path) -> None:
+    rates = [0.4, 0.6, 0.5, 0.7, 0.3, 0.5]
+    for seed, rate in enumerate(rates):
+        make_run(tmp_path, "amspbh", seed, apf=rate)
+    few = measure_claims(read_runs(find_runs(tmp_path, ["amspbh"], [0, 1])), draws=1000)
+    many = measure_claims(read_runs(find_runs(tmp_path, ["amspbh"], list(range(6)))), draws=1000)
+    assert _apf(few)["mean"] == pytest.approx(0.5) and _apf(many)["mean"] == pytest.approx(0.5)
+    assert _apf(few)["seeds"] == 2 and _apf(many)["seeds"] == 6
+    assert _apf(many)["high"] - _apf(many)["low"] < _apf(few)["high"] - _apf(few)["low"]
+    assert _apf(many)["low"] < 0.5 < _apf(many)["high"]
+    generation = many.estimates.set_index(["method", "metric"])
+    assert generation.loc[("amspbh", "P new vs earlier, gen 2"), "mean"] == pytest.approx(0.8)
+    assert generation.loc[("amspbh", "E new vs earlier, mean"), "mean"] == pytest.approx(0.8)
+    # pursuer profiles alternate capture / escape per held-out evader: two distinct ones
+    assert generation.loc[("amspbh", "P distinct held-out profiles"), "mean"] == 2
+    assert generation.loc[("amspbh", "E distinct held-out profiles"), "mean"] == 1
+
+
+def test_method_difference_verdict_flips_with_the_data(tmp_path: Path) -> None:
+    for seed in range(3):
+        make_run(tmp_path / "ahead", "amspbh", seed, apf=0.8 + 0.05 * seed)
+        make_run(tmp_path / "ahead", "amsdrl", seed, apf=0.2 + 0.05 * seed)
+        make_run(tmp_path / "tied", "amspbh", seed, apf=0.45 + 0.05 * seed)
+        make_run(tmp_path / "tied", "amsdrl", seed, apf=0.45 + 0.05 * (2 - seed))
+    verdicts = {}
+    for case in ("ahead", "tied"):
+        claims = measure_claims(read_runs(find_runs(tmp_path / case, ["amspbh", "amsdrl"], [0, 1, 2])),
+                                draws=1000)
+        frame = claims.differences_frame().set_index(["metric", "comparison"])
+        verdicts[case] = frame.loc[("P vs APF", "amspbh - amsdrl")]
+    assert verdicts["ahead"]["verdict"] == "resolved: amspbh > amsdrl"
+    assert verdicts["ahead"]["difference"] == pytest.approx(0.6)
+    assert verdicts["tied"]["verdict"] == "not resolved at this scale"
+    assert verdicts["tied"]["low"] < 0 < verdicts["tied"]["high"]
+
+
+def test_missing_method_or_seed_is_named(tmp_path: Path) -> None:
+    for seed in range(3):
+        make_run(tmp_path, "amspbh", seed)
+    make_run(tmp_path, "amsdrl", 0)
+    make_run(tmp_path, "amsdrl", 1)
+    with pytest.raises(ConfigError, match=r"amsdrl seed 2, amspb seed 0, amspb seed 1, amspb seed 2"):
+        find_runs(tmp_path, ["amspbh", "amsdrl", "amspb"], [0, 1, 2])
+    shutil.copytree(tmp_path / "amspbh-s0", tmp_path / "amspbh-s0-again")
+    with pytest.raises(ConfigError, match="two runs of amspbh seed 0"):
+        find_runs(tmp_path, ["amspbh"], [0])
+    unfinished = make_run(tmp_path / "other", "amspb", 0)
+    (unfinished / "progress.json").write_text(json.dumps({"completed": []}))
+    with pytest.raises(ConfigError, match=r"amspb seed 0 .* has not finished"):
+        read_run(unfinished)
+
+
+def test_explicit_runs_take_the_given_label(tmp_path: Path) -> None:
+    a, b = make_run(tmp_path, "amspbh", 0), make_run(tmp_path, "amspbh", 1)
+    found = find_runs(None, ["hedge-g0.5"], [0, 1], {"hedge-g0.5": [a, b]})
+    assert found == {"hedge-g0.5": {0: a, 1: b}}
+    assert {run.method for run in read_runs(found)["hedge-g0.5"]} == {"hedge-g0.5"}
+
+
+def test_exploits_are_read_per_generation_and_the_fall_is_judged(tmp_path: Path) -> None:
+    for seed in range(3):
+        folder = make_run(tmp_path, "amspbh", seed)
+        make_exploit(folder, "P-gen00", "pursuer", 1000, [0.9, 0.85, 0.95])
+        make_exploit(folder, "pursuer-agent", "pursuer", 1000, [0.2 + 0.05 * seed, 0.25, 0.3])
+        make_exploit(folder, "frpn", "pursuer", 1000, [0.5])  # a handcrafted target: not a generation
+    run = read_run(tmp_path / "amspbh-s0")
+    assert set(zip(run.exploits["generation"], run.exploits["kind"], strict=True)) == {(0, "member"),
+                                                                                       (2, "agent")}
+    claims = measure_claims(read_runs(find_runs(tmp_path, ["amspbh"], [0, 1, 2])), draws=1000)
+    rows = claims.estimates.set_index("metric")
+    assert rows.loc["P exploited, gen 0 member (1000 frames)", "mean"] == pytest.approx(0.9)
+    assert rows.loc["P exploited, gen 2 agent (1000 frames)", "mean"] == pytest.approx(0.8 / 3)
+    fall = [d for d in claims.differences if d.metric.startswith("P exploited:")]
+    assert len(fall) == 1 and fall[0].verdict == "resolved: amspbh gen 2 < amspbh gen 0"
+
+
+def _comparison(tmp_path: Path, found: dict) -> Path:
+    """A hand-written ``skyduel compare`` folder over ``found``'s runs: amspbh's final pursuer captures
+    amsdrl's final evader in 0.9 of the games, amsdrl's captures amspbh's in 0.2."""
+    folder = tmp_path / "compare"
+    folder.mkdir()
+    runs, rows = [], []
+    for method, seeds in found.items():
+        for seed, path in seeds.items():
+            runs.append({"run": f"{method}-s{seed}-{len(runs)}", "method": method, "seed": seed,
+                         "pursuer": f"{method}-s{seed}.P-gen02", "evader": f"{method}-s{seed}.E-gen02",
+                         "folder": str(path)})
+    for mine in runs:
+        for theirs in runs:
+            rate = 0.9 if mine["method"] == "amspbh" else 0.2
+            rows.append(_row(mine["pursuer"], theirs["evader"], 0.5 if mine is theirs else rate))
+    (folder / "compare.json").write_text(json.dumps({"runs": runs}))
+    pd.DataFrame(rows).to_parquet(folder / "outcomes.parquet", index=False)
+    return folder
+
+
+def test_cross_method_scores_agree_with_compare(tmp_path: Path) -> None:
+    for seed in range(2):
+        make_run(tmp_path, "amspbh", seed)
+        make_run(tmp_path, "amsdrl", seed)
+    found = find_runs(tmp_path, ["amspbh", "amsdrl"], [0, 1])
+    cross = read_comparison(_comparison(tmp_path, found), found)
+    assert isinstance(cross, CrossEvaluation) and len(cross.runs) == 4
+    claims = measure_claims(read_runs(found), cross, draws=500)
+    ours = claims.estimates.set_index(["method", "metric"])["mean"]
+    scores = cross_method_scores(cross.outcomes, cross.runs)
+    theirs = scores.groupby(["method", "metric"])["value"].mean()
+    for metric in ("P vs learned", "E vs learned"):
+        for method in ("amspbh", "amsdrl"):
+            assert ours[(method, metric)] == pytest.approx(theirs[(method, metric)])
+    assert ours[("amspbh", "P vs learned")] == pytest.approx(0.9)
+    assert ours[("amspbh", "balanced")] == pytest.approx(0.8)  # E vs learned: 1 - 0.2
+
+
+def _script():
+    """The results script as a module."""
+    spec = importlib.util.spec_from_file_location("results_script", SCRIPT)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_script_writes_results_with_figures(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    runs = tmp_path / "runs"
+    rng = np.random.default_rng(0)
+    for method, apf in (("amspbh", 0.8), ("amspb", 0.6), ("amsdrl", 0.3), ("nash", 0.7)):
+        for seed in range(3):
+            make_run(runs, method, seed, apf=float(np.clip(apf + rng.normal(0, 0.05), 0, 1)),
+                     new=0.6 + 0.1 * seed)
+    found = find_runs(runs, ["amspbh", "amspb", "amsdrl", "nash"], [0, 1, 2])
+    _comparison(runs, found)
+    for seed in range(3):
+        make_exploit(runs / f"amspbh-s{seed}", "pursuer-agent", "pursuer", 1000, [0.3, 0.4])
+    out = tmp_path / "paper" / "RESULTS.md"
+    assert _script().main([str(runs), "--out", str(out), "--draws", "300"]) == 0
+    text = out.read_text()
+    for heading in ("## (i) Each generation", "## (ii) Final members against unseen opponents",
+                    "## (iii) Behavioural diversity"):
+        assert heading in text
+    assert "resolved: amspbh > amsdrl" in text
+    assert "results/results_generations.png" in text and "results/results_cross_method.png" in text
+    for name in ("results_generations.png", "results_cross_method.png"):
+        assert (out.parent / "results" / name).read_bytes()[:4] == b"\x89PNG"
+    assert (out.parent / "results" / "results_differences.csv").is_file()
+    assert _script().main([str(runs), "--out", str(out), "--seeds", "0", "1", "2", "3"]) == 2
+    assert "amspbh seed 3" in capsys.readouterr().err

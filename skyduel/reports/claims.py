@@ -7,10 +7,11 @@ outcome counts (its *cells*: matchups with counts per outcome), averaged over th
 - claim (i), per generation ``g >= 1``: the new member's win rate against every earlier member of the
   other role (pursuer ``P-gen g`` against ``E-gen j``, ``j < g``; the evader alike), and the exploiter
   win rate against each generation's cached target (a member, or the final deployable agent);
-- claim (ii), the final members against opponents they never trained with: APF (pursuer; under the
-  paper's pretraining it is evaluation-only), the held-out pool (``skyduel.oracles.heldout.HELDOUT_POOL``)
-  and the other methods' final members (``P vs learned``, ``E vs learned``, ``balanced``: as in
-  ``skyduel.runner.cross_method.cross_method_scores``);
+- claim (ii), the final members and the deployable agents (the Nash mixture of ``RUN/agents``, scored
+  as its members' games weighted by the mixture) against opponents they never trained with: APF
+  (pursuer; under the paper's pretraining it is evaluation-only), the held-out pool
+  (``skyduel.oracles.heldout.HELDOUT_POOL``) and the other methods' final members (``P vs learned``,
+  ``E vs learned``, ``balanced``: as in ``skyduel.runner.cross_method.cross_method_scores``);
 - claim (iii), behavioural diversity: the number of distinct outcome profiles among a role's learned
   members, a profile being the most frequent outcome (capture, escape, pursuer_oob, evader_oob) against
   each held-out opponent.
@@ -67,7 +68,8 @@ DRAWS = 2000
 """Bootstrap draws per estimate."""
 Statistic = Callable[[np.ndarray], np.ndarray]
 """``statistic(counts) -> values``: counts of shape ``(draws, cells, outcomes)`` to one value per draw."""
-UNSEEN_HEADLINES = ("P vs learned", "E vs learned", "balanced", "P vs APF", "P vs held-out", "E vs held-out")
+UNSEEN_HEADLINES = ("P vs learned", "E vs learned", "balanced", "P vs APF", "P vs held-out", "E vs held-out",
+                    "P agent vs APF", "P agent vs held-out", "E agent vs held-out")
 """The claim (ii) metrics compared between methods and drawn as bars (per held-out opponent: tables only)."""
 _PREFIX = {Role.PURSUER: "P", Role.EVADER: "E"}
 _Built = tuple[np.ndarray, Statistic] | None  # a run's cells and their statistic, None when not played
@@ -85,6 +87,8 @@ class RunData:
     exploits: pd.DataFrame = dataclasses.field(default_factory=pd.DataFrame)
     """Cached exploits: role, generation, kind (member/agent), frames, exploiter, member, wins, games."""
     folder: str = ""
+    agents: Mapping[str, Mapping[str, float]] = dataclasses.field(default_factory=dict)
+    """The deployable agent of each role: member -> probability (``RUN/agents/<role>/agent.json``)."""
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -310,7 +314,12 @@ class _Collector:
     level: float
     seed: int
     estimates: list[SeedEstimate] = dataclasses.field(default_factory=list)
-    notes: list[str] = dataclasses.field(default_factory=list)
+    missing: dict[str, list[str]] = dataclasses.field(default_factory=dict)  # metric -> "method (seeds)"
+
+    def notes(self) -> list[str]:
+        """One sentence per metric that some method could not be measured on."""
+        return [f"{metric!r} not measured for {'; '.join(where)}: the runs lack its games (or agent, "
+                "or cached exploit)" for metric, where in self.missing.items()]
 
     def add(self, method: str, metric: str, claim: str, runs: Sequence[RunData],
             build: Callable[[RunData], _Built], role: Role | None = None,
@@ -320,11 +329,12 @@ class _Collector:
         for run in runs:
             built = build(run)
             if built is None:
-                missing.append(f"seed {run.seed}")
+                missing.append(str(run.seed))
                 continue
             cells[run.seed], statistics[run.seed] = built
         if missing:
-            self.notes.append(f"{method}: {metric!r} not measured ({', '.join(missing)} lack its games)")
+            self.missing.setdefault(metric, []).append(f"{method} (seed{'s' * (len(missing) > 1)} "
+                                                       f"{', '.join(missing)})")
             return None
         item = estimate(method, metric, cells, statistics, claim=claim, draws=self.draws, level=self.level,
                         seed=self.seed, role=role.value if role is not None else "", generation=generation)
@@ -352,6 +362,22 @@ def _opponent_cells(run: RunData, role: Role, opponents: Sequence[str]) -> _Buil
     wanted = [(final, name) if role is Role.PURSUER else (name, final) for name in opponents]
     cells = _cells(_counts_by_pair(run.outcomes), wanted)
     return None if cells is None else (cells, win_share(role, np.full(len(opponents), 1.0 / len(opponents))))
+
+
+def _agent_cells(run: RunData, role: Role, opponents: Sequence[str]) -> _Built:
+    """The deployable agent of ``role`` against ``opponents``: its members' games weighted by the agent's
+    mixture (its expected win rate, as ``skyduel.egta.deployable.agent_win_rates`` defines it)."""
+    mixture = {name: float(p) for name, p in run.agents.get(role.value, {}).items() if p > 0}
+    if not mixture:
+        return None
+    total = sum(mixture.values())
+    wanted, weights = [], []
+    for member, probability in mixture.items():
+        for name in opponents:
+            wanted.append((member, name) if role is Role.PURSUER else (name, member))
+            weights.append(probability / total / len(opponents))
+    cells = _cells(_counts_by_pair(run.outcomes), wanted)
+    return None if cells is None else (cells, win_share(role, weights))
 
 
 def _profile_cells(run: RunData, role: Role, opponents: Sequence[str]) -> _Built:
@@ -505,6 +531,14 @@ def measure_claims(runs: Mapping[str, Sequence[RunData]], cross: CrossEvaluation
                                lambda run, role=role, names=names: _opponent_cells(run, role, names), role)
             if item is not None:
                 by_key[method, metric] = item
+            agent_pools = {"APF": ("apf",)} if role is Role.PURSUER else {}
+            agent_pools["held-out"] = names
+            for label, opponents in agent_pools.items():
+                metric = f"{_PREFIX[role]} agent vs {label}"
+                item = collect.add(method, metric, "ii", method_runs,
+                                   lambda run, role=role, o=opponents: _agent_cells(run, role, o), role)
+                if item is not None:
+                    by_key[method, metric] = item
         if cross is not None:
             for metric in ("P vs learned", "E vs learned", "balanced"):
                 item = collect.add(method, metric, "ii", method_runs,
@@ -517,8 +551,9 @@ def measure_claims(runs: Mapping[str, Sequence[RunData]], cross: CrossEvaluation
                                lambda run, role=role: _profile_cells(run, role, heldout[role]), role)
             if item is not None:
                 by_key[method, metric] = item
+    notes = collect.notes()
     if cross is None:
-        collect.notes.append("no cross-method evaluation (skyduel compare): P/E vs learned not measured")
+        notes.append("no cross-method evaluation (skyduel compare): P/E vs learned not measured")
     for (method, metric), item in list(by_key.items()):
         per_generation = "new vs earlier" in metric and not metric.endswith(", mean")
         if method == reference or per_generation or (item.claim == "ii" and metric not in UNSEEN_HEADLINES):
@@ -531,7 +566,7 @@ def measure_claims(runs: Mapping[str, Sequence[RunData]], cross: CrossEvaluation
     for _, metric in by_key:
         metric_order.setdefault(metric, len(metric_order))
     differences.sort(key=lambda d: (claims_order.get(d.claim, 3), metric_order.get(d.metric, len(by_key))))
-    return Claims(estimates_frame(collect.estimates), tuple(differences), tuple(collect.notes), methods,
+    return Claims(estimates_frame(collect.estimates), tuple(differences), tuple(notes), methods,
                   {m: tuple(sorted(run.seed for run in r)) for m, r in runs.items()}, level)
 
 
@@ -646,7 +681,8 @@ def claims_markdown(claims: Claims, figures: Mapping[str, str] | None = None, ru
     out += ["## (ii) Final members against unseen opponents", "",
             "The final pursuer against APF and the held-out evaders, the final evader against the held-out "
             "pursuers (`skyduel.oracles.heldout`), both against the other methods' final members "
-            "(`skyduel compare`; balanced = per seed the minimum of P and E vs learned).", ""]
+            "(`skyduel compare`; balanced = per seed the minimum of P and E vs learned); `agent` rows: the "
+            "run's deployable agent (`RUN/agents`, its members' games weighted by its Nash mixture).", ""]
     if unseen:
         out += [_wide(estimates, unseen, methods), ""]
     if "cross_method" in figures:

@@ -10,7 +10,8 @@ A run is identified by its own ``config.toml`` (``[method] name`` and ``seed``),
 the root works; ``<method>-s<seed>`` is the convention (``skyduel run``'s default
 ``<method>-seed<seed>`` works as well). Runs given explicitly as ``METHOD=DIR`` take the
 method label from the argument and the seed from the config. Per run: ``game/outcomes.parquet`` (final
-evaluation rows), ``progress.json`` (it must have finished), and each exploit cached by ``skyduel exploit``
+evaluation rows), ``progress.json`` (it must have finished), ``agents/<role>/agent.json`` (the deployable
+agents, where written), and each exploit cached by ``skyduel exploit``
 under ``RUN/exploit/<target>-<frames>/target/`` (``manifest.json``, ``scores.csv``; the target is a member
 ``P-gen02`` or the final deployable agent ``pursuer-agent``).
 """
@@ -121,8 +122,9 @@ def read_run(folder: str | Path, method: str | None = None) -> RunData:
     outcomes = pd.read_parquet(folder / "game" / "outcomes.parquet")
     if "condition" in outcomes.columns:
         outcomes = outcomes[outcomes["condition"] == "evaluation"].reset_index(drop=True)
+    agents = {role: agent.support() for role, agent in summary.agents.items()}
     return RunData(label, summary.seed, summary.generations, outcomes,
-                   read_exploits(folder, summary.generations), str(folder))
+                   read_exploits(folder, summary.generations), str(folder), agents)
 
 
 def read_runs(found: Mapping[str, Mapping[int, Path]]) -> dict[str, list[RunData]]:

@@ -147,6 +147,25 @@ def test_exploits_are_read_per_generation_and_the_fall_is_judged(tmp_path: Path)
     assert len(fall) == 1 and fall[0].verdict == "resolved: amspbh gen 2 < amspbh gen 0"
 
 
+def test_deployable_agent_is_scored_by_its_mixture(tmp_path: Path) -> None:
+    from skyduel.egta.deployable import DeployableAgent
+    from skyduel.runner.agents import agent_folder
+
+    for seed in range(2):
+        folder = make_run(tmp_path, "amspbh", seed, apf=0.9)
+        agent = DeployableAgent("pursuer", ("P-gen00", "P-gen01", "P-gen02"), (0.0, 0.5, 0.5), 0.5, "E-gen02",
+                                "P-gen02", 0.5, ("E-gen00", "E-gen01", "E-gen02"))
+        agent_folder(folder, "pursuer").mkdir(parents=True)
+        (agent_folder(folder, "pursuer") / "agent.json").write_text(json.dumps(agent.to_dict()))
+    claims = measure_claims(read_runs(find_runs(tmp_path, ["amspbh"], [0, 1])), draws=500)
+    rows = claims.estimates.set_index("metric")
+    assert rows.loc["P agent vs APF", "mean"] == pytest.approx(0.5 * 0.3 + 0.5 * 0.9)
+    # P-gen01 and P-gen02 alternate 0.9 / 0.1 over jink, sidestep, wall_runner: means 0.633 and 0.367
+    assert rows.loc["P agent vs held-out", "mean"] == pytest.approx(0.5)
+    assert "E agent vs held-out" not in rows.index  # no evader agent written
+    assert any("'E agent vs held-out' not measured" in note for note in claims.notes)
+
+
 def _comparison(tmp_path: Path, found: dict) -> Path:
     """A hand-written ``skyduel compare`` folder over ``found``'s runs: amspbh's final pursuer captures
     amsdrl's final evader in 0.9 of the games, amsdrl's captures amspbh's in 0.2."""

@@ -106,3 +106,9 @@ def test_estimate_refuses_empty_cells_naming_the_seed() -> None:
     with pytest.raises(ConfigError, match="seed 1: 'P vs APF' needs games"):
         estimate("amspbh", "P vs APF", {0: np.array([[1, 1, 0, 0]]), 1: np.array([[0, 0, 0, 0]])},
                  win_share(Role.PURSUER, [1.0]))
+
+
+def test_a_cell_won_every_game_still_has_an_interval() -> None:
+    cells = {seed: np.array([[256, 0, 0, 0]]) for seed in range(3)}  # Jeffreys posterior, not a 0-width draw
+    low, high = estimate("amspbh", "P vs APF", cells, win_share(Role.PURSUER, [1.0]), draws=1000).interval()
+    assert 0.98 < low < 1.0 and high == pytest.approx(1.0, abs=1e-3)

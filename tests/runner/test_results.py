@@ -166,6 +166,49 @@ def test_deployable_agent_is_scored_by_its_mixture(tmp_path: Path) -> None:
     assert any("'E agent vs held-out' not measured" in note for note in claims.notes)
 
 
+def _committed_run(source: Path, folder: Path) -> Path:
+    """A run directory rebuilt from the slimmed copy of a real quick run under ``papers/amspbh/results``."""
+    (folder / "game").mkdir(parents=True)
+    for name in ("config.toml", "progress.json", "mixtures.parquet"):
+        shutil.copy(source / name, folder / name)
+    shutil.copy(source / "outcomes.parquet", folder / "game" / "outcomes.parquet")
+    for role in ("pursuer", "evader"):
+        (folder / "agents" / role).mkdir(parents=True)
+        shutil.copy(source / "agents" / f"{role}.json", folder / "agents" / role / "agent.json")
+    for cached in (source / "exploit").glob("*-target"):
+        shutil.copytree(cached, folder / "exploit" / cached.name.removesuffix("-target") / "target")
+    return folder
+
+
+def test_claims_on_the_committed_quick_runs(tmp_path: Path) -> None:
+    from skyduel.runner.store import pursuer_win_rate
+
+    results = Path(__file__).resolve().parents[2] / "papers" / "amspbh" / "results"
+    sources = [results / f"quick-paper-pretraining-seed{seed}" for seed in (0, 1)]
+    if not all((source / "outcomes.parquet").is_file() for source in sources):
+        pytest.skip("the committed quick runs are not in this checkout")
+    for seed, source in enumerate(sources):
+        _committed_run(source, tmp_path / f"amspbh-s{seed}")
+    runs = read_runs(find_runs(tmp_path, ["amspbh"], [0, 1]))
+    claims = measure_claims(runs, draws=500)
+    rows = claims.estimates.set_index("metric")
+    expected = []
+    for run in runs["amspbh"]:
+        apf = run.outcomes[(run.outcomes["pursuer"] == "P-gen02") & (run.outcomes["evader"] == "apf")]
+        expected.append(float(pursuer_win_rate(apf).iloc[0]))
+    assert rows.loc["P vs APF", "mean"] == pytest.approx(np.mean(expected))
+    assert rows.loc["P agent vs APF", "mean"] == pytest.approx(np.mean(expected))  # agent: P-gen02 alone
+    for metric in ("P new vs earlier, gen 2", "E vs held-out", "P distinct held-out profiles",
+                   "P exploited, gen 2 agent (4M frames)", "E exploited, gen 2 agent (4M frames)"):
+        assert metric in rows.index and np.isfinite(rows.loc[metric, "mean"])
+    assert rows.loc["P distinct held-out profiles", "mean"] <= 3  # three learned pursuers
+    assert claims.notes == ("no cross-method evaluation (skyduel compare): P/E vs learned not measured",)
+    out = tmp_path / "paper" / "RESULTS.md"
+    assert _script().main([str(tmp_path), "--methods", "amspbh", "--seeds", "0", "1", "--out", str(out),
+                           "--draws", "300"]) == 0
+    assert "E exploited, gen 2 agent (4M frames)" in out.read_text()
+
+
 def _comparison(tmp_path: Path, found: dict) -> Path:
     """A hand-written ``skyduel compare`` folder over ``found``'s runs: amspbh's final pursuer captures
     amsdrl's final evader in 0.9 of the games, amsdrl's captures amspbh's in 0.2."""

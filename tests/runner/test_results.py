@@ -279,3 +279,32 @@ def test_script_writes_results_with_figures(tmp_path: Path, capsys: pytest.Captu
     assert (out.parent / "results" / "results_differences.csv").is_file()
     assert _script().main([str(runs), "--out", str(out), "--seeds", "0", "1", "2", "3"]) == 2
     assert "amspbh seed 3" in capsys.readouterr().err
+
+
+def test_script_plays_a_missing_comparison_only_with_evaluate(tmp_path: Path,
+                                                              monkeypatch: pytest.MonkeyPatch) -> None:
+    import skyduel.runner.cross_method as cross_method
+
+    runs = tmp_path / "runs"
+    for method in ("amspbh", "amsdrl"):
+        for seed in range(2):
+            make_run(runs, method, seed)
+    found = find_runs(runs, ["amspbh", "amsdrl"], [0, 1])
+    calls = []
+
+    def fake_compare(folders, out, episodes=None, bar=False):  # the games, written as compare_runs would
+        calls.append(([Path(f).resolve() for f in folders], Path(out), episodes))
+        _comparison(Path(out).parent, found)
+
+    monkeypatch.setattr(cross_method, "compare_runs", fake_compare)
+    out = tmp_path / "RESULTS.md"
+    arguments = [str(runs), "--methods", "amspbh", "amsdrl", "--seeds", "0", "1", "--out", str(out),
+                 "--draws", "200"]
+    assert _script().main(arguments) == 0
+    assert not calls and "P/E vs learned not measured" in out.read_text()
+    assert _script().main([*arguments, "--evaluate", "--episodes", "64"]) == 0
+    assert len(calls) == 1 and calls[0][1] == runs / "compare" and calls[0][2] == 64
+    assert set(calls[0][0]) == {path.resolve() for seeds in found.values() for path in seeds.values()}
+    assert "| P vs learned |" in out.read_text()
+    assert _script().main([*arguments, "--evaluate"]) == 0
+    assert len(calls) == 1  # the comparison covers these runs: not played again

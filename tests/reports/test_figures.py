@@ -52,6 +52,26 @@ def test_every_figure_draws(tmp_path) -> None:
     assert [ax.get_title() for ax in heatmap_axes[:2]] == ["amspbh", "amsdrl"]
 
 
+def test_generation_claim_figure_has_a_panel_per_role_and_quantity(tmp_path) -> None:
+    from skyduel.reports.figures import generation_claim_figure
+
+    rows = [{"method": method, "metric": f"{prefix} new vs earlier, gen {g}", "claim": "i", "role": role,
+             "generation": g, "mean": 0.7, "low": 0.6, "high": 0.8}
+            for method in ("amspbh", "amsdrl") for prefix, role in (("P", "pursuer"), ("E", "evader"))
+            for g in (1, 2)]
+    rows.append({"method": "amspbh", "metric": "P exploited, gen 2 agent (4M frames)", "claim": "i",
+                 "role": "pursuer", "generation": 2, "mean": 0.3, "low": 0.2, "high": 0.4})
+    rows.append({"method": "amspbh", "metric": "P vs APF", "claim": "ii", "role": "pursuer",
+                 "generation": None, "mean": 0.5, "low": 0.4, "high": 0.6})  # not a generation: left out
+    figure = generation_claim_figure(pd.DataFrame(rows))
+    assert [ax.get_title() for ax in figure.axes] == ["pursuer: new member vs earlier members",
+                                                      "evader: new member vs earlier members",
+                                                      "pursuer: exploited (4M frames)"]
+    figure.savefig(tmp_path / "generations.png")
+    empty = generation_claim_figure(pd.DataFrame(rows[-1:]))
+    assert [ax.get_title() for ax in empty.axes] == ["(no generations measured)"]
+
+
 def test_report_writer_embeds_figures_and_tables(tmp_path) -> None:
     table = _matrix(3)
     table.attrs["name"] = "wins"

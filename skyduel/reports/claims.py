@@ -591,36 +591,16 @@ def _exploit_keys(runs: Sequence[RunData], role: Role) -> list[tuple[int, str, i
     return sorted(common, key=lambda key: (key[2], key[0], key[1] != "member"))
 
 
-def _cell(row: pd.Series, digits: int = 2) -> str:
-    """``0.82 [0.77, 0.86]`` from a row with mean, low and high."""
-    return f"{row['mean']:.{digits}f} [{row['low']:.{digits}f}, {row['high']:.{digits}f}]"
-
-
-def _table(frame: pd.DataFrame, columns: Sequence[str]) -> str:
-    """A GitHub markdown table of ``columns`` of ``frame`` (no index)."""
-    lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
-    for _, row in frame.iterrows():
-        lines.append("| " + " | ".join(_text(row[column]) for column in columns) + " |")
-    return "\n".join(lines)
-
-
-def _text(value: object) -> str:
-    """A table cell: floats with two decimals (signed), missing values empty."""
-    if value is None or (isinstance(value, float) and not np.isfinite(value)):
-        return ""
-    if isinstance(value, float):
-        return f"{value:+.2f}"
-    return str(value)
-
-
 def _wide(estimates: pd.DataFrame, metrics: Sequence[str], methods: Sequence[str]) -> str:
     """``metrics`` as rows, methods as columns, cells ``mean [low, high]`` (empty where not measured)."""
-    lines = ["| metric | " + " | ".join(methods) + " |", "|---|" + "---|" * len(methods)]
+    from skyduel.reports.tables import format_interval
+    from skyduel.reports.writer import markdown_table
+
     indexed = estimates.set_index(["method", "metric"])
-    for metric in metrics:
-        cells = [_cell(indexed.loc[(m, metric)]) if (m, metric) in indexed.index else "" for m in methods]
-        lines.append(f"| {metric} | " + " | ".join(cells) + " |")
-    return "\n".join(lines)
+    cells = {method: [format_interval(*indexed.loc[(method, metric), ["mean", "low", "high"]])
+                      if (method, metric) in indexed.index else "" for metric in metrics]
+             for method in methods}
+    return markdown_table(pd.DataFrame(cells, index=pd.Index(list(metrics), name="metric")))
 
 
 def _seeds_text(item: Difference) -> str:
@@ -632,15 +612,17 @@ def _seeds_text(item: Difference) -> str:
     return "none: one seed" if item.seeds < 2 else "none: the estimate is 0"
 
 
-def _comparisons(differences: Sequence[Difference]) -> str:
+def _comparisons(differences: Sequence[Difference], level: float) -> str:
     """The differences as a markdown table."""
-    frame = pd.DataFrame([{"metric": d.metric, "difference": f"{d.first} - {d.second}", "estimate": d.point,
-                           "95% interval": f"[{d.low:+.2f}, {d.high:+.2f}]", "verdict": d.verdict,
-                           "seeds to resolve": _seeds_text(d)}
-                          for d in differences])
+    from skyduel.reports.writer import markdown_table
+
+    interval = f"{level:.0%} interval"
+    frame = pd.DataFrame([{"metric": d.metric, "difference": f"{d.first} - {d.second}",
+                           "estimate": f"{d.point:+.2f}", interval: f"[{d.low:+.2f}, {d.high:+.2f}]",
+                           "verdict": d.verdict, "seeds to resolve": _seeds_text(d)} for d in differences])
     if frame.empty:
         return "(no comparison could be made)"
-    return _table(frame, list(frame.columns))
+    return markdown_table(frame.set_index("metric"))
 
 
 def claims_markdown(claims: Claims, figures: Mapping[str, str] | None = None, runs: str = "") -> str:
@@ -684,7 +666,7 @@ def claims_markdown(claims: Claims, figures: Mapping[str, str] | None = None, ru
     else:
         out += ["No exploitability is cached in every run of a method (`skyduel exploit RUN/agents/pursuer`, "
                 "`skyduel exploit RUN/members/pursuer/P-gen01`, ...).", ""]
-    out += [_comparisons(compared("i")), ""]
+    out += [_comparisons(compared("i"), claims.level), ""]
     unseen = metrics("ii")
     out += ["## (ii) Final members against unseen opponents", "",
             "The final pursuer against APF and the held-out evaders, the final evader against the held-out "
@@ -695,7 +677,7 @@ def claims_markdown(claims: Claims, figures: Mapping[str, str] | None = None, ru
         out += [_wide(estimates, unseen, methods), ""]
     if "cross_method" in figures:
         out += [f"![cross-method bars]({figures['cross_method']})", ""]
-    out += [_comparisons(compared("ii")), ""]
+    out += [_comparisons(compared("ii"), claims.level), ""]
     diverse = metrics("iii")
     out += ["## (iii) Behavioural diversity", "",
             "Distinct outcome profiles among a role's learned members (generation 0 to the last): a profile "
@@ -703,7 +685,7 @@ def claims_markdown(claims: Claims, figures: Mapping[str, str] | None = None, ru
             "opponent; more distinct profiles, more diverse engagements.", ""]
     if diverse:
         out += [_wide(estimates, diverse, methods), ""]
-    out += [_comparisons(compared("iii")), ""]
+    out += [_comparisons(compared("iii"), claims.level), ""]
     if claims.notes:
         out += ["## Not measured", "", *(f"- {note}" for note in claims.notes), ""]
     return "\n".join(out)

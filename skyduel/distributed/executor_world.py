@@ -32,7 +32,7 @@ from skyduel.runner.config import RunConfig
 from skyduel.runner.members import Member
 from skyduel.runner.world import Rollout, TrainRequest, World, make_world, train_all, train_one
 
-__all__ = ["EvaluateJob", "ExecutorWorld", "TrainJob", "TrainRequest", "evaluate_job", "train_all",
+__all__ = ["EvaluateJob", "ExecutorWorld", "TrainJob", "TrainRequest", "evaluate_job", "process_world", "train_all",
            "train_job"]
 
 
@@ -165,3 +165,15 @@ class ExecutorWorld:
     def rollouts(self, pursuer: Member, evader: Member, count: int, seed: int) -> list[Rollout]:
         """Representative engagements, drawn in this process (a handful, for plots)."""
         return self._local_world().rollouts(pursuer, evader, count, seed)
+
+
+def process_world(config: RunConfig, members_root: Path, workers: int) -> World:
+    """The world for ``workers`` oracles at once: an ``ExecutorWorld`` on worker processes sharing
+    ``members_root`` when ``workers`` > 1, else the config's world in this process."""
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ConfigError(f"workers: must be an integer >= 1, got {workers!r}")
+    if workers == 1:
+        return make_world(config, members_root)
+    from skyduel.egta.executor import ProcessExecutor
+
+    return ExecutorWorld(config, members_root, ProcessExecutor(max_workers=workers), shared_filesystem=True)

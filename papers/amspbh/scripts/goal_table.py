@@ -2,7 +2,7 @@
 and print every goal column with its interval, the minimum and mean over seeds, and whether it is met.
 
     python papers/amspbh/scripts/goal_table.py OUT [--seeds 0 1 2 3 4 5] [--config FILE]
-        [--exploit-frames 4000000] [--exploit-seeds 0 1 2] [--no-exploit] [--table-only]
+        [--exploit-frames 4000000] [--exploit-seeds 0 1 2] [--exploit-workers 2] [--no-exploit] [--table-only]
 
 Every cell comes from the run's final evaluation (evaluation spawn, nominal dynamics, deterministic actors;
 the paper's win rule) or from ``skyduel.runner.exploit``:
@@ -92,8 +92,12 @@ def own_oob_share(folder: Path, agent: Any, opponents: tuple[str, ...]) -> float
     return own / lost if lost > 0 else float("nan")
 
 
-def exploit_cells(folder: Path, out: Path, frames: int, seeds: list[int]) -> dict[str, tuple[float, str]]:
-    """Exploit both agents of a run and FRPN (cached once in ``out``); the goal cells."""
+def exploit_cells(folder: Path, out: Path, frames: int, seeds: list[int],
+                  workers: int = 2) -> dict[str, tuple[float, str]]:
+    """Exploit both agents of a run and FRPN (cached once in ``out``), ``workers`` exploiters at once in
+    worker processes; the goal cells."""
+    from skyduel.distributed.cli_options import close_executor
+    from skyduel.distributed.executor_world import process_world
     from skyduel.runner.exploit import (
         ExploitRequest,
         exploit_folder,
@@ -102,17 +106,23 @@ def exploit_cells(folder: Path, out: Path, frames: int, seeds: list[int]) -> dic
         resolve_target,
     )
 
+    def exploit_into(config: Any, target: Any, root: Path, cache: Path) -> Any:
+        world = process_world(config, cache / "members", workers)
+        try:
+            return exploit_in_world(config, target, root, cache, request, world)
+        finally:
+            if getattr(world, "executor", None) is not None:
+                close_executor(world.executor)
+
     cells = {}
     results = {}
-    for role in ("pursuer", "evader"):
-        resolved = resolve_target(str(folder / "agents" / role))
-        request = ExploitRequest(frames, tuple(seeds), resolved.config.evaluation.final_episodes)
-        results[role] = exploit_in_world(resolved.config, resolved.target, resolved.target_root,
-                                         exploit_folder(resolved, frames) / "target", request)
     config = load_run_config(folder / "config.toml")
     request = ExploitRequest(frames, tuple(seeds), config.evaluation.final_episodes)
-    frpn = exploit_in_world(config, reference_target("pursuer"), Path("."),
-                            out / f"exploit-frpn-{frames}", request)
+    for role in ("pursuer", "evader"):
+        resolved = resolve_target(str(folder / "agents" / role))
+        results[role] = exploit_into(resolved.config, resolved.target, resolved.target_root,
+                                     exploit_folder(resolved, frames) / "target")
+    frpn = exploit_into(config, reference_target("pursuer"), Path("."), out / f"exploit-frpn-{frames}")
     gap = results["pursuer"].mean_win_rate - frpn.mean_win_rate
     cells["P exploit minus FRPN's"] = cell(gap)
     cells["P exploit"] = cell(results["pursuer"].mean_win_rate, *results["pursuer"].seed_interval())
@@ -155,7 +165,8 @@ def goal_table(out: Path, seeds: list[int], exploit: dict | None) -> tuple[pd.Da
         folder = out / f"quick-s{seed}"
         cells = seed_cells(folder)
         if exploit is not None:
-            cells.update(exploit_cells(folder, out, exploit["frames"], exploit["seeds"]))
+            cells.update(exploit_cells(folder, out, exploit["frames"], exploit["seeds"],
+                                       exploit.get("workers", 2)))
         label = f"seed {seed}" + (" (confirmation)" if seed in CONFIRMATION_SEEDS else "")
         values[label] = {key: value for key, (value, _) in cells.items()}
         texts[label] = {key: text for key, (_, text) in cells.items()}
@@ -187,6 +198,8 @@ def main() -> int:
     parser.add_argument("--config", help="run config TOML (default: the embedded quick default)")
     parser.add_argument("--exploit-frames", type=int, default=4_000_000)
     parser.add_argument("--exploit-seeds", type=int, nargs="+", default=[0, 1, 2])
+    parser.add_argument("--exploit-workers", type=int, default=2,
+                        help="exploiters trained at once in worker processes (default 2)")
     parser.add_argument("--no-exploit", action="store_true", help="leave the exploitability columns out")
     parser.add_argument("--table-only", action="store_true", help="read existing runs, start none")
     args = parser.parse_args()
@@ -195,7 +208,8 @@ def main() -> int:
     if not args.table_only:
         for seed in args.seeds:
             run_seed(out, seed, args.config)
-    exploit = None if args.no_exploit else {"frames": args.exploit_frames, "seeds": args.exploit_seeds}
+    exploit = None if args.no_exploit else {"frames": args.exploit_frames, "seeds": args.exploit_seeds,
+                                            "workers": args.exploit_workers}
     numbers, display = goal_table(out, args.seeds, exploit)
     numbers.to_csv(out / "goal_table.csv")
     write_machine_table(display, out / "goal_table.md")

@@ -7,12 +7,13 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
+import numpy as np
 import pandas as pd
 
 from skyduel.egta import EmpiricalGame
 from skyduel.egta.deployable import DeployableAgent, agent_win_rates
 
-__all__ = ["REFERENCE", "agent_items", "agent_table", "agent_verdict"]
+__all__ = ["OWN_OUT_OF_BOUNDS", "REFERENCE", "agent_items", "agent_table", "agent_verdict", "own_out_of_bounds"]
 
 REFERENCE = {"pursuer": "frpn", "evader": "apf"}
 """The handcrafted policy of each role that the agent is compared with on the same games."""
@@ -25,11 +26,32 @@ def _row(game: EmpiricalGame, role: str, name: str) -> pd.Series | None:
     return game.win_rates(role).loc[name]
 
 
+OWN_OUT_OF_BOUNDS = {"pursuer": "pursuer_oob", "evader": "evader_oob"}
+"""The outcome of a game the role loses by flying out of the arena itself."""
+
+
+def own_out_of_bounds(game: EmpiricalGame, agent: DeployableAgent) -> pd.Series | None:
+    """Per opponent: the agent's expected share of games that end with its own flight out of the arena
+    (the mixture-weighted rate of its members), None when the game's outcomes have no such column."""
+    outcome = OWN_OUT_OF_BOUNDS.get(agent.role)
+    if outcome not in game.scheme.outcomes:  # a game without arena bounds (toy, matrix games)
+        return None
+    rates = game.outcome_rates(outcome)
+    if agent.role != game.roles[0]:
+        rates = rates.T
+    members = rates.loc[list(agent.members)]
+    return pd.Series(np.asarray(agent.probabilities) @ members.to_numpy(dtype=np.float64),
+                     index=members.columns)
+
+
 def agent_table(game: EmpiricalGame, agent: DeployableAgent, final_member: str | None) -> pd.DataFrame:
-    """Per opponent: the agent's expected win rate with its interval, the reference's and the final
-    member's win rates on the same games."""
+    """Per opponent: the agent's expected win rate with its interval, the share of games it loses by
+    leaving the arena itself, the reference's and the final member's win rates on the same games."""
     rates = agent_win_rates(game, agent)
     table = pd.DataFrame({"agent": rates["win_rate"], "low": rates["low"], "high": rates["high"]})
+    out_of_bounds = own_out_of_bounds(game, agent)
+    if out_of_bounds is not None:
+        table["own out of bounds"] = out_of_bounds.reindex(table.index).to_numpy()
     reference = REFERENCE[agent.role]
     for label, name in ((reference, reference), ("final member", final_member)):
         row = _row(game, agent.role, name) if name else None
@@ -70,7 +92,9 @@ def agent_items(game: EmpiricalGame, agents: Mapping[str, Any],
                  "the final evaluation's win rates over the two final populations (opponents played only "
                  "for evaluation never enter the choice). Deployed, it draws one member per engagement "
                  "(`skyduel scorecard RUN/agents/<role>`); its expected win rate against an opponent is "
-                 "the mixture-weighted rate of its members, with a normal-approximation 95% interval.")
+                 "the mixture-weighted rate of its members, with a normal-approximation 95% interval; "
+                 "`own out of bounds` is its expected share of games lost by flying out of the arena "
+                 "itself.")
     for role in ("pursuer", "evader"):
         agent = agents.get(role)
         if agent is None:

@@ -1,0 +1,39 @@
+"""The report's deployable-agent table (skyduel.reports.agents) on a constructed empirical game."""
+
+from __future__ import annotations
+
+import pytest
+
+from skyduel.egta import EmpiricalGame
+from skyduel.egta.deployable import DeployableAgent
+from skyduel.game.outcome import PURSUIT_EVASION
+from skyduel.reports.agents import agent_table
+
+
+def _game() -> EmpiricalGame:
+    """Two pursuers against one evader: P0 loses 40 of 100 games by flying out itself, P1 loses 20 by
+    escapes; the evader loses 10 of its games against P1 by leaving the arena."""
+    game = EmpiricalGame(("pursuer", "evader"), scheme=PURSUIT_EVASION)
+    for name, role in (("P0", "pursuer"), ("P1", "pursuer"), ("E0", "evader")):
+        game.add_member(name=name, role=role, kind="learned")
+    game.record("P0", "E0", episodes=100, outcomes={"capture": 60, "escape": 0, "pursuer_oob": 40,
+                                                    "evader_oob": 0})
+    game.record("P1", "E0", episodes=100, outcomes={"capture": 70, "escape": 20, "pursuer_oob": 0,
+                                                    "evader_oob": 10})
+    return game
+
+
+def _agent(role: str, members: tuple[str, ...], probabilities: tuple[float, ...]) -> DeployableAgent:
+    """An agent with the given mixture (value and best member are not what the table reads)."""
+    opponents = ("E0",) if role == "pursuer" else ("P0", "P1")
+    return DeployableAgent(role, members, probabilities, 0.0, opponents[0], members[0], 0.0, opponents)
+
+
+def test_the_table_gives_the_mixture_weighted_share_of_games_lost_out_of_bounds() -> None:
+    game = _game()
+    pursuer = agent_table(game, _agent("pursuer", ("P0", "P1"), (0.25, 0.75)), "P1")
+    assert pursuer.loc["E0", "own out of bounds"] == pytest.approx(0.25 * 0.40)
+    assert pursuer.loc["E0", "agent"] == pytest.approx(0.25 * 0.60 + 0.75 * 0.80)  # captures + evader oob
+    evader = agent_table(game, _agent("evader", ("E0",), (1.0,)), "E0")
+    assert evader.loc["P1", "own out of bounds"] == pytest.approx(0.10)
+    assert evader.loc["P0", "own out of bounds"] == pytest.approx(0.0)

@@ -71,7 +71,7 @@ __all__ = [
 ]
 
 OUTCOMES = ("capture", "escape", "pursuer_oob", "evader_oob")
-"""The outcome columns of ``outcomes.parquet``, in the order of a cell's counts."""
+"""The pursuit-evasion outcome columns, in the order of a cell's counts."""
 DRAWS = 2000
 """Bootstrap draws per estimate."""
 Statistic = Callable[[np.ndarray], np.ndarray]
@@ -97,7 +97,7 @@ class RunData:
     """Cached exploits: role, generation, kind (member/agent), frames, exploiter, member, wins, games."""
     folder: str = ""
     agents: Mapping[str, Mapping[str, float]] = dataclasses.field(default_factory=dict)
-    """The deployable agent of each role: member -> probability (``RUN/agents/<role>/agent.json``)."""
+    """The deployable agent of each role: member -> probability."""
 
 
 @dataclasses.dataclass(frozen=True, eq=False)

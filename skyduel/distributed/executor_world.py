@@ -32,8 +32,8 @@ from skyduel.runner.config import RunConfig
 from skyduel.runner.members import Member
 from skyduel.runner.world import Rollout, TrainRequest, World, make_world, train_all, train_one
 
-__all__ = ["EvaluateJob", "ExecutorWorld", "TrainJob", "TrainRequest", "evaluate_job", "process_world", "train_all",
-           "train_job"]
+__all__ = ["EvaluateJob", "ExecutorWorld", "TrainJob", "TrainRequest", "evaluate_job", "process_world",
+           "train_all", "train_job"]
 
 
 @dataclasses.dataclass(frozen=True)

@@ -13,7 +13,8 @@ import pandas as pd
 from skyduel.egta import EmpiricalGame
 from skyduel.egta.deployable import DeployableAgent, agent_win_rates
 
-__all__ = ["OWN_OUT_OF_BOUNDS", "REFERENCE", "agent_items", "agent_table", "agent_verdict", "own_out_of_bounds"]
+__all__ = ["OWN_OUT_OF_BOUNDS", "REFERENCE", "agent_items", "agent_table", "agent_verdict",
+           "own_out_of_bounds"]
 
 REFERENCE = {"pursuer": "frpn", "evader": "apf"}
 """The handcrafted policy of each role that the agent is compared with on the same games."""

@@ -32,7 +32,8 @@ def add_parser(subparsers: Any) -> None:
     parser.add_argument("--exploit", nargs="*", default=None, metavar="LABEL",
                         help="show the exploits cached under DIR/exploit (`skyduel exploit`): every one, or "
                              "those LABEL names (a cache folder, e.g. pursuer-agent or "
-                             "pursuer-agent-4000000); reads only, trains nothing")
+                             "pursuer-agent-4000000); reads only, trains nothing. Put it after DIR: "
+                             "its labels would take DIR too")
     parser.set_defaults(handler=run)
 
 

@@ -10,9 +10,10 @@ asynchronous multi-stage generation) as parallel jobs.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import tempfile
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -25,7 +26,7 @@ from skyduel.distributed.artifacts import (
     unpack_folder,
     unpack_members,
 )
-from skyduel.egta.executor import Executor, LocalExecutor
+from skyduel.egta.executor import Executor, LocalExecutor, ProcessExecutor
 from skyduel.errors import ConfigError
 from skyduel.policy import Role
 from skyduel.runner.config import RunConfig
@@ -167,13 +168,18 @@ class ExecutorWorld:
         return self._local_world().rollouts(pursuer, evader, count, seed)
 
 
-def process_world(config: RunConfig, members_root: Path, workers: int) -> World:
-    """The world for ``workers`` oracles at once: an ``ExecutorWorld`` on worker processes sharing
-    ``members_root`` when ``workers`` > 1, else the config's world in this process."""
+@contextlib.contextmanager
+def process_world(config: RunConfig, members_root: Path, workers: int) -> Iterator[World]:
+    """The world for ``workers`` oracles at once, for a ``with`` block: an ``ExecutorWorld`` on worker
+    processes sharing ``members_root`` when ``workers`` > 1 (its executor closed on exit), else the
+    config's world in this process."""
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ConfigError(f"workers: must be an integer >= 1, got {workers!r}")
     if workers == 1:
-        return make_world(config, members_root)
-    from skyduel.egta.executor import ProcessExecutor
-
-    return ExecutorWorld(config, members_root, ProcessExecutor(max_workers=workers), shared_filesystem=True)
+        yield make_world(config, members_root)
+        return
+    executor = ProcessExecutor(max_workers=workers)
+    try:
+        yield ExecutorWorld(config, members_root, executor, shared_filesystem=True)
+    finally:
+        executor.close()

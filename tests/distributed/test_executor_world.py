@@ -87,3 +87,21 @@ def test_artifacts_round_trip_and_refuse_escaping_paths(tmp_path) -> None:
 def test_bad_chunk_size_is_a_config_error(tmp_path) -> None:
     with pytest.raises(ConfigError, match="chunk_size"):
         ExecutorWorld(tiny_toy_config(), tmp_path, chunk_size=0)
+
+
+def test_process_world_is_local_for_one_worker_and_closes_its_pool_for_more(tmp_path, monkeypatch) -> None:
+    from skyduel.distributed.executor_world import process_world
+    from skyduel.egta.executor import ProcessExecutor
+
+    config = tiny_toy_config()
+    with process_world(config, tmp_path / "members", 1) as world:
+        assert not isinstance(world, ExecutorWorld)
+    closed = []
+    monkeypatch.setattr(ProcessExecutor, "close", lambda self: closed.append(self.max_workers))
+    with process_world(config, tmp_path / "members", 2) as world:
+        assert isinstance(world, ExecutorWorld) and world.shared_filesystem
+        assert world.executor.max_workers == 2
+    assert closed == [2]
+    for workers in (0, True, 1.5):
+        with pytest.raises(ConfigError, match="workers"), process_world(config, tmp_path, workers):
+            pass

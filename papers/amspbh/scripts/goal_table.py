@@ -15,6 +15,8 @@ the paper's win rule) or from ``skyduel.runner.exploit``:
   -0.05), and a same-budget exploiter's win rate against it (reported with its interval, no goal).
 - No forgetting: per role, the final member against every handcrafted opponent of its population minus the
   best earlier member's rate (the worst such margin; goal >= -0.05).
+- Diagnostics without a goal: the share of each agent's held-out losses that are its own flight out of the
+  arena (``pursuer_oob`` for the pursuer agent, ``evader_oob`` for the evader agent).
 
 Cells read "value [low, high]" (95%: Wilson for one matchup, the agent's normal approximation for a
 mixture, a bootstrap over exploiter seeds and games for exploitability). Seeds 3-5 are confirmation seeds:
@@ -29,7 +31,7 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-from _common import evaluation_win_rates, read_outcomes, write_machine_table
+from _common import evaluation_win_rates, write_machine_table
 from quick_seeds import run_seed
 
 from skyduel.egta.deployable import agent_win_rates
@@ -74,29 +76,25 @@ def forgetting_margin(rates: pd.DataFrame, generations: int, handcrafted: dict[s
     return min(margins) if margins else float("nan")
 
 
-def own_oob_share(folder: Path, agent: Any, opponents: tuple[str, ...]) -> float:
+def own_oob_share(game: Any, agent: Any, opponents: tuple[str, ...]) -> float:
     """Of the agent's expected losses to ``opponents`` (final evaluation), the share it lost by flying out
-    of the arena itself (``pursuer_oob`` for a pursuer agent, ``evader_oob`` for an evader agent)."""
-    frame = read_outcomes(folder)
-    frame = frame[frame["condition"] == "evaluation"]
-    pursuer = agent.role == "pursuer"
-    own_column, own_side, other_side = ("pursuer_oob", "pursuer", "evader") if pursuer else \
-        ("evader_oob", "evader", "pursuer")
-    win_columns = ("capture", "evader_oob") if pursuer else ("escape", "pursuer_oob")
-    lost = own = 0.0
-    for member, probability in agent.support().items():
-        rows = frame[(frame[own_side] == member) & frame[other_side].isin(opponents)]
-        losses = rows["episodes"] - rows[list(win_columns)].sum(axis=1)
-        lost += probability * float(losses.sum())
-        own += probability * float(rows[own_column].sum())
-    return own / lost if lost > 0 else float("nan")
+    of the arena itself (the report's per-opponent ``own out of bounds`` summed over the opponents, over
+    their summed loss rates: exact while every matchup has the same number of games)."""
+    from skyduel.reports.agents import own_out_of_bounds
+
+    out_of_bounds = own_out_of_bounds(game, agent)
+    rates = agent_win_rates(game, agent)
+    present = [name for name in opponents if name in rates.index]
+    lost = float((1.0 - rates.loc[present, "win_rate"]).sum())
+    if out_of_bounds is None or lost <= 0:
+        return float("nan")
+    return float(out_of_bounds.loc[present].sum()) / lost
 
 
 def exploit_cells(folder: Path, out: Path, frames: int, seeds: list[int],
                   workers: int = 2) -> dict[str, tuple[float, str]]:
     """Exploit both agents of a run and FRPN (cached once in ``out``), ``workers`` exploiters at once in
     worker processes; the goal cells."""
-    from skyduel.distributed.cli_options import close_executor
     from skyduel.distributed.executor_world import process_world
     from skyduel.runner.exploit import (
         ExploitRequest,
@@ -107,12 +105,8 @@ def exploit_cells(folder: Path, out: Path, frames: int, seeds: list[int],
     )
 
     def exploit_into(config: Any, target: Any, root: Path, cache: Path) -> Any:
-        world = process_world(config, cache / "members", workers)
-        try:
+        with process_world(config, cache / "members", workers) as world:
             return exploit_in_world(config, target, root, cache, request, world)
-        finally:
-            if getattr(world, "executor", None) is not None:
-                close_executor(world.executor)
 
     cells = {}
     results = {}
@@ -153,8 +147,8 @@ def seed_cells(folder: Path) -> dict[str, tuple[float, str]]:
                    "evader": list(config.pretrain.evader_opponents)}
     cells["forgetting margin"] = cell(forgetting_margin(rates, config.generations, handcrafted))
     # Diagnostics without a goal: how much of each agent's held-out losses are its own out-of-bounds.
-    cells["P held-out losses by own OOB"] = cell(own_oob_share(folder, agents["pursuer"], heldout["pursuer"]))
-    cells["E held-out losses by own OOB"] = cell(own_oob_share(folder, agents["evader"], heldout["evader"]))
+    cells["P held-out losses by own OOB"] = cell(own_oob_share(game, agents["pursuer"], heldout["pursuer"]))
+    cells["E held-out losses by own OOB"] = cell(own_oob_share(game, agents["evader"], heldout["evader"]))
     return cells
 
 

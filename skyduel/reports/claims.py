@@ -106,6 +106,8 @@ class CrossEvaluation:
 
     outcomes: pd.DataFrame
     runs: pd.DataFrame
+    notes: tuple[str, ...] = ()
+    """What the reader found wrong with it (runs it does not cover), carried into the claims' notes."""
 
 
 def _final(role: Role, run: RunData) -> str:
@@ -479,6 +481,8 @@ def measure_claims(runs: Mapping[str, Sequence[RunData]], cross: CrossEvaluation
                    seed: int = 0) -> Claims:
     """Measure the three claims for each method's runs; differences are ``reference`` (default: the first
     method) minus each other method, and, per method, first against last cached exploit."""
+    if isinstance(draws, bool) or not isinstance(draws, int | np.integer) or draws < 1:
+        raise ConfigError(f"draws (--draws): the bootstrap needs at least 1 draw per estimate, got {draws!r}")
     methods = tuple(runs)
     if not methods or any(not runs[m] for m in methods):
         raise ConfigError("measure_claims needs at least one run of every method")
@@ -564,6 +568,8 @@ def measure_claims(runs: Mapping[str, Sequence[RunData]], cross: CrossEvaluation
     notes = collect.notes()
     if cross is None:
         notes.append("no cross-method evaluation (skyduel compare): P/E vs learned not measured")
+    else:
+        notes.extend(cross.notes)
     for (method, metric), item in list(by_key.items()):
         per_generation = "new vs earlier" in metric and not metric.endswith(", mean")
         if method == reference or per_generation or (item.claim == "ii" and metric not in UNSEEN_HEADLINES):

@@ -13,7 +13,9 @@ method label from the argument and the seed from the config. Per run: ``game/out
 evaluation rows), ``progress.json`` (it must have finished), ``agents/<role>/agent.json`` (the deployable
 agents, where written), and each exploit cached by ``skyduel exploit``
 under ``RUN/exploit/<target>-<frames>/target/`` (``manifest.json``, ``scores.csv``; the target is a member
-``P-gen02`` or the final deployable agent ``pursuer-agent``).
+``P-gen02`` or the final deployable agent ``pursuer-agent``), read with ``skyduel.runner.exploit``'s
+readers. The outcomes, a compare folder's ``compare.json`` and the exploit caches are checked as they are
+read: a missing or damaged one is a ``ConfigError`` naming the file and the problem.
 """
 
 from __future__ import annotations
@@ -22,11 +24,14 @@ import json
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
+from skyduel.config import read_toml
 from skyduel.errors import ConfigError
 from skyduel.reports.claims import CrossEvaluation, RunData
 from skyduel.reports.tables import learned_generation
+from skyduel.runner.exploit import cached_exploits, read_exploit_result, read_manifest
 from skyduel.runner.summary import load_run_summary
 
 __all__ = ["COMPARE_FOLDER", "RUN_FOLDER", "compared_folders", "find_runs", "read_comparison",
@@ -40,9 +45,17 @@ _EXPLOIT_COLUMNS = ["role", "generation", "kind", "frames", "exploiter", "member
 
 
 def _identity(folder: Path) -> tuple[str, int]:
-    """(method name, seed) from a run directory's ``config.toml``."""
-    summary = load_run_summary(folder)
-    return summary.method, summary.seed
+    """(method name, seed) from a run directory's ``config.toml`` alone (``[method] name``, or the preset
+    form ``method = "name"``, and ``seed``, as ``load_run_summary`` reads them); nothing else is read."""
+    path = folder / "config.toml"
+    config = read_toml(path, "run config")
+    method = config.get("method", {})
+    name = method if isinstance(method, str) else method.get("name", "?") if isinstance(method, dict) else "?"
+    try:
+        seed = int(config.get("seed", 0))
+    except (TypeError, ValueError):
+        raise ConfigError(f"{path}: seed must be an integer, got {config.get('seed')!r}") from None
+    return str(name), seed
 
 
 def find_runs(root: str | Path | None, methods: Sequence[str], seeds: Sequence[int],
@@ -84,31 +97,70 @@ def find_runs(root: str | Path | None, methods: Sequence[str], seeds: Sequence[i
 
 
 def read_exploits(folder: str | Path, generations: int) -> pd.DataFrame:
-    """Every exploit cached under ``folder/exploit/*/target``: one row per exploiter and target member
-    (columns role, generation, kind, frames, exploiter, member, wins, games); a target that is neither a
-    learned member nor the run's agent (a handcrafted policy) is left out."""
+    """Every target exploit cached under ``folder/exploit`` (``skyduel.runner.exploit.cached_exploits``,
+    kind ``target``), read with ``read_manifest`` and ``read_exploit_result`` and their checks (a damaged
+    manifest or ``scores.csv`` is a ``ConfigError`` naming it; only exploiters scored against every target
+    member count): one row per exploiter and target member (columns role, generation, kind, frames,
+    exploiter, member, wins, games). A target that is neither a learned member nor the run's agent (a
+    handcrafted policy) is left out."""
     frames = []
-    for manifest_path in sorted(Path(folder).glob("exploit/*/target/manifest.json")):
-        scores_path = manifest_path.parent / "scores.csv"
-        if not scores_path.is_file():
+    for _, kind, path in cached_exploits(Path(folder)):
+        if kind != "target":
             continue
-        manifest = json.loads(manifest_path.read_text(encoding="utf-8"))
-        name = str(manifest["target"])
-        if name.endswith("-agent"):
-            kind, generation = "agent", generations
+        manifest = read_manifest(path)
+        result = read_exploit_result(path)
+        if result.target.endswith("-agent"):
+            target_kind, generation = "agent", generations
         else:
-            kind, generation = "member", learned_generation(name)
+            target_kind, generation = "member", learned_generation(result.target)
             if generation is None:
                 continue
-        scores = pd.read_csv(scores_path)
-        frames.append(pd.DataFrame({
-            "role": str(manifest["role"]), "generation": int(generation), "kind": kind,
-            "frames": int(manifest["frames"]), "exploiter": scores["seed"].astype(int),
-            "member": scores["member"].astype(str), "wins": scores["wins"].astype(int),
-            "games": scores["games"].astype(int)}))
+        members = [str(name) for name in manifest["members"]]
+        for score in result.scores:
+            frames.append(pd.DataFrame({
+                "role": result.role, "generation": int(generation), "kind": target_kind,
+                "frames": int(manifest["frames"]), "exploiter": int(score.seed), "member": members,
+                "wins": np.asarray(score.wins, dtype=np.int64),
+                "games": np.asarray(score.games, dtype=np.int64)}))
     if not frames:
         return pd.DataFrame(columns=_EXPLOIT_COLUMNS)
     return pd.concat(frames, ignore_index=True)[_EXPLOIT_COLUMNS]
+
+
+def _read_outcomes(path: Path) -> pd.DataFrame:
+    """An outcomes parquet file's evaluation rows; a missing or unreadable one is a ``ConfigError`` naming
+    it."""
+    if not path.is_file():
+        raise ConfigError(f"{path}: no outcomes file (the final evaluation's games)")
+    try:
+        outcomes = pd.read_parquet(path)
+    except Exception as error:  # pyarrow raises its own ArrowInvalid / OSError kinds for a damaged file
+        raise ConfigError(f"{path}: unreadable outcomes ({type(error).__name__}: {error})") from None
+    if "condition" in outcomes.columns:
+        outcomes = outcomes[outcomes["condition"] == "evaluation"]
+    return outcomes.reset_index(drop=True)
+
+
+_COMPARE_KEYS = ("run", "method", "seed", "pursuer", "evader", "folder")
+
+
+def _compare_runs(marker: Path) -> list[dict]:
+    """The ``runs`` of a ``skyduel compare`` folder's ``compare.json``, checked; a damaged file is a
+    ``ConfigError`` naming it and the problem."""
+    try:
+        stored = json.loads(marker.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise ConfigError(f"{marker}: unreadable compare record ({error}); run `skyduel compare` again"
+                          ) from None
+    runs = stored.get("runs") if isinstance(stored, dict) else None
+    if not isinstance(runs, list):
+        raise ConfigError(f"{marker}: damaged compare record (no list of runs); run `skyduel compare` again")
+    for index, run in enumerate(runs):
+        missing = [key for key in _COMPARE_KEYS if not isinstance(run, dict) or key not in run]
+        if missing:
+            raise ConfigError(f"{marker}: damaged compare record (run {index} has no "
+                              f"{', '.join(missing)}); run `skyduel compare` again")
+    return runs
 
 
 def read_run(folder: str | Path, method: str | None = None) -> RunData:
@@ -119,9 +171,7 @@ def read_run(folder: str | Path, method: str | None = None) -> RunData:
     if not summary.finished:
         raise ConfigError(f"{label} seed {summary.seed} ({folder}) has not finished its final evaluation; "
                           f"resume it: {summary.resume_command}")
-    outcomes = pd.read_parquet(folder / "game" / "outcomes.parquet")
-    if "condition" in outcomes.columns:
-        outcomes = outcomes[outcomes["condition"] == "evaluation"].reset_index(drop=True)
+    outcomes = _read_outcomes(folder / "game" / "outcomes.parquet")
     agents = {role: agent.support() for role, agent in summary.agents.items()}
     return RunData(label, summary.seed, summary.generations, outcomes,
                    read_exploits(folder, summary.generations), str(folder), agents)
@@ -134,28 +184,36 @@ def read_runs(found: Mapping[str, Mapping[int, Path]]) -> dict[str, list[RunData
 
 
 def read_comparison(folder: str | Path, found: Mapping[str, Mapping[int, Path]]) -> CrossEvaluation | None:
-    """The ``skyduel compare`` folder's outcomes and runs, relabelled with ``found``'s methods (matched by
-    run folder, else by config method and seed); None when there is no comparison there."""
+    """The ``skyduel compare`` folder's outcomes and runs, relabelled with ``found``'s methods; None when
+    there is no comparison there.
+
+    A run is matched by its run directory only: a compare folder that evaluated other directories (an
+    older run of the same method and seed, say) played other members, so its games do not measure these
+    runs. Each of ``found``'s runs it lacks is left unmatched (its ``P/E vs learned`` is not measured) and
+    the ``CrossEvaluation``'s notes say so, naming the folder, so that ``RESULTS.md`` does too."""
     folder = Path(folder)
     marker, outcomes_path = folder / "compare.json", folder / "outcomes.parquet"
     if not (marker.is_file() and outcomes_path.is_file()):
         return None
-    runs = pd.DataFrame(json.loads(marker.read_text(encoding="utf-8"))["runs"])
-    labels = {Path(path).resolve(): (method, seed) for method, seeds in found.items()
-              for seed, path in seeds.items()}
-    relabelled = []
-    for row in runs.itertuples(index=False):
-        match = labels.get(Path(str(row.folder)).resolve())
-        if match is None and row.method in found and int(row.seed) in found[row.method]:
-            match = (row.method, int(row.seed))
-        if match is not None:
-            relabelled.append({"run": row.run, "method": match[0], "seed": match[1], "pursuer": row.pursuer,
-                               "evader": row.evader})
-    outcomes = pd.read_parquet(outcomes_path)
-    if "condition" in outcomes.columns:
-        outcomes = outcomes[outcomes["condition"] == "evaluation"]
-    return CrossEvaluation(outcomes.reset_index(drop=True),
-                           pd.DataFrame(relabelled, columns=["run", "method", "seed", "pursuer", "evader"]))
+    runs = _compare_runs(marker)
+    by_folder = {Path(str(run["folder"])).resolve(): run for run in runs}
+    relabelled, lacking = [], []
+    for method, seeds in found.items():
+        for seed, path in seeds.items():
+            run = by_folder.get(Path(path).resolve())
+            if run is None:
+                lacking.append(f"{method} seed {seed} ({path})")
+                continue
+            relabelled.append({"run": run["run"], "method": method, "seed": seed, "pursuer": run["pursuer"],
+                               "evader": run["evader"]})
+    notes = ()
+    if lacking:
+        notes = (f"the compare folder {folder} evaluated other run directories, not {'; '.join(lacking)}: "
+                 "P/E vs learned not measured for those runs (play the games again: results.py --evaluate, "
+                 "or skyduel compare)",)
+    return CrossEvaluation(_read_outcomes(outcomes_path),
+                           pd.DataFrame(relabelled, columns=["run", "method", "seed", "pursuer", "evader"]),
+                           notes)
 
 
 def compared_folders(folder: str | Path) -> set[Path]:
@@ -163,4 +221,4 @@ def compared_folders(folder: str | Path) -> set[Path]:
     marker = Path(folder) / "compare.json"
     if not marker.is_file():
         return set()
-    return {Path(run["folder"]).resolve() for run in json.loads(marker.read_text(encoding="utf-8"))["runs"]}
+    return {Path(str(run["folder"])).resolve() for run in _compare_runs(marker)}

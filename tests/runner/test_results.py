@@ -54,15 +54,24 @@ def make_run(root: Path, method: str, seed: int, *, apf: float = 0.5, new: float
     return folder
 
 
-def make_exploit(folder: Path, target: str, role: str, frames: int, rates: list[float]) -> None:
-    """A cached ``skyduel exploit`` target folder: one exploiter per rate, 100 games against one member."""
+def make_exploit(folder: Path, target: str, role: str, frames: int, rates: list[float],
+                 members: list[str] | None = None, games: int = 100) -> Path:
+    """A cached ``skyduel exploit`` target folder as ``exploit_in_world`` writes it (the manifest of
+    ``skyduel.runner.exploit._manifest``, ``scores.csv``): one exploiter per rate, which wins that share of
+    its ``games`` against every target member (default: the target itself, or for an agent the final
+    member of ``role``)."""
     path = folder / "exploit" / f"{target}-{frames}" / "target"
     path.mkdir(parents=True)
-    member = "P-gen02" if role == "pursuer" else "E-gen02"
-    (path / "manifest.json").write_text(json.dumps({"target": target, "role": role, "frames": frames}))
-    pd.DataFrame({"seed": range(len(rates)), "exploiter": [f"X-seed{k}" for k in range(len(rates))],
-                  "member": member, "wins": [round(100 * r) for r in rates], "games": 100}
+    members = members or ([target] if "-gen" in target or target == "frpn"
+                          else ["P-gen02" if role == "pursuer" else "E-gen02"])
+    manifest = {"target": target, "role": role, "members": members,
+                "mixture": [1.0 / len(members)] * len(members), "digests": [""] * len(members),
+                "frames": frames, "games": games, "oracle": "ppo", "world": "quadrotor", "seed_of_games": 0}
+    (path / "manifest.json").write_text(json.dumps(manifest, indent=2))
+    pd.DataFrame([{"seed": k, "exploiter": f"X-seed{k}", "member": member, "wins": round(games * rate),
+                   "games": games} for k, rate in enumerate(rates) for member in members]
                  ).to_csv(path / "scores.csv", index=False)
+    return path
 
 
 def _apf(claims, method: str = "amspbh") -> pd.Series:
@@ -145,6 +154,75 @@ def test_exploits_are_read_per_generation_and_the_fall_is_judged(tmp_path: Path)
     assert rows.loc["P exploited, gen 2 agent (1000 frames)", "mean"] == pytest.approx(0.8 / 3)
     fall = [d for d in claims.differences if d.metric.startswith("P exploited:")]
     assert len(fall) == 1 and fall[0].verdict == "resolved: amspbh gen 2 < amspbh gen 0"
+
+
+def test_exploits_are_read_with_the_exploit_cache_checks(tmp_path: Path) -> None:
+    folder = make_run(tmp_path, "amspbh", 0)
+    path = make_exploit(folder, "pursuer-agent", "pursuer", 1000, [0.2, 0.4],
+                        members=["P-gen01", "P-gen02"])
+    make_exploit(folder, "frpn", "pursuer", 1000, [0.5])  # handcrafted: read (checked) but left out
+    scores = pd.read_csv(path / "scores.csv")
+    # a third exploiter scored against P-gen01 only (killed before P-gen02): it does not count
+    partial = pd.DataFrame([{"seed": 2, "exploiter": "X-seed2", "member": "P-gen01", "wins": 100,
+                             "games": 100}])
+    pd.concat([scores, partial]).to_csv(path / "scores.csv", index=False)
+    reference = folder / "exploit" / "pursuer-agent-1000" / "reference"
+    reference.mkdir()  # the reference exploit of the same cache folder is not a generation's target
+    (reference / "manifest.json").write_text((path / "manifest.json").read_text())
+    exploits = read_run(folder).exploits
+    assert sorted(exploits["exploiter"].unique()) == [0, 1]
+    assert set(exploits["kind"]) == {"agent"} and set(exploits["generation"]) == {2}
+    assert exploits.groupby("exploiter")["wins"].sum().to_dict() == {0: 40, 1: 80}
+    assert set(exploits["member"]) == {"P-gen01", "P-gen02"} and set(exploits["games"]) == {100}
+    manifest = json.loads((path / "manifest.json").read_text())
+    del manifest["members"]
+    (path / "manifest.json").write_text(json.dumps(manifest))
+    with pytest.raises(ConfigError, match=r"pursuer-agent-1000/target/manifest.json: damaged exploit "
+                                          r"manifest \(no members\)"):
+        read_run(folder)
+
+
+def test_damaged_outcomes_and_compare_record_are_named(tmp_path: Path) -> None:
+    folder = make_run(tmp_path, "amspbh", 0)
+    found = find_runs(tmp_path, ["amspbh"], [0])
+    compare = _comparison(tmp_path, found)
+    (compare / "compare.json").write_text("{\"runs\": [")
+    with pytest.raises(ConfigError, match=r"compare/compare.json: unreadable compare record"):
+        read_comparison(compare, found)
+    (compare / "compare.json").write_text(json.dumps({"folders": []}))
+    with pytest.raises(ConfigError, match=r"compare/compare.json: damaged compare record \(no list of runs"):
+        read_comparison(compare, found)
+    (compare / "compare.json").write_text(json.dumps({"runs": [{"run": "a", "method": "amspbh"}]}))
+    with pytest.raises(ConfigError, match=r"run 0 has no seed, pursuer, evader, folder"):
+        read_comparison(compare, found)
+    (folder / "game" / "outcomes.parquet").write_bytes(b"PAR1 not a parquet file")
+    with pytest.raises(ConfigError, match=r"amspbh-s0/game/outcomes.parquet: unreadable outcomes"):
+        read_run(folder)
+    (folder / "game" / "outcomes.parquet").unlink()
+    with pytest.raises(ConfigError, match=r"amspbh-s0/game/outcomes.parquet: no outcomes file"):
+        read_run(folder)
+
+
+def test_runs_are_identified_by_their_config_alone(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import skyduel.runner.results as results
+
+    make_run(tmp_path, "amspbh", 3)
+    monkeypatch.setattr(results, "load_run_summary", lambda *a, **k: pytest.fail("read the whole run"))
+    assert find_runs(tmp_path, ["amspbh"], [3]) == {"amspbh": {3: tmp_path / "amspbh-s3"}}
+    (tmp_path / "amspbh-s3" / "config.toml").write_text("seed = [")
+    with pytest.raises(ConfigError, match=r"amspbh-s3/config.toml is not valid TOML"):
+        find_runs(tmp_path, ["amspbh"], [3])
+
+
+def test_bootstrap_draws_must_be_positive(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    make_run(tmp_path, "amspbh", 0)
+    runs = read_runs(find_runs(tmp_path, ["amspbh"], [0]))
+    with pytest.raises(ConfigError, match=r"--draws.*at least 1 draw per estimate, got 0"):
+        measure_claims(runs, draws=0)
+    assert _script().main([str(tmp_path), "--methods", "amspbh", "--seeds", "0", "--draws", "-5",
+                           "--out", str(tmp_path / "RESULTS.md")]) == 2
+    assert "at least 1 draw per estimate, got -5" in capsys.readouterr().err
+    assert not (tmp_path / "RESULTS.md").exists()
 
 
 def test_deployable_agent_is_scored_by_its_mixture(tmp_path: Path) -> None:
@@ -245,6 +323,27 @@ def test_cross_method_scores_agree_with_compare(tmp_path: Path) -> None:
             assert ours[(method, metric)] == pytest.approx(theirs[(method, metric)])
     assert ours[("amspbh", "P vs learned")] == pytest.approx(0.9)
     assert ours[("amspbh", "balanced")] == pytest.approx(0.8)  # E vs learned: 1 - 0.2
+
+
+def test_a_compare_folder_of_other_run_directories_is_not_used_for_them(tmp_path: Path) -> None:
+    for seed in range(2):
+        make_run(tmp_path / "old", "amspbh", seed)
+        make_run(tmp_path / "old", "amsdrl", seed)
+        make_run(tmp_path / "new", "amspbh", seed)
+    old = find_runs(tmp_path / "old", ["amspbh", "amsdrl"], [0, 1])
+    compare = _comparison(tmp_path, old)  # played the old amspbh runs' members
+    found = {"amspbh": find_runs(tmp_path / "new", ["amspbh"], [0, 1])["amspbh"], "amsdrl": old["amsdrl"]}
+    cross = read_comparison(compare, found)
+    assert set(zip(cross.runs["method"], cross.runs["seed"], strict=True)) == {("amsdrl", 0), ("amsdrl", 1)}
+    assert len(cross.notes) == 1 and f"the compare folder {compare} evaluated other run directories" in \
+        cross.notes[0]
+    for seed in (0, 1):
+        assert f"amspbh seed {seed} ({tmp_path / 'new' / f'amspbh-s{seed}'})" in cross.notes[0]
+    claims = measure_claims(read_runs(found), cross, draws=200)
+    assert cross.notes[0] in claims.notes
+    measured = set(zip(claims.estimates["method"], claims.estimates["metric"], strict=True))
+    assert ("amspbh", "P vs learned") not in measured and ("amspbh", "balanced") not in measured
+    assert read_comparison(compare, old).notes == ()  # the runs it did evaluate: nothing to say
 
 
 def _script():

@@ -380,6 +380,43 @@ def test_script_writes_results_with_figures(tmp_path: Path, capsys: pytest.Captu
     assert "amspbh seed 3" in capsys.readouterr().err
 
 
+def test_script_writes_each_file_atomically(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                            capsys: pytest.CaptureFixture[str]) -> None:
+    import errno
+
+    import skyduel.io
+
+    runs = tmp_path / "runs"
+    make_run(runs, "amspbh", 0)
+    out = tmp_path / "paper" / "RESULTS.md"
+    arguments = [str(runs), "--methods", "amspbh", "--seeds", "0", "--out", str(out), "--draws", "100"]
+    assert _script().main(arguments) == 0
+    def files() -> dict[str, bytes]:
+        return {path.name: path.read_bytes() for path in [out, *(out.parent / "results").iterdir()]}
+
+    before = files()
+    assert set(before) == {"RESULTS.md", "results_generations.png", "results_cross_method.png",
+                           "results_estimates.csv", "results_differences.csv"}
+    replace = skyduel.io._replace
+    failing: list[str] = []
+
+    def full_disk(source, target):  # the rename onto a file named in ``failing`` fails, as on a full disk
+        if Path(target).name in failing:
+            raise OSError(errno.ENOSPC, "No space left on device")
+        replace(source, target)
+
+    monkeypatch.setattr(skyduel.io, "_replace", full_disk)
+    failing[:] = list(before)  # the first file written fails: nothing is touched
+    assert _script().main([*arguments, "--seed", "1"]) == 1
+    assert "No space left on device" in capsys.readouterr().err
+    assert files() == before  # the previous files, whole; no temporary file left beside them
+    failing[:] = ["RESULTS.md"]  # the tables are rewritten (another bootstrap seed), RESULTS.md fails last
+    assert _script().main([*arguments, "--seed", "1"]) == 1
+    after = files()
+    assert set(after) == set(before) and after["RESULTS.md"] == before["RESULTS.md"]
+    assert after["results_estimates.csv"] != before["results_estimates.csv"]
+
+
 def test_script_plays_a_missing_comparison_only_with_evaluate(tmp_path: Path,
                                                               monkeypatch: pytest.MonkeyPatch) -> None:
     import skyduel.runner.cross_method as cross_method

@@ -25,6 +25,10 @@ import argparse
 import os
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from skyduel.reports.claims import Claims
 
 HERE = Path(__file__).resolve().parent
 DEFAULT_OUT = HERE.parent / "RESULTS.md"
@@ -65,12 +69,35 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def write_results(claims: Claims, found: dict[str, dict[int, Path]], out: Path, figures_dir: Path) -> None:
+    """Write ``out`` (RESULTS.md), the figures it links and the CSV tables under ``figures_dir``, each file
+    atomically (``skyduel.io``): a run killed or a disk filled mid-way leaves every file whole, the new
+    version or the previous one, never a truncated table or figure."""
+    from skyduel.io import atomic_write_text, atomic_write_with
+    from skyduel.reports import cross_method_figure
+    from skyduel.reports.claims import UNSEEN_HEADLINES, claims_markdown
+    from skyduel.reports.figures import generation_claim_figure
+
+    def save(figure, name: str) -> str:
+        atomic_write_with(figures_dir / name, lambda path: figure.savefig(path, dpi=150, format="png"))
+        return f"results/{name}"
+
+    figures = {"generations": save(generation_claim_figure(claims.estimates), "results_generations.png")}
+    unseen = claims.estimates[claims.estimates["metric"].isin(UNSEEN_HEADLINES)]
+    if not unseen.empty:
+        figures["cross_method"] = save(cross_method_figure(unseen), "results_cross_method.png")
+    atomic_write_text(figures_dir / "results_estimates.csv", claims.estimates.to_csv(index=False))
+    atomic_write_text(figures_dir / "results_differences.csv", claims.differences_frame().to_csv(index=False))
+    listed = ", ".join(f"{method} s{seed}: `{os.path.relpath(path, out.parent)}`"
+                       for method, seeds in found.items() for seed, path in seeds.items())
+    atomic_write_text(out, claims_markdown(claims, figures, runs=listed))
+
+
 def main(argv: list[str] | None = None) -> int:
     """Measure the claims and write RESULTS.md with its figures and tables."""
     from skyduel.errors import ConfigError
-    from skyduel.reports import cross_method_figure
-    from skyduel.reports.claims import UNSEEN_HEADLINES, claims_markdown, measure_claims
-    from skyduel.reports.figures import generation_claim_figure
+    from skyduel.io import AtomicWriteError
+    from skyduel.reports.claims import measure_claims
     from skyduel.runner.results import COMPARE_FOLDER, compared_folders, find_runs, read_comparison, read_runs
 
     args = build_parser().parse_args(argv)
@@ -95,20 +122,11 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     out = Path(args.out)
     figures_dir = out.parent / "results"
-    figures_dir.mkdir(parents=True, exist_ok=True)
-    figures = {}
-    generation_figure = generation_claim_figure(claims.estimates)
-    generation_figure.savefig(figures_dir / "results_generations.png", dpi=150)
-    figures["generations"] = "results/results_generations.png"
-    unseen = claims.estimates[claims.estimates["metric"].isin(UNSEEN_HEADLINES)]
-    if not unseen.empty:
-        cross_method_figure(unseen).savefig(figures_dir / "results_cross_method.png", dpi=150)
-        figures["cross_method"] = "results/results_cross_method.png"
-    claims.estimates.to_csv(figures_dir / "results_estimates.csv", index=False)
-    claims.differences_frame().to_csv(figures_dir / "results_differences.csv", index=False)
-    listed = ", ".join(f"{method} s{seed}: `{os.path.relpath(path, out.parent)}`"
-                       for method, seeds in found.items() for seed, path in seeds.items())
-    out.write_text(claims_markdown(claims, figures, runs=listed), encoding="utf-8")
+    try:
+        write_results(claims, found, out, figures_dir)
+    except AtomicWriteError as error:  # a full disk, say: the earlier files are left as they were
+        print(f"results: {error}", file=sys.stderr)
+        return 1
     print(f"wrote {out} and {figures_dir}/results_*")
     return 0
 

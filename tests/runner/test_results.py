@@ -258,6 +258,60 @@ def _committed_run(source: Path, folder: Path) -> Path:
     return folder
 
 
+def _rate(counts: pd.DataFrame, pursuer: str, evader: str, role: str) -> float:
+    """``role``'s win rate in one matchup of summed outcome counts: the pursuer wins by capture or evader
+    OOB, the evader by escape or pursuer OOB."""
+    row = counts.loc[(pursuer, evader)]
+    wins = row["capture"] + row["evader_oob"] if role == "pursuer" else row["escape"] + row["pursuer_oob"]
+    return float(wins / row.sum())
+
+
+def _profiles(counts: pd.DataFrame, role: str) -> int:
+    """Distinct rows of majority outcomes (ties: the first column) of ``role``'s three learned members
+    against each held-out opponent."""
+    rows = set()
+    for g in range(3):
+        member = f"{role[0].upper()}-gen{g:02d}"
+        pairs = [(member, o) if role == "pursuer" else (o, member) for o in HELDOUT_POOL[Role(role)]]
+        rows.add(tuple(counts.loc[pair].idxmax() for pair in pairs))
+    return len(rows)
+
+
+def _exploited(cached: Path) -> float:
+    """Mean over exploiters scored against every target member of their win rate, from the files."""
+    members = set(json.loads((cached / "manifest.json").read_text())["members"])
+    scores = pd.read_csv(cached / "scores.csv")
+    complete = [rows for _, rows in scores.groupby("seed") if members <= set(rows["member"])]
+    return float(np.mean([rows["wins"].sum() / rows["games"].sum() for rows in complete]))
+
+
+def _committed_expectations(sources: list[Path]) -> dict[str, float]:
+    """The claims' means recomputed by hand from the committed quick runs' own files (outcome counts,
+    exploit ``scores.csv``), mean over the runs."""
+    columns = ["capture", "escape", "pursuer_oob", "evader_oob"]
+    values: dict[str, list[float]] = {}
+    for source in sources:
+        frame = pd.read_parquet(source / "outcomes.parquet")
+        counts = frame[frame["condition"] == "evaluation"].groupby(["pursuer", "evader"])[columns].sum()
+        found = {
+            "P new vs earlier, gen 2": np.mean([_rate(counts, "P-gen02", f"E-gen{j:02d}", "pursuer")
+                                                for j in range(2)]),
+            "E new vs earlier, gen 1": _rate(counts, "P-gen00", "E-gen01", "evader"),
+            "E vs held-out": np.mean([_rate(counts, name, "E-gen02", "evader")
+                                      for name in HELDOUT_POOL[Role.EVADER]]),
+            "P vs held-out": np.mean([_rate(counts, "P-gen02", name, "pursuer")
+                                      for name in HELDOUT_POOL[Role.PURSUER]]),
+            "P distinct held-out profiles": _profiles(counts, "pursuer"),
+            "E distinct held-out profiles": _profiles(counts, "evader"),
+            **{f"{role[0].upper()} exploited, gen 2 agent (4M frames)":
+               _exploited(source / "exploit" / f"{role}-agent-4000000-target")
+               for role in ("pursuer", "evader")},
+        }
+        for metric, value in found.items():
+            values.setdefault(metric, []).append(float(value))
+    return {metric: float(np.mean(found)) for metric, found in values.items()}
+
+
 def test_claims_on_the_committed_quick_runs(tmp_path: Path) -> None:
     from skyduel.runner.store import pursuer_win_rate
 
@@ -276,10 +330,8 @@ def test_claims_on_the_committed_quick_runs(tmp_path: Path) -> None:
         expected.append(float(pursuer_win_rate(apf).iloc[0]))
     assert rows.loc["P vs APF", "mean"] == pytest.approx(np.mean(expected))
     assert rows.loc["P agent vs APF", "mean"] == pytest.approx(np.mean(expected))  # agent: P-gen02 alone
-    for metric in ("P new vs earlier, gen 2", "E vs held-out", "P distinct held-out profiles",
-                   "P exploited, gen 2 agent (4M frames)", "E exploited, gen 2 agent (4M frames)"):
-        assert metric in rows.index and np.isfinite(rows.loc[metric, "mean"])
-    assert rows.loc["P distinct held-out profiles", "mean"] <= 3  # three learned pursuers
+    for metric, value in _committed_expectations(sources).items():
+        assert rows.loc[metric, "mean"] == pytest.approx(value), metric
     assert claims.notes == ("no cross-method evaluation (skyduel compare): P/E vs learned not measured",)
     out = tmp_path / "paper" / "RESULTS.md"
     assert _script().main([str(tmp_path), "--methods", "amspbh", "--seeds", "0", "1", "--out", str(out),

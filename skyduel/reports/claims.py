@@ -44,7 +44,7 @@ import numpy as np
 import pandas as pd
 
 from skyduel.errors import ConfigError
-from skyduel.game.outcome import WINNING_OUTCOMES
+from skyduel.game.outcome import OUTCOME_NAMES, WINNING_OUTCOMES
 from skyduel.oracles.heldout import HELDOUT_POOL
 from skyduel.policy import Role, opposite
 from skyduel.reports.claims_markdown import claims_markdown
@@ -70,8 +70,9 @@ __all__ = [
     "win_share",
 ]
 
-OUTCOMES = ("capture", "escape", "pursuer_oob", "evader_oob")
-"""The pursuit-evasion outcome columns, in the order of a cell's counts."""
+OUTCOMES: tuple[str, ...] = tuple(OUTCOME_NAMES.values())
+"""The pursuit-evasion outcome columns (``skyduel.game.outcome``: capture, escape, pursuer_oob,
+evader_oob), in the order of a cell's counts."""
 DRAWS = 2000
 """Bootstrap draws per estimate."""
 Statistic = Callable[[np.ndarray], np.ndarray]

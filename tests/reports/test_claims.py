@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from skyduel.errors import ConfigError
+from skyduel.game.outcome import OUTCOME_NAMES, wins
 from skyduel.policy import Role
 from skyduel.reports.claims import (
     OUTCOMES,
@@ -41,7 +42,12 @@ def test_estimate_is_the_mean_over_seeds_and_its_interval_shrinks_with_seeds() -
 
 def test_win_share_counts_the_paper_win_rule() -> None:
     counts = np.array([[[10.0, 20.0, 30.0, 40.0]]])  # capture, escape, pursuer_oob, evader_oob
-    assert OUTCOMES == ("capture", "escape", "pursuer_oob", "evader_oob")
+    # a cell whose games all end in one outcome: its win share is the game's win rule for that outcome code
+    for code, name in OUTCOME_NAMES.items():
+        single = np.zeros((1, 1, len(OUTCOMES)))
+        single[0, 0, OUTCOMES.index(name)] = 7.0
+        for role in Role:
+            assert win_share(role, [1.0])(single)[0] == float(wins(code, role)), (name, role)
     assert win_share(Role.PURSUER, [1.0])(counts)[0] == pytest.approx(0.5)  # capture + evader OOB
     assert win_share(Role.EVADER, [1.0])(counts)[0] == pytest.approx(0.5)  # escape + pursuer OOB
     assert win_share("pursuer", [0.5, 0.5])(np.array([[[1.0, 0, 0, 0], [0, 1.0, 0, 0]]]))[0] == 0.5
@@ -112,3 +118,4 @@ def test_a_cell_won_every_game_still_has_an_interval() -> None:
     cells = {seed: np.array([[256, 0, 0, 0]]) for seed in range(3)}  # Jeffreys posterior, not a 0-width draw
     low, high = estimate("amspbh", "P vs APF", cells, win_share(Role.PURSUER, [1.0]), draws=1000).interval()
     assert 0.98 < low < 1.0 and high == pytest.approx(1.0, abs=1e-3)
+

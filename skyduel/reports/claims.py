@@ -64,6 +64,7 @@ __all__ = [
     "distinct_profiles",
     "estimate",
     "estimates_frame",
+    "lower_is_better",
     "measure_claims",
     "seeds_to_resolve",
     "verdict",
@@ -287,19 +288,29 @@ def difference(first: SeedEstimate, second: SeedEstimate | float, *, label: str 
                       float(high), seeds, first.claim)
 
 
+def lower_is_better(metric: str) -> bool:
+    """Whether a smaller value of ``metric`` is the better result: an exploiter's win rate against the
+    measured target (``... exploited, ...``); every other claim metric is a win rate or a count of
+    distinct profiles of the measured role, where larger is better."""
+    return " exploited" in metric
+
+
 def estimates_frame(estimates: Sequence[SeedEstimate]) -> pd.DataFrame:
-    """Rows method x metric: claim, role, generation, mean, low, high, min (worst seed), std and seeds (the
-    columns of ``skyduel.reports.tables.cross_method_summary``, so ``cross_method_figure`` draws them)."""
+    """Rows method x metric: claim, role, generation, mean, low, high, min (the lowest seed's value), worst
+    (the worst seed's: the lowest where higher is better, the highest for an ``exploited`` metric, see
+    ``lower_is_better``), std and seeds (the columns of ``skyduel.reports.tables.cross_method_summary``,
+    so ``cross_method_figure`` draws them)."""
     rows = []
     for item in estimates:
         low, high = item.interval()
+        worst = np.max(item.values) if lower_is_better(item.metric) else np.min(item.values)
         rows.append({"method": item.method, "metric": item.metric, "claim": item.claim, "role": item.role,
                      "generation": item.generation, "mean": item.mean,
-                     "low": low, "high": high, "min": float(np.min(item.values)),
+                     "low": low, "high": high, "min": float(np.min(item.values)), "worst": float(worst),
                      "std": float(np.std(item.values, ddof=1)) if len(item.values) > 1 else 0.0,
                      "seeds": len(item.seeds)})
     return pd.DataFrame(rows, columns=["method", "metric", "claim", "role", "generation", "mean", "low",
-                                       "high", "min", "std", "seeds"])
+                                       "high", "min", "worst", "std", "seeds"])
 
 
 def _counts_by_pair(outcomes: pd.DataFrame) -> dict[tuple[str, str], np.ndarray]:

@@ -13,6 +13,7 @@ from skyduel.reports.claims import (
     difference,
     distinct_profiles,
     estimate,
+    estimates_frame,
     seeds_to_resolve,
     verdict,
     win_share,
@@ -119,3 +120,13 @@ def test_a_cell_won_every_game_still_has_an_interval() -> None:
     low, high = estimate("amspbh", "P vs APF", cells, win_share(Role.PURSUER, [1.0]), draws=1000).interval()
     assert 0.98 < low < 1.0 and high == pytest.approx(1.0, abs=1e-3)
 
+
+def test_the_worst_seed_follows_the_metric_direction() -> None:
+    cells = _cells([0.2, 0.6, 0.4])
+    rate = estimate("amspbh", "P vs APF", cells, win_share(Role.PURSUER, [1.0]), draws=200)
+    exploited = estimate("amspbh", "P exploited, gen 2 agent (4M frames)", cells,
+                         win_share(Role.PURSUER, [1.0]), draws=200)  # exploiter win rate: lower is better
+    frame = estimates_frame([rate, exploited]).set_index("metric")
+    assert frame.loc["P vs APF", ["min", "worst"]].tolist() == pytest.approx([0.2, 0.2])
+    assert frame.loc["P exploited, gen 2 agent (4M frames)", ["min", "worst"]].tolist() == pytest.approx(
+        [0.2, 0.6])

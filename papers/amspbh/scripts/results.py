@@ -10,12 +10,15 @@ label is METHOD, the seed the run's). Every method must have every seed, else th
 what is missing. The cross-method games (final members against the other methods' final members) are read
 from ``--compare`` (default ``RUNS_ROOT/compare``, a ``skyduel compare`` folder); ``--evaluate`` plays
 them first when that folder is missing or evaluated other runs (``skyduel.runner.cross_method.compare_runs``:
-evaluation games only, no training). Exploitability is read where ``skyduel exploit`` cached it in a run.
+evaluation games only, no training). Without ``--evaluate`` a compare folder is used only for the run
+directories it evaluated: the others' P/E vs learned are not measured, and RESULTS.md's "Not measured"
+names them. Exploitability is read where ``skyduel exploit`` cached it in a run.
 
 Writes ``--out`` (default ``papers/amspbh/RESULTS.md``), the figures it links under ``results/`` beside it
 (``results_generations.png``: each generation's new member against the earlier ones and the cached
 exploitability, per method with intervals; ``results_cross_method.png``: the claim (ii) headline bars
-with intervals), and ``results/results_estimates.csv`` / ``results_differences.csv`` with every number.
+with intervals), and ``results/results_estimates.csv`` / ``results_differences.csv`` with every number,
+each file written atomically.
 Measurement: ``skyduel.reports.claims`` (hierarchical bootstrap over seeds, then games; verdicts).
 """
 

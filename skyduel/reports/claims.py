@@ -44,7 +44,7 @@ import numpy as np
 import pandas as pd
 
 from skyduel.errors import ConfigError
-from skyduel.game.outcome import WINNING_OUTCOMES
+from skyduel.game.outcome import OUTCOME_NAMES, WINNING_OUTCOMES
 from skyduel.oracles.heldout import HELDOUT_POOL
 from skyduel.policy import Role, opposite
 from skyduel.reports.claims_markdown import claims_markdown
@@ -64,14 +64,16 @@ __all__ = [
     "distinct_profiles",
     "estimate",
     "estimates_frame",
+    "lower_is_better",
     "measure_claims",
     "seeds_to_resolve",
     "verdict",
     "win_share",
 ]
 
-OUTCOMES = ("capture", "escape", "pursuer_oob", "evader_oob")
-"""The pursuit-evasion outcome columns, in the order of a cell's counts."""
+OUTCOMES: tuple[str, ...] = tuple(OUTCOME_NAMES.values())
+"""The pursuit-evasion outcome columns (``skyduel.game.outcome``: capture, escape, pursuer_oob,
+evader_oob), in the order of a cell's counts."""
 DRAWS = 2000
 """Bootstrap draws per estimate."""
 Statistic = Callable[[np.ndarray], np.ndarray]
@@ -106,6 +108,8 @@ class CrossEvaluation:
 
     outcomes: pd.DataFrame
     runs: pd.DataFrame
+    notes: tuple[str, ...] = ()
+    """What the reader found wrong with it (runs it does not cover), carried into the claims' notes."""
 
 
 def _final(role: Role, run: RunData) -> str:
@@ -284,19 +288,29 @@ def difference(first: SeedEstimate, second: SeedEstimate | float, *, label: str 
                       float(high), seeds, first.claim)
 
 
+def lower_is_better(metric: str) -> bool:
+    """Whether a smaller value of ``metric`` is the better result: an exploiter's win rate against the
+    measured target (``... exploited, ...``); every other claim metric is a win rate or a count of
+    distinct profiles of the measured role, where larger is better."""
+    return " exploited" in metric
+
+
 def estimates_frame(estimates: Sequence[SeedEstimate]) -> pd.DataFrame:
-    """Rows method x metric: claim, role, generation, mean, low, high, min (worst seed), std and seeds (the
-    columns of ``skyduel.reports.tables.cross_method_summary``, so ``cross_method_figure`` draws them)."""
+    """Rows method x metric: claim, role, generation, mean, low, high, min (the lowest seed's value), worst
+    (the worst seed's: the lowest where higher is better, the highest for an ``exploited`` metric, see
+    ``lower_is_better``), std and seeds (the columns of ``skyduel.reports.tables.cross_method_summary``,
+    so ``cross_method_figure`` draws them)."""
     rows = []
     for item in estimates:
         low, high = item.interval()
+        worst = np.max(item.values) if lower_is_better(item.metric) else np.min(item.values)
         rows.append({"method": item.method, "metric": item.metric, "claim": item.claim, "role": item.role,
                      "generation": item.generation, "mean": item.mean,
-                     "low": low, "high": high, "min": float(np.min(item.values)),
+                     "low": low, "high": high, "min": float(np.min(item.values)), "worst": float(worst),
                      "std": float(np.std(item.values, ddof=1)) if len(item.values) > 1 else 0.0,
                      "seeds": len(item.seeds)})
     return pd.DataFrame(rows, columns=["method", "metric", "claim", "role", "generation", "mean", "low",
-                                       "high", "min", "std", "seeds"])
+                                       "high", "min", "worst", "std", "seeds"])
 
 
 def _counts_by_pair(outcomes: pd.DataFrame) -> dict[tuple[str, str], np.ndarray]:
@@ -479,6 +493,8 @@ def measure_claims(runs: Mapping[str, Sequence[RunData]], cross: CrossEvaluation
                    seed: int = 0) -> Claims:
     """Measure the three claims for each method's runs; differences are ``reference`` (default: the first
     method) minus each other method, and, per method, first against last cached exploit."""
+    if isinstance(draws, bool) or not isinstance(draws, int | np.integer) or draws < 1:
+        raise ConfigError(f"draws (--draws): the bootstrap needs at least 1 draw per estimate, got {draws!r}")
     methods = tuple(runs)
     if not methods or any(not runs[m] for m in methods):
         raise ConfigError("measure_claims needs at least one run of every method")
@@ -564,6 +580,8 @@ def measure_claims(runs: Mapping[str, Sequence[RunData]], cross: CrossEvaluation
     notes = collect.notes()
     if cross is None:
         notes.append("no cross-method evaluation (skyduel compare): P/E vs learned not measured")
+    else:
+        notes.extend(cross.notes)
     for (method, metric), item in list(by_key.items()):
         per_generation = "new vs earlier" in metric and not metric.endswith(", mean")
         if method == reference or per_generation or (item.claim == "ii" and metric not in UNSEEN_HEADLINES):

@@ -54,15 +54,24 @@ def make_run(root: Path, method: str, seed: int, *, apf: float = 0.5, new: float
     return folder
 
 
-def make_exploit(folder: Path, target: str, role: str, frames: int, rates: list[float]) -> None:
-    """A cached ``skyduel exploit`` target folder: one exploiter per rate, 100 games against one member."""
+def make_exploit(folder: Path, target: str, role: str, frames: int, rates: list[float],
+                 members: list[str] | None = None, games: int = 100) -> Path:
+    """A cached ``skyduel exploit`` target folder as ``exploit_in_world`` writes it (the manifest of
+    ``skyduel.runner.exploit._manifest``, ``scores.csv``): one exploiter per rate, which wins that share of
+    its ``games`` against every target member (default: the target itself, or for an agent the final
+    member of ``role``)."""
     path = folder / "exploit" / f"{target}-{frames}" / "target"
     path.mkdir(parents=True)
-    member = "P-gen02" if role == "pursuer" else "E-gen02"
-    (path / "manifest.json").write_text(json.dumps({"target": target, "role": role, "frames": frames}))
-    pd.DataFrame({"seed": range(len(rates)), "exploiter": [f"X-seed{k}" for k in range(len(rates))],
-                  "member": member, "wins": [round(100 * r) for r in rates], "games": 100}
+    members = members or ([target] if "-gen" in target or target == "frpn"
+                          else ["P-gen02" if role == "pursuer" else "E-gen02"])
+    manifest = {"target": target, "role": role, "members": members,
+                "mixture": [1.0 / len(members)] * len(members), "digests": [""] * len(members),
+                "frames": frames, "games": games, "oracle": "ppo", "world": "quadrotor", "seed_of_games": 0}
+    (path / "manifest.json").write_text(json.dumps(manifest, indent=2))
+    pd.DataFrame([{"seed": k, "exploiter": f"X-seed{k}", "member": member, "wins": round(games * rate),
+                   "games": games} for k, rate in enumerate(rates) for member in members]
                  ).to_csv(path / "scores.csv", index=False)
+    return path
 
 
 def _apf(claims, method: str = "amspbh") -> pd.Series:
@@ -147,6 +156,75 @@ def test_exploits_are_read_per_generation_and_the_fall_is_judged(tmp_path: Path)
     assert len(fall) == 1 and fall[0].verdict == "resolved: amspbh gen 2 < amspbh gen 0"
 
 
+def test_exploits_are_read_with_the_exploit_cache_checks(tmp_path: Path) -> None:
+    folder = make_run(tmp_path, "amspbh", 0)
+    path = make_exploit(folder, "pursuer-agent", "pursuer", 1000, [0.2, 0.4],
+                        members=["P-gen01", "P-gen02"])
+    make_exploit(folder, "frpn", "pursuer", 1000, [0.5])  # handcrafted: read (checked) but left out
+    scores = pd.read_csv(path / "scores.csv")
+    # a third exploiter scored against P-gen01 only (killed before P-gen02): it does not count
+    partial = pd.DataFrame([{"seed": 2, "exploiter": "X-seed2", "member": "P-gen01", "wins": 100,
+                             "games": 100}])
+    pd.concat([scores, partial]).to_csv(path / "scores.csv", index=False)
+    reference = folder / "exploit" / "pursuer-agent-1000" / "reference"
+    reference.mkdir()  # the reference exploit of the same cache folder is not a generation's target
+    (reference / "manifest.json").write_text((path / "manifest.json").read_text())
+    exploits = read_run(folder).exploits
+    assert sorted(exploits["exploiter"].unique()) == [0, 1]
+    assert set(exploits["kind"]) == {"agent"} and set(exploits["generation"]) == {2}
+    assert exploits.groupby("exploiter")["wins"].sum().to_dict() == {0: 40, 1: 80}
+    assert set(exploits["member"]) == {"P-gen01", "P-gen02"} and set(exploits["games"]) == {100}
+    manifest = json.loads((path / "manifest.json").read_text())
+    del manifest["members"]
+    (path / "manifest.json").write_text(json.dumps(manifest))
+    with pytest.raises(ConfigError, match=r"pursuer-agent-1000/target/manifest.json: damaged exploit "
+                                          r"manifest \(no members\)"):
+        read_run(folder)
+
+
+def test_damaged_outcomes_and_compare_record_are_named(tmp_path: Path) -> None:
+    folder = make_run(tmp_path, "amspbh", 0)
+    found = find_runs(tmp_path, ["amspbh"], [0])
+    compare = _comparison(tmp_path, found)
+    (compare / "compare.json").write_text("{\"runs\": [")
+    with pytest.raises(ConfigError, match=r"compare/compare.json: unreadable compare record"):
+        read_comparison(compare, found)
+    (compare / "compare.json").write_text(json.dumps({"folders": []}))
+    with pytest.raises(ConfigError, match=r"compare/compare.json: damaged compare record \(no list of runs"):
+        read_comparison(compare, found)
+    (compare / "compare.json").write_text(json.dumps({"runs": [{"run": "a", "method": "amspbh"}]}))
+    with pytest.raises(ConfigError, match=r"run 0 has no seed, pursuer, evader, folder"):
+        read_comparison(compare, found)
+    (folder / "game" / "outcomes.parquet").write_bytes(b"PAR1 not a parquet file")
+    with pytest.raises(ConfigError, match=r"amspbh-s0/game/outcomes.parquet: unreadable outcomes"):
+        read_run(folder)
+    (folder / "game" / "outcomes.parquet").unlink()
+    with pytest.raises(ConfigError, match=r"amspbh-s0/game/outcomes.parquet: no outcomes file"):
+        read_run(folder)
+
+
+def test_runs_are_identified_by_their_config_alone(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import skyduel.runner.results as results
+
+    make_run(tmp_path, "amspbh", 3)
+    monkeypatch.setattr(results, "load_run_summary", lambda *a, **k: pytest.fail("read the whole run"))
+    assert find_runs(tmp_path, ["amspbh"], [3]) == {"amspbh": {3: tmp_path / "amspbh-s3"}}
+    (tmp_path / "amspbh-s3" / "config.toml").write_text("seed = [")
+    with pytest.raises(ConfigError, match=r"amspbh-s3/config.toml is not valid TOML"):
+        find_runs(tmp_path, ["amspbh"], [3])
+
+
+def test_bootstrap_draws_must_be_positive(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    make_run(tmp_path, "amspbh", 0)
+    runs = read_runs(find_runs(tmp_path, ["amspbh"], [0]))
+    with pytest.raises(ConfigError, match=r"--draws.*at least 1 draw per estimate, got 0"):
+        measure_claims(runs, draws=0)
+    assert _script().main([str(tmp_path), "--methods", "amspbh", "--seeds", "0", "--draws", "-5",
+                           "--out", str(tmp_path / "RESULTS.md")]) == 2
+    assert "at least 1 draw per estimate, got -5" in capsys.readouterr().err
+    assert not (tmp_path / "RESULTS.md").exists()
+
+
 def test_deployable_agent_is_scored_by_its_mixture(tmp_path: Path) -> None:
     from skyduel.egta.deployable import DeployableAgent
     from skyduel.runner.agents import agent_folder
@@ -180,6 +258,60 @@ def _committed_run(source: Path, folder: Path) -> Path:
     return folder
 
 
+def _rate(counts: pd.DataFrame, pursuer: str, evader: str, role: str) -> float:
+    """``role``'s win rate in one matchup of summed outcome counts: the pursuer wins by capture or evader
+    OOB, the evader by escape or pursuer OOB."""
+    row = counts.loc[(pursuer, evader)]
+    wins = row["capture"] + row["evader_oob"] if role == "pursuer" else row["escape"] + row["pursuer_oob"]
+    return float(wins / row.sum())
+
+
+def _profiles(counts: pd.DataFrame, role: str) -> int:
+    """Distinct rows of majority outcomes (ties: the first column) of ``role``'s three learned members
+    against each held-out opponent."""
+    rows = set()
+    for g in range(3):
+        member = f"{role[0].upper()}-gen{g:02d}"
+        pairs = [(member, o) if role == "pursuer" else (o, member) for o in HELDOUT_POOL[Role(role)]]
+        rows.add(tuple(counts.loc[pair].idxmax() for pair in pairs))
+    return len(rows)
+
+
+def _exploited(cached: Path) -> float:
+    """Mean over exploiters scored against every target member of their win rate, from the files."""
+    members = set(json.loads((cached / "manifest.json").read_text())["members"])
+    scores = pd.read_csv(cached / "scores.csv")
+    complete = [rows for _, rows in scores.groupby("seed") if members <= set(rows["member"])]
+    return float(np.mean([rows["wins"].sum() / rows["games"].sum() for rows in complete]))
+
+
+def _committed_expectations(sources: list[Path]) -> dict[str, float]:
+    """The claims' means recomputed by hand from the committed quick runs' own files (outcome counts,
+    exploit ``scores.csv``), mean over the runs."""
+    columns = ["capture", "escape", "pursuer_oob", "evader_oob"]
+    values: dict[str, list[float]] = {}
+    for source in sources:
+        frame = pd.read_parquet(source / "outcomes.parquet")
+        counts = frame[frame["condition"] == "evaluation"].groupby(["pursuer", "evader"])[columns].sum()
+        found = {
+            "P new vs earlier, gen 2": np.mean([_rate(counts, "P-gen02", f"E-gen{j:02d}", "pursuer")
+                                                for j in range(2)]),
+            "E new vs earlier, gen 1": _rate(counts, "P-gen00", "E-gen01", "evader"),
+            "E vs held-out": np.mean([_rate(counts, name, "E-gen02", "evader")
+                                      for name in HELDOUT_POOL[Role.EVADER]]),
+            "P vs held-out": np.mean([_rate(counts, "P-gen02", name, "pursuer")
+                                      for name in HELDOUT_POOL[Role.PURSUER]]),
+            "P distinct held-out profiles": _profiles(counts, "pursuer"),
+            "E distinct held-out profiles": _profiles(counts, "evader"),
+            **{f"{role[0].upper()} exploited, gen 2 agent (4M frames)":
+               _exploited(source / "exploit" / f"{role}-agent-4000000-target")
+               for role in ("pursuer", "evader")},
+        }
+        for metric, value in found.items():
+            values.setdefault(metric, []).append(float(value))
+    return {metric: float(np.mean(found)) for metric, found in values.items()}
+
+
 def test_claims_on_the_committed_quick_runs(tmp_path: Path) -> None:
     from skyduel.runner.store import pursuer_win_rate
 
@@ -198,10 +330,8 @@ def test_claims_on_the_committed_quick_runs(tmp_path: Path) -> None:
         expected.append(float(pursuer_win_rate(apf).iloc[0]))
     assert rows.loc["P vs APF", "mean"] == pytest.approx(np.mean(expected))
     assert rows.loc["P agent vs APF", "mean"] == pytest.approx(np.mean(expected))  # agent: P-gen02 alone
-    for metric in ("P new vs earlier, gen 2", "E vs held-out", "P distinct held-out profiles",
-                   "P exploited, gen 2 agent (4M frames)", "E exploited, gen 2 agent (4M frames)"):
-        assert metric in rows.index and np.isfinite(rows.loc[metric, "mean"])
-    assert rows.loc["P distinct held-out profiles", "mean"] <= 3  # three learned pursuers
+    for metric, value in _committed_expectations(sources).items():
+        assert rows.loc[metric, "mean"] == pytest.approx(value), metric
     assert claims.notes == ("no cross-method evaluation (skyduel compare): P/E vs learned not measured",)
     out = tmp_path / "paper" / "RESULTS.md"
     assert _script().main([str(tmp_path), "--methods", "amspbh", "--seeds", "0", "1", "--out", str(out),
@@ -247,6 +377,27 @@ def test_cross_method_scores_agree_with_compare(tmp_path: Path) -> None:
     assert ours[("amspbh", "balanced")] == pytest.approx(0.8)  # E vs learned: 1 - 0.2
 
 
+def test_a_compare_folder_of_other_run_directories_is_not_used_for_them(tmp_path: Path) -> None:
+    for seed in range(2):
+        make_run(tmp_path / "old", "amspbh", seed)
+        make_run(tmp_path / "old", "amsdrl", seed)
+        make_run(tmp_path / "new", "amspbh", seed)
+    old = find_runs(tmp_path / "old", ["amspbh", "amsdrl"], [0, 1])
+    compare = _comparison(tmp_path, old)  # played the old amspbh runs' members
+    found = {"amspbh": find_runs(tmp_path / "new", ["amspbh"], [0, 1])["amspbh"], "amsdrl": old["amsdrl"]}
+    cross = read_comparison(compare, found)
+    assert set(zip(cross.runs["method"], cross.runs["seed"], strict=True)) == {("amsdrl", 0), ("amsdrl", 1)}
+    assert len(cross.notes) == 1 and f"the compare folder {compare} evaluated other run directories" in \
+        cross.notes[0]
+    for seed in (0, 1):
+        assert f"amspbh seed {seed} ({tmp_path / 'new' / f'amspbh-s{seed}'})" in cross.notes[0]
+    claims = measure_claims(read_runs(found), cross, draws=200)
+    assert cross.notes[0] in claims.notes
+    measured = set(zip(claims.estimates["method"], claims.estimates["metric"], strict=True))
+    assert ("amspbh", "P vs learned") not in measured and ("amspbh", "balanced") not in measured
+    assert read_comparison(compare, old).notes == ()  # the runs it did evaluate: nothing to say
+
+
 def _script():
     """The results script as a module."""
     spec = importlib.util.spec_from_file_location("results_script", SCRIPT)
@@ -279,6 +430,43 @@ def test_script_writes_results_with_figures(tmp_path: Path, capsys: pytest.Captu
     assert (out.parent / "results" / "results_differences.csv").is_file()
     assert _script().main([str(runs), "--out", str(out), "--seeds", "0", "1", "2", "3"]) == 2
     assert "amspbh seed 3" in capsys.readouterr().err
+
+
+def test_script_writes_each_file_atomically(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                            capsys: pytest.CaptureFixture[str]) -> None:
+    import errno
+
+    import skyduel.io
+
+    runs = tmp_path / "runs"
+    make_run(runs, "amspbh", 0)
+    out = tmp_path / "paper" / "RESULTS.md"
+    arguments = [str(runs), "--methods", "amspbh", "--seeds", "0", "--out", str(out), "--draws", "100"]
+    assert _script().main(arguments) == 0
+    def files() -> dict[str, bytes]:
+        return {path.name: path.read_bytes() for path in [out, *(out.parent / "results").iterdir()]}
+
+    before = files()
+    assert set(before) == {"RESULTS.md", "results_generations.png", "results_cross_method.png",
+                           "results_estimates.csv", "results_differences.csv"}
+    replace = skyduel.io._replace
+    failing: list[str] = []
+
+    def full_disk(source, target):  # the rename onto a file named in ``failing`` fails, as on a full disk
+        if Path(target).name in failing:
+            raise OSError(errno.ENOSPC, "No space left on device")
+        replace(source, target)
+
+    monkeypatch.setattr(skyduel.io, "_replace", full_disk)
+    failing[:] = list(before)  # the first file written fails: nothing is touched
+    assert _script().main([*arguments, "--seed", "1"]) == 1
+    assert "No space left on device" in capsys.readouterr().err
+    assert files() == before  # the previous files, whole; no temporary file left beside them
+    failing[:] = ["RESULTS.md"]  # the tables are rewritten (another bootstrap seed), RESULTS.md fails last
+    assert _script().main([*arguments, "--seed", "1"]) == 1
+    after = files()
+    assert set(after) == set(before) and after["RESULTS.md"] == before["RESULTS.md"]
+    assert after["results_estimates.csv"] != before["results_estimates.csv"]
 
 
 def test_script_plays_a_missing_comparison_only_with_evaluate(tmp_path: Path,

@@ -37,6 +37,7 @@ from skyduel.meta_solvers import (
 __all__ = [
     "OutcomeSamples",
     "balanced_score_estimate",
+    "dirichlet_shares",
     "hedge_estimate",
     "nash_conv_estimate",
     "nash_estimate",
@@ -76,6 +77,14 @@ class OutcomeSamples:
         return payoff if self._role(role) else -np.swapaxes(payoff, 1, 2)
 
 
+def dirichlet_shares(counts: np.ndarray, draws: int, rng: np.random.Generator,
+                     prior: float = 0.5) -> np.ndarray:
+    """``draws`` samples of the outcome shares of each cell of ``counts`` (..., outcomes) from its
+    ``Dirichlet(counts + prior)`` posterior: shape (draws, *counts.shape)."""
+    gammas = rng.standard_gamma(np.asarray(counts) + prior, size=(int(draws), *np.shape(counts)))
+    return gammas / gammas.sum(axis=-1, keepdims=True)
+
+
 def sample_outcomes(game: EmpiricalGame, draws: int = 1000, seed: int | np.random.Generator = 0,
                     prior: float = 0.5) -> OutcomeSamples:
     """Draw ``draws`` tables of outcome shares from each matchup's ``Dirichlet(counts + prior)`` posterior.
@@ -88,8 +97,7 @@ def sample_outcomes(game: EmpiricalGame, draws: int = 1000, seed: int | np.rando
         raise EmpiricalGameError(f"prior must be > 0, got {prior!r}")
     counts, episodes = game.outcome_count_array()
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
-    gammas = rng.standard_gamma(counts[None] + prior, size=(int(draws), *counts.shape))
-    shares = gammas / gammas.sum(axis=-1, keepdims=True)
+    shares = dirichlet_shares(counts, draws, rng, prior)
     shares[:, episodes == 0] = np.nan
     outcomes = list(game.scheme.outcomes)
     row_role, col_role = game.roles

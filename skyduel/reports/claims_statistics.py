@@ -30,6 +30,7 @@ from collections.abc import Callable, Mapping, Sequence
 import numpy as np
 import pandas as pd
 
+from skyduel.egta.uncertainty import dirichlet_shares
 from skyduel.errors import ConfigError
 from skyduel.game.outcome import OUTCOME_NAMES, WINNING_OUTCOMES
 from skyduel.policy import Role
@@ -145,8 +146,7 @@ def estimate(method: str, metric: str, cells: Mapping[int, np.ndarray],
         if counts.ndim != 2 or (totals <= 0).any():
             raise ConfigError(f"{method} seed {run_seed}: {metric!r} needs games in every cell")
         rng = _rng(seed, "games", method, metric, str(run_seed))
-        gammas = rng.standard_gamma(counts + 0.5, size=(draws, *counts.shape))
-        shares = gammas / gammas.sum(axis=-1, keepdims=True)
+        shares = dirichlet_shares(counts, draws, rng)  # the Jeffreys prior, as egta's bootstraps
         function = statistic[run_seed] if isinstance(statistic, Mapping) else statistic
         values.append(float(function(counts[None].astype(np.float64))[0]))
         game_draws.append(function(shares))

@@ -23,8 +23,8 @@ import numpy as np
 from skyduel.matchup import OutcomeScheme
 from skyduel.policy import Role
 
-__all__ = ["OUTCOME_NAMES", "PURSUIT_EVASION", "WINNING_OUTCOMES", "Outcome", "evader_wins", "pursuer_wins",
-           "wins"]
+__all__ = ["OUTCOME_NAMES", "OWN_OUT_OF_BOUNDS", "PURSUIT_EVASION", "WINNING_OUTCOMES", "Outcome",
+           "evader_wins", "pursuer_wins", "wins"]
 
 
 class Outcome(enum.IntEnum):
@@ -42,6 +42,9 @@ WINNING_OUTCOMES: dict[Role, tuple[Outcome, Outcome]] = {
     Role.EVADER: (Outcome.ESCAPE, Outcome.PURSUER_OOB),
 }
 """The paper's win rule: the finished outcomes that are a win for each role (the one place it is written)."""
+
+OWN_OUT_OF_BOUNDS: dict[Role, Outcome] = {Role.PURSUER: Outcome.PURSUER_OOB, Role.EVADER: Outcome.EVADER_OOB}
+"""The outcome of each role's own flight out of the arena (a loss for it)."""
 
 OUTCOME_NAMES: dict[int, str] = {int(outcome): outcome.name.lower() for outcome in Outcome
                                  if outcome is not Outcome.RUNNING}

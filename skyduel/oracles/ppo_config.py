@@ -40,6 +40,15 @@ class PPOConfig(Checked):
     """Passes over each rollout."""
     num_mini_batches: int = bounded(8, 1)
     """Mini-batches per epoch (one shuffle of the rollout reused across epochs, as rsl_rl)."""
+    own_out_of_bounds: Literal["truncation", "termination"] = choice("truncation", "truncation",
+                                                                     "termination")
+    """How the learner's value target treats a game it ends by leaving the arena itself. "truncation" (the
+    paper, "Termination and truncation"): bootstrapped with the critic on the out-of-arena observation, so
+    the flight out costs ``kappa_b`` minus what the critic extrapolates beyond the wall (near a catchable
+    evader that is about the capture value, which cancels most of the penalty). "termination": bootstrap
+    value 0, so the flight out forfeits the rest of the game, as it does under the evaluation protocol (a
+    flight out loses the game). The opponent's flight out and the timeout stay truncations either way; the
+    environment's ``terminated``/``truncated`` flags are unchanged."""
     gamma: float = bounded(0.99, 0, 1)
     """Discount per 50 Hz policy step; the paper does not state it, 0.99 is the rsl_rl/Isaac Lab default."""
     lam: float = bounded(0.95, 0, 1)

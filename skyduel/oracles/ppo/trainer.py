@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from skyduel.game.outcome import OUTCOME_NAMES
+from skyduel.game.outcome import OUTCOME_NAMES, OWN_OUT_OF_BOUNDS
 from skyduel.game.outcome import wins as role_wins
 from skyduel.io import atomic_write_text
 from skyduel.oracles.ppo.algorithm import PPO
@@ -76,6 +76,9 @@ class Trainer:
         self._csv_written_at = -math.inf  # perf_counter of the last train_log.csv write
         self._episode_return = torch.zeros(self.num_envs, device=self.device)
         self._episode_length = torch.zeros(self.num_envs, device=self.device)
+        # The outcome code of the learner's own flight out when the config makes it terminal, else None.
+        self._own_out_of_bounds = (int(OWN_OUT_OF_BOUNDS[self.role])
+                                   if self.config.own_out_of_bounds == "termination" else None)
 
     def _tensorboard_writer(self) -> Any:
         """Return a SummaryWriter when tensorboard is installed, else None."""
@@ -191,6 +194,9 @@ class Trainer:
             reward = to_tensor(reward, self.device)
             terminated = to_tensor(terminated, self.device, torch.bool)
             truncated = to_tensor(truncated, self.device, torch.bool)
+            if self._own_out_of_bounds is not None:  # own flight out ends the learner's game: value 0
+                own_exit = to_tensor(info["outcome"], self.device, torch.long) == self._own_out_of_bounds
+                terminated = terminated | (own_exit & truncated)
             final_values = torch.zeros_like(reward)
             bootstrap = truncated & ~terminated
             if bool(bootstrap.any()):

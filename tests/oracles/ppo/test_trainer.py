@@ -139,3 +139,34 @@ def test_oracle_writes_outputs_and_warm_starts(toy_env_factory, tiny_config, tmp
         oracle.train("evader", [_Idle()], [1.0], frames=0, warm_start=first)
     with pytest.raises(ValueError, match="one probability per opponent"):
         oracle.train("pursuer", [_Idle()], [0.5, 0.5])
+
+
+@pytest.mark.parametrize("role", [Role.PURSUER, Role.EVADER])
+def test_own_flight_out_is_terminal_only_when_configured_and_only_for_the_learner(toy_env_factory,
+                                                                                tiny_config, role):
+    # The toy env's flight out is outcome 3 (PURSUER_OOB), a truncation: for a pursuer learner it is its
+    # own flight out (value 0 under "termination"), for an evader learner the opponent's (still bootstrapped).
+    fast = type("FastToy", (toy_env_factory,), {"speed": 20.0})  # big steps: many flights out
+    for mode in ("truncation", "termination"):
+        config = dataclasses.replace(tiny_config, own_out_of_bounds=mode)
+        env = _RecordingEnv(fast(32, seed=0, horizon=5))
+        agent = PPO(24, 4, config, seed=0)
+        trainer = Trainer(env, agent, role, env_seed=0, progress=False)
+        trainer._reset()
+        trainer._rollout()
+        storage = trainer.storage
+        outcomes = np.stack([info["outcome"] for info in env.infos])
+        exits = torch.from_numpy(outcomes == 3)
+        timeouts = torch.from_numpy(outcomes == 2)
+        assert exits.any() and timeouts.any()
+        own_terminal = mode == "termination" and role is Role.PURSUER
+        assert bool(storage.terminated[exits].all()) is own_terminal
+        assert not storage.terminated[timeouts].any()  # the timeout stays a truncation in every mode
+        assert storage.truncated[exits].all()  # the env's flags are kept
+        storage.compute_returns(torch.zeros(32), config.gamma, config.lam)
+        ended_rewards = storage.rewards[exits]
+        target_is_reward = torch.isclose(storage.returns[exits], ended_rewards, atol=1e-5)
+        if own_terminal:  # value target of the last step = its reward (the -10), nothing after it
+            assert target_is_reward.all()
+        else:  # bootstrapped with the critic on the out-of-arena observation
+            assert not target_is_reward.all()

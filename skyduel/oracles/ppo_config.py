@@ -44,11 +44,14 @@ class PPOConfig(Checked):
                                                                      "termination")
     """How the learner's value target treats a game it ends by leaving the arena itself. "truncation" (the
     paper, "Termination and truncation"): bootstrapped with the critic on the out-of-arena observation, so
-    the flight out costs ``kappa_b`` minus what the critic extrapolates beyond the wall (near a catchable
-    evader that is about the capture value, which cancels most of the penalty). "termination": bootstrap
-    value 0, so the flight out forfeits the rest of the game, as it does under the evaluation protocol (a
-    flight out loses the game). The opponent's flight out and the timeout stay truncations either way; the
-    environment's ``terminated``/``truncated`` flags are unchanged."""
+    the flight out costs ``kappa_b`` minus whatever the critic extrapolates beyond the wall, a value it is
+    never fitted on (measured with ``papers/amspbh/scripts/exit_values.py``: the quick default's first
+    pursuer, where its generation-1 training starts, bootstraps its flights out with V = +1.3 on average,
+    +4.3 at the 90th percentile, where V before a capture is 7.9; its first evader with V = -6.9, which
+    makes a flight out cost more than a capture). "termination": bootstrap value 0, so the flight out
+    forfeits the rest of the game, as it does under the evaluation protocol (a flight out loses the game).
+    The opponent's flight out and the timeout stay truncations either way; the environment's
+    ``terminated``/``truncated`` flags are unchanged."""
     gamma: float = bounded(0.99, 0, 1)
     """Discount per 50 Hz policy step; the paper does not state it, 0.99 is the rsl_rl/Isaac Lab default."""
     lam: float = bounded(0.95, 0, 1)

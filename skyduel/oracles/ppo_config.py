@@ -51,7 +51,9 @@ class PPOConfig(Checked):
     makes a flight out cost more than a capture). "termination": bootstrap value 0, so the flight out
     forfeits the rest of the game, as it does under the evaluation protocol (a flight out loses the game).
     The opponent's flight out and the timeout stay truncations either way; the environment's
-    ``terminated``/``truncated`` flags are unchanged."""
+    ``terminated``/``truncated`` flags are unchanged. On the quick default's generation-1 pursuer it changed
+    neither the training games' flights out nor the held-out scores beyond their spread over learner seeds
+    (``papers/amspbh/README.md``, "Other changes tried and not kept")."""
     gamma: float = bounded(0.99, 0, 1)
     """Discount per 50 Hz policy step; the paper does not state it, 0.99 is the rsl_rl/Isaac Lab default."""
     lam: float = bounded(0.95, 0, 1)

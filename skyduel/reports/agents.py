@@ -12,6 +12,8 @@ import pandas as pd
 
 from skyduel.egta import EmpiricalGame
 from skyduel.egta.deployable import DeployableAgent, agent_win_rates
+from skyduel.game.outcome import OUTCOME_NAMES
+from skyduel.game.outcome import OWN_OUT_OF_BOUNDS as OWN_OUT_OF_BOUNDS_OUTCOMES
 
 __all__ = ["OWN_OUT_OF_BOUNDS", "REFERENCE", "agent_items", "agent_table", "agent_verdict",
            "own_out_of_bounds"]
@@ -27,8 +29,10 @@ def _row(game: EmpiricalGame, role: str, name: str) -> pd.Series | None:
     return game.win_rates(role).loc[name]
 
 
-OWN_OUT_OF_BOUNDS = {"pursuer": "pursuer_oob", "evader": "evader_oob"}
-"""The outcome of a game the role loses by flying out of the arena itself."""
+OWN_OUT_OF_BOUNDS = {role.value: OUTCOME_NAMES[int(code)]
+                     for role, code in OWN_OUT_OF_BOUNDS_OUTCOMES.items()}
+"""The outcome column of a game the role loses by flying out of the arena itself (role name -> column),
+from ``skyduel.game.outcome.OWN_OUT_OF_BOUNDS``."""
 
 
 def own_out_of_bounds(game: EmpiricalGame, agent: DeployableAgent) -> pd.Series | None:

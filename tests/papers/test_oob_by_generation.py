@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib.util
+import sys
 from pathlib import Path
 
 import pandas as pd
@@ -14,7 +15,9 @@ SCRIPT = Path(__file__).resolve().parents[2] / "papers" / "amspbh" / "scripts" /
 
 
 def _script():
-    """The script as a module."""
+    """The script as a module (its folder on sys.path, as when it is run, for its ``_common`` import)."""
+    if str(SCRIPT.parent) not in sys.path:
+        sys.path.insert(0, str(SCRIPT.parent))
     spec = importlib.util.spec_from_file_location("oob_by_generation", SCRIPT)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)

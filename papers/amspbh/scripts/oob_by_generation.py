@@ -17,7 +17,9 @@ import argparse
 from pathlib import Path
 
 import pandas as pd
+from _common import read_outcomes
 
+from skyduel.errors import ConfigError
 from skyduel.game.outcome import OUTCOME_NAMES, OWN_OUT_OF_BOUNDS, WINNING_OUTCOMES
 from skyduel.policy import Role
 
@@ -48,10 +50,11 @@ def main() -> int:
     parser.add_argument("--role", choices=("pursuer", "evader"), default="pursuer")
     parser.add_argument("--opponents", nargs="+", help="default: every handcrafted opponent played")
     args = parser.parse_args()
-    path = args.run / "game" / "outcomes.parquet"
-    if not path.is_file():
-        parser.error(f"{path} not found: is {args.run} a finished run directory?")
-    rates, exits = member_tables(pd.read_parquet(path), Role(args.role), args.opponents)
+    try:
+        outcomes = read_outcomes(args.run)
+    except ConfigError as error:
+        parser.error(str(error))
+    rates, exits = member_tables(outcomes, Role(args.role), args.opponents)
     print(f"{args.role} win rate (final evaluation, evaluation condition)")
     print(rates.round(2).to_string())
     print(f"\nshare of those games ending with the {args.role}'s own flight out of the arena")

@@ -54,6 +54,13 @@ class PPOConfig(Checked):
     ``terminated``/``truncated`` flags are unchanged. On the quick default's generation-1 pursuer it changed
     neither the training games' flights out nor the held-out scores beyond their spread over learner seeds
     (``papers/amspbh/README.md``, "Other changes tried and not kept")."""
+    opponent_out_of_bounds_reward: float = non_negative(0.0)
+    """Reward the learner gets when its opponent leaves the arena (the game ends and, as the paper's
+    truncation, is still bootstrapped). 0 (default): the paper, which rewards neither agent for the other's
+    flight out ("Rewards": it "encouraged policies that force boundary violations"). Above 0, the learner's
+    return follows the evaluation's win rule, under which the opponent's flight out is a win: a learned evader
+    is paid for luring a pursuer out, as a fresh exploiter does by chance (an option for the robustness
+    experiments of ``papers/amspbh/README.md``; ``kappa_b`` = 10 mirrors the own flight out's penalty)."""
     gamma: float = bounded(0.99, 0, 1)
     """Discount per 50 Hz policy step; the paper does not state it, 0.99 is the rsl_rl/Isaac Lab default."""
     lam: float = bounded(0.95, 0, 1)

@@ -79,6 +79,8 @@ class Trainer:
         # The outcome code of the learner's own flight out when the config makes it terminal, else None.
         self._own_out_of_bounds = (int(OWN_OUT_OF_BOUNDS[self.role])
                                    if self.config.own_out_of_bounds == "termination" else None)
+        opponent = Role.EVADER if self.role is Role.PURSUER else Role.PURSUER
+        self._opponent_out_of_bounds = int(OWN_OUT_OF_BOUNDS[opponent])
 
     def _tensorboard_writer(self) -> Any:
         """Return a SummaryWriter when tensorboard is installed, else None."""
@@ -197,6 +199,10 @@ class Trainer:
             if self._own_out_of_bounds is not None:  # own flight out ends the learner's game: value 0
                 own_exit = to_tensor(info["outcome"], self.device, torch.long) == self._own_out_of_bounds
                 terminated = terminated | (own_exit & truncated)
+            if self.config.opponent_out_of_bounds_reward > 0.0:  # the win rule's credit for its exit
+                outcome = to_tensor(info["outcome"], self.device, torch.long)
+                opponent_exit = (outcome == self._opponent_out_of_bounds).to(reward.dtype)
+                reward = reward + self.config.opponent_out_of_bounds_reward * opponent_exit
             final_values = torch.zeros_like(reward)
             bootstrap = truncated & ~terminated
             if bool(bootstrap.any()):

@@ -20,6 +20,7 @@ class _RecordingEnv:
         self.env = env
         self.num_envs = env.num_envs
         self.infos = []
+        self.rewards = []
 
     def reset(self, seed=None):
         return self.env.reset(seed=seed)
@@ -27,6 +28,7 @@ class _RecordingEnv:
     def step(self, actions):
         result = self.env.step(actions)
         self.infos.append(result[4])
+        self.rewards.append(np.asarray(result[1]))
         return result
 
 
@@ -170,3 +172,20 @@ def test_own_flight_out_is_terminal_only_when_configured_and_only_for_the_learne
             assert target_is_reward.all()
         else:  # bootstrapped with the critic on the out-of-arena observation
             assert not target_is_reward.all()
+
+
+@pytest.mark.parametrize("role", [Role.PURSUER, Role.EVADER])
+def test_opponent_flight_out_reward_goes_to_the_learner_whose_opponent_flew_out(toy_env_factory, tiny_config,
+                                                                               role):
+    # The toy env's flights out are all the pursuer's (outcome 3): an evader learner gets the bonus at those
+    # steps and nowhere else; a pursuer learner (its own flight out) gets nothing extra.
+    fast = type("FastToy", (toy_env_factory,), {"speed": 20.0})
+    config = dataclasses.replace(tiny_config, opponent_out_of_bounds_reward=7.0)
+    env = _RecordingEnv(fast(32, seed=0, horizon=5))
+    trainer = Trainer(env, PPO(24, 4, config, seed=0), role, env_seed=0, progress=False)
+    trainer._reset()
+    trainer._rollout()
+    exits = np.stack([info["outcome"] for info in env.infos]) == 3
+    assert exits.any()
+    expected = np.stack(env.rewards) + (7.0 * exits if role is Role.EVADER else 0.0)
+    assert trainer.storage.rewards.numpy() == pytest.approx(expected, abs=1e-5)

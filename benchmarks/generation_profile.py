@@ -21,7 +21,8 @@ against the trainer's own rate. ``--frames`` scales the PPO budget down (the sel
 their games stay, so its share grows); ``--sequential`` turns on sequential checkpoint scoring.
 
 Run: ``OMP_WAIT_POLICY=PASSIVE OMP_NUM_THREADS=1 .venv/bin/python benchmarks/generation_profile.py
-[--frames 5000000] [--serial] [--sequential]``
+[--frames 5000000] [--serial] [--sequential] [--config FILE]``; ``--config`` profiles generation 0 of
+another run config (e.g. a variant's ``config.toml``) the same way
 """
 
 from __future__ import annotations
@@ -101,11 +102,12 @@ class Timers:
                 step()
 
 
-def quick_config(frames: int | None, sequential: bool) -> Any:
-    """The quick default, with the PPO budget of generation 0 replaced by ``frames`` if given."""
-    from skyduel.runner import quick_default
+def quick_config(frames: int | None, sequential: bool, path: str | None = None) -> Any:
+    """The quick default (or the run config at ``path``), with the PPO budget of generation 0 replaced by
+    ``frames`` if given."""
+    from skyduel.runner import load_run_config, quick_default
 
-    config = quick_default()
+    config = quick_default() if path is None else load_run_config(path)
     if sequential:
         config = config.with_changes(ppo=dataclasses.replace(config.ppo, selection_sequential=True))
     if frames is not None:
@@ -227,11 +229,12 @@ def main() -> None:
     parser.add_argument("--serial", action="store_true", help="one role after the other")
     parser.add_argument("--sequential", action="store_true", help="sequential checkpoint scoring")
     parser.add_argument("--roles", default="pursuer,evader", help="comma-separated roles to profile")
+    parser.add_argument("--config", help="a run config TOML to profile instead of the quick default")
     args = parser.parse_args()
     from machine import machine_description  # benchmarks/machine.py, beside this script
 
     print(f"machine: {machine_description()} (wall times on a loaded machine are lower bounds)")
-    config = quick_config(args.frames, args.sequential)
+    config = quick_config(args.frames, args.sequential, args.config)
     roles = [role.strip() for role in args.roles.split(",") if role.strip()]
     outputs = []
     for batch in [[role] for role in roles] if args.serial else [roles]:

@@ -61,9 +61,9 @@ class PPOConfig(Checked):
     return follows the evaluation's win rule, under which the opponent's flight out is a win: a learned evader
     is paid for luring a pursuer out, as a fresh exploiter does by chance (an option for the robustness
     experiments of ``papers/amspbh/README.md``; ``kappa_b`` = 10 mirrors the own flight out's penalty). At
-    10 on seeds 0-2 of the quick default the evaders learned to lure FRPN out and the pursuers to resist
-    that in training, yet the pursuer agents still flew out against APF (0.00-0.27 captured); only the
-    evaders' held-out margin gained."""
+    10 on the quick default the evaders learned to lure FRPN out and the pursuers to resist that in
+    training (seed 0's logs), yet on seeds 0-2 the pursuer agents still flew out against APF (0.00-0.27
+    captured); only the evaders' held-out margin gained."""
     gamma: float = bounded(0.99, 0, 1)
     """Discount per 50 Hz policy step; the paper does not state it, 0.99 is the rsl_rl/Isaac Lab default."""
     lam: float = bounded(0.95, 0, 1)

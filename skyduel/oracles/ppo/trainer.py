@@ -24,7 +24,7 @@ from skyduel.io import atomic_write_text
 from skyduel.oracles.ppo.algorithm import PPO
 from skyduel.oracles.ppo.kickstart import Kickstart, KickstartBuffer
 from skyduel.oracles.ppo.storage import RolloutStorage
-from skyduel.policy import Role
+from skyduel.policy import Role, opposite
 
 CSV_WRITE_SECONDS = 10.0
 """Least wall time between two rewrites of ``train_log.csv`` during ``learn`` (it is always written when
@@ -79,8 +79,7 @@ class Trainer:
         # The outcome code of the learner's own flight out when the config makes it terminal, else None.
         self._own_out_of_bounds = (int(OWN_OUT_OF_BOUNDS[self.role])
                                    if self.config.own_out_of_bounds == "termination" else None)
-        opponent = Role.EVADER if self.role is Role.PURSUER else Role.PURSUER
-        self._opponent_out_of_bounds = int(OWN_OUT_OF_BOUNDS[opponent])
+        self._opponent_out_of_bounds = int(OWN_OUT_OF_BOUNDS[opposite(self.role)])
 
     def _tensorboard_writer(self) -> Any:
         """Return a SummaryWriter when tensorboard is installed, else None."""

@@ -2,20 +2,14 @@
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-
 import numpy as np
 
-SCRIPT = Path(__file__).resolve().parents[2] / "papers" / "amspbh" / "scripts" / "exit_geometry.py"
+from tests.papers import load_script
 
 
 def _script():
     """The script as a module."""
-    spec = importlib.util.spec_from_file_location("exit_geometry", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script("exit_geometry")
 
 
 def test_nearest_face_names_each_wall_floor_and_ceiling():

@@ -2,26 +2,16 @@
 
 from __future__ import annotations
 
-import importlib.util
-import sys
-from pathlib import Path
-
 import pandas as pd
 import pytest
 
 from skyduel.policy import Role
-
-SCRIPT = Path(__file__).resolve().parents[2] / "papers" / "amspbh" / "scripts" / "oob_by_generation.py"
+from tests.papers import load_script
 
 
 def _script():
-    """The script as a module (its folder on sys.path, as when it is run, for its ``_common`` import)."""
-    if str(SCRIPT.parent) not in sys.path:
-        sys.path.insert(0, str(SCRIPT.parent))
-    spec = importlib.util.spec_from_file_location("oob_by_generation", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    """The script as a module."""
+    return load_script("oob_by_generation")
 
 
 def _row(pursuer: str, evader: str, capture: int, escape: int, pursuer_oob: int, evader_oob: int,

@@ -3,7 +3,6 @@ a comparison, and ``papers/amspbh/scripts/results.py`` writing RESULTS.md with i
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import shutil
 from pathlib import Path
@@ -19,9 +18,9 @@ from skyduel.reports.claims import CrossEvaluation, measure_claims
 from skyduel.runner.cross_method import cross_method_scores
 from skyduel.runner.results import find_runs, read_comparison, read_run, read_runs
 from skyduel.runner.rundir import RunDirectory
+from tests.papers import load_script
 from tests.runner.conftest import build_toy_config
 
-SCRIPT = Path(__file__).resolve().parents[2] / "papers" / "amspbh" / "scripts" / "results.py"
 GAMES = 200
 
 
@@ -399,11 +398,8 @@ def test_a_compare_folder_of_other_run_directories_is_not_used_for_them(tmp_path
 
 
 def _script():
-    """The results script as a module."""
-    spec = importlib.util.spec_from_file_location("results_script", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    """The script as a module."""
+    return load_script("results")
 
 
 def test_script_writes_results_with_figures(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -10,6 +10,20 @@ PSRO's output is its meta-strategy (Lanctot et al. 2017): a mixture over the pop
 
 Only the population enters the choice: opponents that are played for evaluation alone (held-out or unseen
 policies) are left out by the caller, so the agent is never selected on the opponents it is judged on.
+
+Which members the agent may deploy (``candidates``, ``AGENT_CANDIDATES``):
+
+- ``"population"`` (default, PSRO's rule): every member of the role's population, handcrafted ones
+  included (the pretraining opponents, such as FRPN or the trajectory evaders, are members because the
+  other role's first best response trained against them). The two mixtures are one Nash equilibrium of
+  the restricted game.
+- ``"learned"``: only the members the run trained (``kind == "learned"``); each role's mixture is then its
+  maximin over its learned members against the *whole* opposite population, handcrafted members included.
+  A role without a learned member keeps its population.
+
+Each agent records the share of its weight on handcrafted members (``handcrafted_share``): a Nash evader
+agent that is mostly the non-reactive trajectory evaders is a correct equilibrium of the restricted game
+and a poor evader to deploy, and the report says so.
 """
 
 from __future__ import annotations
@@ -25,10 +39,12 @@ from skyduel.egta.empirical_game import EmpiricalGame
 from skyduel.egta.members import EmpiricalGameError
 from skyduel.meta_solvers import nash_zero_sum
 
-__all__ = ["AGENT_RULES", "DeployableAgent", "agent_win_rates", "deployable_agents"]
+__all__ = ["AGENT_CANDIDATES", "AGENT_RULES", "DeployableAgent", "agent_win_rates", "deployable_agents"]
 
 AGENT_RULES = ("nash", "best_member")
 """The deployable agents written per role: the Nash mixture and the best worst-case member."""
+AGENT_CANDIDATES = ("population", "learned")
+"""Which members an agent may deploy: the whole population (PSRO) or the run's learned members only."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -43,6 +59,13 @@ class DeployableAgent:
     best_member: str  # the member with the best worst case
     best_member_worst_case: float  # its lowest win rate against an opposite member
     opponents: tuple[str, ...]  # the opposite population the agent was chosen against
+    handcrafted: tuple[str, ...] = ()  # the members of ``members`` that are handcrafted policies
+    candidates: str = "population"  # the candidate rule (``AGENT_CANDIDATES``) that chose ``members``
+
+    def handcrafted_share(self) -> float:
+        """The mixture's total probability on handcrafted members (0 for an agent of learned members)."""
+        return float(sum(p for m, p in zip(self.members, self.probabilities, strict=True)
+                         if m in self.handcrafted))
 
     def support(self, threshold: float = 1e-6) -> dict[str, float]:
         """Members with probability above ``threshold`` and their probabilities."""
@@ -52,19 +75,25 @@ class DeployableAgent:
         """A JSON-ready dict (``agent.json``)."""
         data = dataclasses.asdict(self)
         data["members"], data["probabilities"] = list(self.members), list(self.probabilities)
-        data["opponents"] = list(self.opponents)
+        data["opponents"], data["handcrafted"] = list(self.opponents), list(self.handcrafted)
         return data
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> DeployableAgent:
-        """Rebuild an agent from ``to_dict`` output."""
-        fields = {field.name for field in dataclasses.fields(cls)}
-        missing = sorted(fields - set(data))
+        """Rebuild an agent from ``to_dict`` output (a record from before ``handcrafted`` and ``candidates``
+        reads with their defaults)."""
+        fields = dataclasses.fields(cls)
+        required = {f.name for f in fields if f.default is dataclasses.MISSING}
+        missing = sorted(required - set(data))
         if missing:
             raise EmpiricalGameError(f"agent record lacks {', '.join(missing)}")
-        values = {key: data[key] for key in fields}
-        for key in ("members", "probabilities", "opponents"):
-            values[key] = tuple(values[key])
+        values = {f.name: data[f.name] for f in fields if f.name in data}
+        for key in ("members", "probabilities", "opponents", "handcrafted"):
+            if key in values:
+                values[key] = tuple(values[key])
+        if values.get("candidates", "population") not in AGENT_CANDIDATES:
+            raise EmpiricalGameError(f"agent record: candidates {values['candidates']!r} is not one of "
+                                     f"{', '.join(AGENT_CANDIDATES)}")
         return cls(**values)
 
 
@@ -90,29 +119,56 @@ def _best_member(names: Sequence[str], rates: np.ndarray) -> tuple[str, float]:
     return names[best], float(worst[best])
 
 
-def deployable_agents(game: EmpiricalGame,
-                      populations: Mapping[str, Sequence[str]] | None = None) -> dict[str, DeployableAgent]:
+def _maximin(rates: np.ndarray) -> np.ndarray:
+    """The row player's maximin mixture of the win rates ``rates`` (rows: own, columns: opponents)."""
+    mixture = np.clip(np.asarray(nash_zero_sum(rates)[0], dtype=np.float64), 0.0, None)
+    return mixture / mixture.sum()
+
+
+def _candidates(game: EmpiricalGame, own: Sequence[str], rule: str) -> list[int]:
+    """Indices into ``own`` of the members the agent may deploy under ``rule``."""
+    if rule not in AGENT_CANDIDATES:
+        raise EmpiricalGameError("deployable agents: candidates must be one of "
+                                 f"{', '.join(AGENT_CANDIDATES)}, got {rule!r}")
+    every = list(range(len(own)))
+    if rule == "population":
+        return every
+    learned = [i for i in every if game.member(own[i]).kind == "learned"]
+    return learned or every
+
+
+def deployable_agents(game: EmpiricalGame, populations: Mapping[str, Sequence[str]] | None = None,
+                      candidates: str = "population") -> dict[str, DeployableAgent]:
     """Each role's deployable agent from the win rates of ``game`` over ``populations`` (default: every
-    member of each role); the two roles' Nash mixtures are one equilibrium of that zero-sum win-rate game."""
+    member of each role). With ``candidates="population"`` the two roles' Nash mixtures are one equilibrium
+    of that zero-sum win-rate game; with ``"learned"`` each role's mixture is its maximin over its learned
+    members against the whole opposite population (module docstring)."""
     row_role, column_role = game.roles
     chosen = populations or {role: game.names(role) for role in game.roles}
     rows, columns = list(chosen[row_role]), list(chosen[column_role])
     if not rows or not columns:
         raise EmpiricalGameError("deployable agents: both populations need a member")
     rates = _win_rates(game, rows, columns)
-    row_mixture, column_mixture, _ = nash_zero_sum(rates)
+    row_keep, column_keep = _candidates(game, rows, candidates), _candidates(game, columns, candidates)
+    if len(row_keep) == len(rows) and len(column_keep) == len(columns):
+        row_mixture, column_mixture, _ = nash_zero_sum(rates)  # one equilibrium of the whole game
+        mixtures = [np.asarray(row_mixture, dtype=np.float64), np.asarray(column_mixture, dtype=np.float64)]
+    else:
+        mixtures = [_maximin(rates[row_keep]), _maximin(1.0 - rates[:, column_keep].T)]
     agents = {}
-    for role, own, other, mixture, own_rates in (
-            (row_role, rows, columns, row_mixture, rates), (column_role, columns, rows, column_mixture,
-                                                            1.0 - rates.T)):
-        mixture = np.clip(np.asarray(mixture, dtype=np.float64), 0.0, None)
+    for role, own, other, keep, mixture, own_rates in (
+            (row_role, rows, columns, row_keep, mixtures[0], rates),
+            (column_role, columns, rows, column_keep, mixtures[1], 1.0 - rates.T)):
+        members = [own[i] for i in keep]
+        mixture = np.clip(mixture, 0.0, None)
         mixture = mixture / mixture.sum()
-        against = mixture @ own_rates  # expected win rate against each opposite member
+        against = mixture @ own_rates[keep]  # expected win rate against each opposite member
         worst = int(np.argmin(against))
-        best, best_worst = _best_member(own, own_rates)
-        probabilities = tuple(float(p) for p in mixture)
-        agents[role] = DeployableAgent(role, tuple(own), probabilities, float(against[worst]), other[worst],
-                                       best, best_worst, tuple(other))
+        best, best_worst = _best_member(members, own_rates[keep])
+        handcrafted = tuple(name for name in members if game.member(name).kind != "learned")
+        agents[role] = DeployableAgent(role, tuple(members), tuple(float(p) for p in mixture),
+                                       float(against[worst]), other[worst], best, best_worst, tuple(other),
+                                       handcrafted, candidates)
     return agents
 
 

@@ -15,9 +15,11 @@ from skyduel.egta.deployable import DeployableAgent, agent_win_rates
 from skyduel.game.outcome import OUTCOME_NAMES
 from skyduel.game.outcome import OWN_OUT_OF_BOUNDS as OWN_OUT_OF_BOUNDS_OUTCOMES
 
-__all__ = ["OWN_OUT_OF_BOUNDS", "REFERENCE", "agent_items", "agent_table", "agent_verdict",
-           "own_out_of_bounds"]
+__all__ = ["HANDCRAFTED_WARNING", "OWN_OUT_OF_BOUNDS", "REFERENCE", "agent_items", "agent_table",
+           "agent_verdict", "own_out_of_bounds"]
 
+HANDCRAFTED_WARNING = 0.5
+"""Above this share of handcrafted members in an agent's mixture the verdict says so."""
 REFERENCE = {"pursuer": "frpn", "evader": "apf"}
 """The handcrafted policy of each role that the agent is compared with on the same games."""
 
@@ -83,6 +85,12 @@ def agent_verdict(table: pd.DataFrame, agent: DeployableAgent) -> str:
                 f"member {agent.best_member} (worst case {agent.best_member_worst_case:.2f}).")
     if parts:
         sentence += " Against opponents outside the population: " + ", ".join(parts) + "."
+    share = agent.handcrafted_share()
+    if share > HANDCRAFTED_WARNING:
+        names = ", ".join(name for name in agent.support(0.005) if name in agent.handcrafted)
+        sentence += (f" {share:.0%} of its weight is on handcrafted members the run did not train ({names}): "
+                     f"against the opposite population they do better than every learned {agent.role}. "
+                     "`[evaluation] agent_candidates = \"learned\"` deploys the learned members only.")
     return sentence
 
 

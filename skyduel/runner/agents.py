@@ -7,7 +7,8 @@ the choice), and the member with the best worst case. ``skyduel scorecard RUN/ag
 mixture (one member drawn per engagement); ``--agent-rule best_member`` plays the single member.
 The agent's expected win rate against any opponent of the final evaluation is the mixture-weighted win
 rate of its members in that table (``agent_win_rates``), so the report compares it with FRPN / APF on the
-very same games.
+very same games. ``[evaluation] agent_candidates = "learned"`` restricts each agent to the members the run
+trained; ``rechoose_agents`` applies either rule to a finished run without writing anything.
 """
 
 from __future__ import annotations
@@ -22,7 +23,8 @@ from skyduel.io import atomic_write_text
 from skyduel.oracles.mixture_policy import AGENT_FILE
 from skyduel.policy import ROLES, Role
 
-__all__ = ["AGENTS_FOLDER", "agent_folder", "agent_win_rates", "read_agents", "write_agents"]
+__all__ = ["AGENTS_FOLDER", "agent_folder", "agent_win_rates", "read_agents", "rechoose_agents",
+           "write_agents"]
 
 AGENTS_FOLDER = "agents"
 
@@ -32,12 +34,19 @@ def agent_folder(root: str | Path, role: Role | str) -> Path:
     return Path(root) / AGENTS_FOLDER / Role(role).value
 
 
+_RULE = {"population": "Nash (maximin) mixture of the final evaluation's win rates over the final "
+                        "populations",
+         "learned": "maximin mixture of the final evaluation's win rates over the role's learned members "
+                    "against the whole opposite final population"}
+
+
 def write_agents(root: str | Path, game: EmpiricalGame, populations: dict[Role, list[str]],
-                 learned: set[str]) -> dict[Role, DeployableAgent]:
+                 learned: set[str], candidates: str = "population") -> dict[Role, DeployableAgent]:
     """Choose and write both roles' agents from ``game`` over ``populations`` (``learned``: the names
-    whose policies are member folders under ``RUN/members``)."""
+    whose policies are member folders under ``RUN/members``; ``candidates``: the members an agent may
+    deploy, ``skyduel.egta.deployable.AGENT_CANDIDATES``)."""
     root = Path(root)
-    agents = deployable_agents(game, {role.value: names for role, names in populations.items()})
+    agents = deployable_agents(game, {role.value: names for role, names in populations.items()}, candidates)
     written = {}
     for role in ROLES:
         agent = agents[role.value]
@@ -46,8 +55,7 @@ def write_agents(root: str | Path, game: EmpiricalGame, populations: dict[Role, 
         folders = {name: f"../../members/{role.value}/{name}" if name in learned else None
                    for name in agent.members}
         record = {**agent.to_dict(), "label": f"{role.value}-agent", "member_folders": folders,
-                  "rule": "Nash (maximin) mixture of the final evaluation's win rates over the final "
-                          "populations; best_member: the member with the best worst case",
+                  "rule": f"{_RULE[candidates]}; best_member: the member with the best worst case",
                   "game": "final evaluation (evaluation spawn, nominal dynamics, deterministic actors)"}
         atomic_write_text(folder / AGENT_FILE, json.dumps(record, indent=2))
         written[role] = agent
@@ -66,3 +74,19 @@ def read_agents(root: str | Path) -> dict[Role, DeployableAgent]:
                 raise ConfigError(f"{path} is damaged ({error}); delete it and run `skyduel run --resume`"
                                   ) from None
     return agents
+
+
+def rechoose_agents(root: str | Path, candidates: str) -> dict[Role, DeployableAgent]:
+    """Both roles' agents of the finished run ``root`` under the rule ``candidates``, over the populations
+    its recorded agents were chosen from, on its final evaluation's games; nothing is written."""
+    from skyduel.runner.summary import load_evaluation_game
+
+    recorded = read_agents(root)
+    if set(recorded) != set(ROLES):
+        raise ConfigError(f"{root} has no deployable agents yet (agents/<role>/{AGENT_FILE}); finish the run")
+    populations = {role.value: list(recorded[role].members) for role in ROLES}
+    if recorded[Role.PURSUER].candidates != "population":  # the populations are the agents' opponents
+        populations = {Role.PURSUER.value: list(recorded[Role.EVADER].opponents),
+                       Role.EVADER.value: list(recorded[Role.PURSUER].opponents)}
+    agents = deployable_agents(load_evaluation_game(root), populations, candidates)
+    return {role: agents[role.value] for role in ROLES}

@@ -24,6 +24,7 @@ from typing import Any, ClassVar
 from skyduel import config as config_io
 from skyduel.config import Checked, bounded, choice, named
 from skyduel.egta.adaptive import AdaptiveEvaluationConfig
+from skyduel.egta.deployable import AGENT_CANDIDATES
 from skyduel.egta.oracle import OpponentMode
 from skyduel.errors import ConfigError, UnknownNameError
 from skyduel.game.config import GameConfig
@@ -195,6 +196,10 @@ class EvaluationConfig(Checked):
     ``HELDOUT_OPPONENTS``, may be among them: evaluation only, never in a mixture)."""
     num_envs: int = bounded(1024, 1)
     """Games simulated at once by the evaluation engine."""
+    agent_candidates: str = choice("population", *AGENT_CANDIDATES)
+    """Which members the run's deployable agents may deploy (``skyduel.egta.deployable``): ``population``
+    (PSRO's Nash over each final population, handcrafted pretraining opponents included) or ``learned``
+    (each role's maximin over the members the run trained, against the whole opposite population)."""
     trajectory_plots: int = bounded(3, 0)
     """Representative engagements drawn as top-view trajectories in the report (0: none)."""
     adaptive: AdaptiveEvaluationConfig | None = None

@@ -243,7 +243,8 @@ class GenerationLoop:
         members = {role: self.population(role, self.config.generations) for role in ROLES}
         populations = {role: [member.name for member in found] for role, found in members.items()}
         learned = {member.name for found in members.values() for member in found if member.learned}
-        write_agents(self.directory.root, load_evaluation_game(self.directory.root), populations, learned)
+        write_agents(self.directory.root, load_evaluation_game(self.directory.root), populations, learned,
+                     self.config.evaluation.agent_candidates)
 
     # ----- the run -------------------------------------------------------------------------------
 

@@ -12,13 +12,13 @@ from skyduel.game.outcome import PURSUIT_EVASION
 
 
 def _game(win_rates: np.ndarray, pursuers: list[str], evaders: list[str],
-          episodes: int = 100) -> EmpiricalGame:
-    """A pursuit-evasion game whose pursuer wins are captures and losses escapes."""
+          episodes: int = 100, handcrafted: tuple[str, ...] = ()) -> EmpiricalGame:
+    """A pursuit-evasion game whose pursuer wins are captures and losses escapes; the members named in
+    ``handcrafted`` are handcrafted, the others learned."""
     game = EmpiricalGame(("pursuer", "evader"), scheme=PURSUIT_EVASION)
-    for name in pursuers:
-        game.add_member(name=name, role="pursuer", kind="learned")
-    for name in evaders:
-        game.add_member(name=name, role="evader", kind="learned")
+    for role, names in (("pursuer", pursuers), ("evader", evaders)):
+        for name in names:
+            game.add_member(name=name, role=role, kind="handcrafted" if name in handcrafted else "learned")
     for i, pursuer in enumerate(pursuers):
         for j, evader in enumerate(evaders):
             wins = round(float(win_rates[i, j]) * episodes)
@@ -98,3 +98,52 @@ def test_an_agent_that_never_wins_still_has_an_interval() -> None:
     agent = deployable_agents(game, {"pursuer": ["P0"], "evader": ["E0"]})["pursuer"]
     row = agent_win_rates(game, agent).loc["unseen"]
     assert row["win_rate"] == 0.0 and row["low"] == 0.0 and 0.0 < row["high"] < 0.02
+
+
+def _trajectory_game() -> EmpiricalGame:
+    """The pattern seen in real runs: the final pursuer P1 misses the handcrafted ``trajectories`` evader
+    (0.7) more than the learned E1 (0.9), so the restricted game's Nash evader leans on ``trajectories``,
+    while FRPN (a handcrafted pursuer) is the pursuers' best answer to E1."""
+    rates = np.array([[0.95, 0.2, 0.3],    # frpn vs trajectories, E0, E1
+                      [1.0, 0.9, 0.1],     # P0
+                      [0.7, 1.0, 0.9]])    # P1
+    return _game(rates, ["frpn", "P0", "P1"], ["trajectories", "E0", "E1"], episodes=200,
+                 handcrafted=("frpn", "trajectories"))
+
+
+def test_the_population_rule_may_deploy_handcrafted_members_and_records_their_share() -> None:
+    agents = deployable_agents(_trajectory_game())
+    evader = agents["evader"]
+    assert evader.candidates == "population" and evader.handcrafted == ("trajectories",)
+    assert evader.handcrafted_share() == pytest.approx(evader.support().get("trajectories", 0.0))
+    assert evader.handcrafted_share() > 0.5
+    assert agents["pursuer"].handcrafted == ("frpn",)
+
+
+def test_the_learned_rule_deploys_learned_members_against_the_whole_opposite_population() -> None:
+    """Each role's mixture is its maximin over its learned members; the opponents keep the handcrafted
+    members, so the learned evader's guarantee is checked against FRPN too."""
+    game = _trajectory_game()
+    agents = deployable_agents(game, candidates="learned")
+    evader, pursuer = agents["evader"], agents["pursuer"]
+    assert evader.members == ("E0", "E1") and pursuer.members == ("P0", "P1")
+    assert evader.handcrafted == () and evader.handcrafted_share() == 0.0
+    assert evader.opponents == ("frpn", "P0", "P1") and pursuer.opponents == ("trajectories", "E0", "E1")
+    rates = 1.0 - game.win_rates("pursuer").loc[["frpn", "P0", "P1"], ["E0", "E1"]].to_numpy().T
+    against = np.asarray(evader.probabilities) @ rates
+    assert evader.value == pytest.approx(against.min(), abs=1e-6)
+    for weight in np.linspace(0.0, 1.0, 21):  # no mixture of E0 and E1 has a better worst case
+        assert (np.array([weight, 1 - weight]) @ rates).min() <= evader.value + 1e-6
+    assert DeployableAgent.from_dict(evader.to_dict()) == evader
+
+
+def test_a_role_without_learned_members_keeps_its_population_and_old_records_still_read() -> None:
+    game = _game(np.array([[0.6, 0.4]]), ["frpn"], ["E0", "E1"], handcrafted=("frpn",))
+    assert deployable_agents(game, candidates="learned")["pursuer"].members == ("frpn",)
+    with pytest.raises(EmpiricalGameError, match="candidates must be one of"):
+        deployable_agents(game, candidates="trained")
+    record = deployable_agents(game)["evader"].to_dict()
+    for key in ("handcrafted", "candidates"):  # an agent.json written before these fields
+        record.pop(key)
+    old = DeployableAgent.from_dict(record)
+    assert old.candidates == "population" and old.handcrafted == () and old.handcrafted_share() == 0.0

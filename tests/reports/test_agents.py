@@ -7,7 +7,7 @@ import pytest
 from skyduel.egta import EmpiricalGame
 from skyduel.egta.deployable import DeployableAgent
 from skyduel.game.outcome import PURSUIT_EVASION
-from skyduel.reports.agents import agent_table
+from skyduel.reports.agents import agent_table, agent_verdict
 
 
 def _game() -> EmpiricalGame:
@@ -37,3 +37,12 @@ def test_the_table_gives_the_mixture_weighted_share_of_games_lost_out_of_bounds(
     evader = agent_table(game, _agent("evader", ("E0",), (1.0,)), "E0")
     assert evader.loc["P1", "own out of bounds"] == pytest.approx(0.10)
     assert evader.loc["P0", "own out of bounds"] == pytest.approx(0.0)
+
+
+def test_the_verdict_says_when_the_agent_is_mostly_handcrafted_members() -> None:
+    game = _game()
+    mostly = DeployableAgent("pursuer", ("P0", "P1"), (0.8, 0.2), 0.6, "E0", "P1", 0.8, ("E0",), ("P0",))
+    learned = DeployableAgent("pursuer", ("P0", "P1"), (0.2, 0.8), 0.6, "E0", "P1", 0.8, ("E0",), ("P0",))
+    assert "80% of its weight is on handcrafted members the run did not train (P0)" in agent_verdict(
+        agent_table(game, mostly, "P1"), mostly)
+    assert "handcrafted" not in agent_verdict(agent_table(game, learned, "P1"), learned)

@@ -69,7 +69,11 @@ def read_agents(root: str | Path) -> dict[Role, DeployableAgent]:
         path = agent_folder(root, role) / AGENT_FILE
         if path.is_file():
             try:
-                agents[role] = DeployableAgent.from_dict(json.loads(path.read_text(encoding="utf-8")))
+                record = json.loads(path.read_text(encoding="utf-8"))
+                if "handcrafted" not in record:  # written before the field: no member folder = handcrafted
+                    record["handcrafted"] = [name for name, folder in record["member_folders"].items()
+                                             if folder is None]
+                agents[role] = DeployableAgent.from_dict(record)
             except (ValueError, KeyError) as error:
                 raise ConfigError(f"{path} is damaged ({error}); delete it and run `skyduel run --resume`"
                                   ) from None

@@ -145,7 +145,11 @@ class ImitationOracle:
             expert = np.clip(np.asarray(teacher.act(obs), dtype=np.float32), -1.0, 1.0)
             labels[step] = expert
             with torch.no_grad():
-                learner = agent.model.action_mean(torch.from_numpy(obs)).clamp(-1.0, 1.0).numpy()
+                observed = torch.from_numpy(obs)
+                learner = agent.model.action_mean(observed).clamp(-1.0, 1.0)
+                if agent.model.geofence is not None:  # the student flies as it will be deployed
+                    learner = agent.model.geofence(observed, learner)
+                learner = learner.numpy()
             use_teacher = rng.random(games) < beta
             actions = np.where(use_teacher[:, None], expert, learner)
             obs, reward, terminated, truncated, info = env.step(actions)

@@ -10,6 +10,7 @@ from typing import Literal
 
 from skyduel.config import Checked, bounded, choice, non_negative, positive
 from skyduel.errors import ConfigError, UnknownNameError
+from skyduel.oracles.geofence_config import GeofenceConfig
 
 __all__ = ["PRESETS", "PPOConfig", "preset"]
 
@@ -64,6 +65,9 @@ class PPOConfig(Checked):
     10 on the quick default the evaders learned to lure FRPN out and the pursuers to resist that in
     training (seed 0's logs), yet on seeds 0-2 the pursuer agents still flew out against APF (0.00-0.27
     captured); only the evaders' held-out margin gained."""
+    geofence: GeofenceConfig | None = None
+    """The smooth geofence filter on the actor's action (``skyduel.oracles.ppo.geofence``), applied while
+    it trains and in the deployed actor; None (default): the paper's actor, no filter."""
     gamma: float = bounded(0.99, 0, 1)
     """Discount per 50 Hz policy step; the paper does not state it, 0.99 is the rsl_rl/Isaac Lab default."""
     lam: float = bounded(0.95, 0, 1)

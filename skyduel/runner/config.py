@@ -278,6 +278,11 @@ class RunConfig(Checked):
         object.__setattr__(self, "ppo", ppo)
         if isinstance(self.game, Mapping):
             object.__setattr__(self, "game", config_io.from_dict(GameConfig, self.game, "game"))
+        fence = self.oracles.geofence
+        if fence is not None and tuple(fence.arena_size) != tuple(self.game.arena_size):
+            raise ConfigError(f"oracles.geofence.arena_size {tuple(fence.arena_size)} differs from "
+                              f"game.arena_size {tuple(self.game.arena_size)}: the filter would brake "
+                              "before walls that are not there")
 
     @classmethod
     def resolve_table(cls, data: Mapping[str, Any], path: str = "") -> dict[str, Any]:

@@ -8,6 +8,7 @@ from typing import Any
 
 from skyduel.config import Checked, bounded
 from skyduel.errors import ConfigError, UnknownNameError
+from skyduel.oracles.geofence_config import GeofenceConfig
 from skyduel.oracles.imitation_config import ImitationConfig
 from skyduel.policy import Role
 
@@ -33,6 +34,16 @@ class OracleConfig(Checked):
     """Games per PPO rollout of the pursuer's oracle; 0: the run's ``num_envs``."""
     evader_num_envs: int = bounded(0, 0)
     """Games per PPO rollout of the evader's oracle; 0: the run's ``num_envs``."""
+    geofence: GeofenceConfig | None = None
+    """The smooth geofence filter (``[oracles.geofence]``, ``skyduel.oracles.ppo.geofence``) on the learned
+    members of ``geofence.roles``: it is in their actor while they train and wherever they fly. None
+    (default): the paper's actors, no filter."""
+
+    def geofence_for(self, role: str) -> GeofenceConfig | None:
+        """The geofence of ``role``'s learned members, None when that role flies without one."""
+        if self.geofence is None or Role(role).value not in self.geofence.roles:
+            return None
+        return self.geofence
 
     def of(self, role: str) -> str:
         """The oracle spec of ``role`` (``pursuer`` or ``evader``)."""

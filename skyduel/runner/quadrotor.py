@@ -56,11 +56,15 @@ class QuadrotorWorld:
 
     def oracle_context(self, role: Role | None = None) -> OracleContext:
         """What the registered oracles get from this run: game, PPO and imitation settings, device; for a
-        ``role``, its PPO settings use that role's game count (``oracles.<role>_num_envs``)."""
+        ``role``, its PPO settings use that role's game count (``oracles.<role>_num_envs``) and geofence
+        (``oracles.geofence``)."""
         ppo = self.ppo_config
         if role is not None and ppo is not None:
             count = self.config.oracles.num_envs(role.value, ppo.num_envs)
             ppo = dataclasses.replace(ppo, num_envs=count) if count != ppo.num_envs else ppo
+            geofence = self.config.oracles.geofence_for(role.value)
+            if geofence is not None:
+                ppo = dataclasses.replace(ppo, geofence=geofence)
         return OracleContext(self.game_config, ppo, self.config.oracles.imitation, self.config.device,
                              self.progress)
 

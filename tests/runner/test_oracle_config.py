@@ -90,3 +90,20 @@ def test_the_evader_trains_on_its_own_game_count_in_a_run(tmp_path: Path) -> Non
     for role, name, games in (("pursuer", "P-gen00", 32), ("evader", "E-gen00", 16)):
         log = pd.read_csv(directory.root / "members" / role / name / "train_log.csv")
         assert log["frames"].iloc[0] == games * 8, (role, log["frames"].tolist())
+
+
+def test_the_geofence_goes_to_the_named_roles_only_and_survives_the_saved_config(tmp_path: Path) -> None:
+    """``[oracles.geofence] roles = ["pursuer"]``: the pursuer's PPO settings carry the filter, the
+    evader's do not; the config written beside a run reads back equal; a bad key is named."""
+    from skyduel.policy import Role
+    from skyduel.runner.quadrotor import QuadrotorWorld
+
+    config = load_run_config(_write(tmp_path, 'ppo_preset = "cpu"\n[oracles.geofence]\nroles = ["pursuer"]\n'
+                                              'lag = 0.25\n'))
+    assert load_run_config(_write(tmp_path, config.to_toml())) == config
+    world = QuadrotorWorld(config, tmp_path / "members")
+    assert world.oracle_context(Role.PURSUER).ppo.geofence.lag == 0.25
+    assert world.oracle_context(Role.EVADER).ppo.geofence is None
+    assert config.ppo.geofence is None  # the run's shared [ppo] table stays the paper's
+    with pytest.raises(ConfigError, match="geofence"):
+        load_run_config(_write(tmp_path, '[oracles.geofence]\nlagg = 0.2\n'))

@@ -169,7 +169,7 @@ class PPO:
         self.device = torch.device(device if device is not None else config.device)
         init_generator = torch.Generator().manual_seed(int(seed))
         model = ActorCritic(obs_size, action_size, config.actor_hidden, config.critic_hidden,
-                            config.init_std, config.normalize_observations)
+                            config.init_std, config.normalize_observations, config.geofence)
         _initialize(model, init_generator)
         self.model = model.to(self.device)
         self.learning_rate = float(config.learning_rate)

@@ -208,6 +208,10 @@ def _actor_module(policy: NeuralPolicy | DeterministicActor) -> DeterministicAct
     module = policy.actor if isinstance(policy, NeuralPolicy) else policy
     if not isinstance(module, DeterministicActor):
         raise ConfigError(f"C export needs a NeuralPolicy or DeterministicActor, got {type(policy).__name__}")
+    if getattr(module, "geofence", None) is not None:
+        raise ConfigError("C export: this actor flies through the geofence filter "
+                          "(skyduel.oracles.ppo.geofence), which the onboard C code does not implement; "
+                          "fly it from the host (skyduel fly) instead")
     if module.obs_size != OBS_DIM or module.action_size != 4:
         raise ConfigError(f"C export: the actor maps {module.obs_size} -> {module.action_size}; the onboard "
                           f"entry point is fixed at {OBS_DIM} -> 4")

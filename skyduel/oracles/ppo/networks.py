@@ -1,10 +1,13 @@
 """Actor-critic networks: ELU MLPs, a Gaussian actor with state-independent log-std, and the in-model
-empirical observation normalizer (so an exported actor carries its normalization)."""
+empirical observation normalizer (so an exported actor carries its normalization), with the optional
+geofence filter on the action (``skyduel.oracles.ppo.geofence``)."""
 
 from __future__ import annotations
 
 import torch
 from torch import nn
+
+from skyduel.oracles.geofence_config import GeofenceConfig
 
 __all__ = ["ActorCritic", "DeterministicActor", "EmpiricalNormalizer", "mlp"]
 
@@ -69,9 +72,14 @@ class ActorCritic(nn.Module):
     """Separate actor and critic MLPs on the same (normalized) observation; Gaussian actor, scalar critic."""
 
     def __init__(self, obs_size: int, action_size: int, actor_hidden: tuple[int, ...],
-                 critic_hidden: tuple[int, ...], init_std: float = 1.0, normalize: bool = True) -> None:
-        """Build the networks; ``normalize=False`` keeps the normalizer at identity."""
+                 critic_hidden: tuple[int, ...], init_std: float = 1.0, normalize: bool = True,
+                 geofence: GeofenceConfig | None = None) -> None:
+        """Build the networks; ``normalize=False`` keeps the normalizer at identity; ``geofence`` filters
+        the actions the env gets and the deployed actor's (it has no parameters)."""
         super().__init__()
+        from skyduel.oracles.ppo.geofence import Geofence
+
+        self.geofence = Geofence(geofence) if geofence is not None else None
         self.obs_size = int(obs_size)
         self.action_size = int(action_size)
         self.normalize = bool(normalize)
@@ -121,9 +129,10 @@ class DeterministicActor(nn.Module):
         self.actor.load_state_dict(model.actor.state_dict())
         self.obs_size = model.obs_size
         self.action_size = model.action_size
+        self.geofence = model.geofence
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
-        """Deterministic action in [-1, 1] for ``obs`` (M, obs_size)."""
-        if self.normalize:
-            obs = self.normalizer(obs)
-        return self.actor(obs).clamp(-1.0, 1.0)
+        """Deterministic action in [-1, 1] for ``obs`` (M, obs_size), through the geofence if it has one."""
+        features = self.normalizer(obs) if self.normalize else obs
+        actions = self.actor(features).clamp(-1.0, 1.0)
+        return actions if self.geofence is None else self.geofence(obs, actions)

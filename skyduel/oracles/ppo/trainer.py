@@ -101,9 +101,14 @@ class Trainer:
             self._kick = KickstartBuffer(self.kickstart, self.agent, self.config.rollout_steps, self.num_envs,
                                          self.env_seed or 0)
 
-    def _env_actions(self, actions: torch.Tensor) -> Any:
-        """Actions for the env: clamped to [-1, 1], numpy for a numpy game."""
+    def _env_actions(self, actions: torch.Tensor, obs: torch.Tensor) -> Any:
+        """Actions for the env: clamped to [-1, 1], through the model's geofence if it has one (the filter
+        is part of the env for PPO: the stored action and its likelihood are the actor's), numpy for a numpy
+        game."""
         actions = actions.clamp(-1.0, 1.0)
+        geofence = self.agent.model.geofence
+        if geofence is not None:
+            actions = geofence(obs, actions)
         return actions.cpu().numpy() if self._numpy_env else actions
 
     def learn(self, frames: int) -> list[dict[str, float]]:
@@ -190,7 +195,8 @@ class Trainer:
             if self._kick is not None:
                 self._kick.record(storage.step, obs)
             step = self.agent.act(obs)
-            next_obs, reward, terminated, truncated, info = self.env.step(self._env_actions(step["actions"]))
+            actions = self._env_actions(step["actions"], obs)
+            next_obs, reward, terminated, truncated, info = self.env.step(actions)
             next_obs = to_tensor(next_obs, self.device)
             reward = to_tensor(reward, self.device)
             terminated = to_tensor(terminated, self.device, torch.bool)

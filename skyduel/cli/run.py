@@ -19,7 +19,7 @@ def add_parser(subparsers: Any) -> None:
         description="Train a pursuer population and an evader population against each other with PSRO and\n"
                     "write a run directory (config, outcome tables, members, mixtures) with a report in\n"
                     "DIR/report/report.md and report.html. Without CONFIG it runs the embedded quick\n"
-                    "default (AMSPBH with small networks, about 20-25 minutes on 2 CPU cores; the README\n"
+                    "default (AMSPBH with small networks, 17-19 minutes on 2 idle CPU cores; the README\n"
                     "has the measured times). A stopped run continues with --resume DIR; an existing run\n"
                     "directory is never overwritten.",
         epilog="examples:\n"

@@ -370,7 +370,7 @@ def load_run_config(path: str | Path) -> RunConfig:
 
 
 def quick_default(method: str = "amspbh", seed: int = 0) -> RunConfig:
-    """Return the embedded quick default: small nets, two generations, about 20-25 minutes on 2 CPU cores.
+    """Return the embedded quick default: small nets, two generations, 17-19 minutes on 2 idle CPU cores.
 
     Budgets: the ``cpu`` PPO preset ([128, 128] nets) on 512 games x 24 steps per rollout for the pursuer
     and 256 games for the evader (``oracles.evader_num_envs``: twice the updates per frame); generation 0

@@ -132,7 +132,7 @@ class Geofence(nn.Module):
         """Blend ``actions`` (M, 4) in [-1, 1] towards the brake where the observation ``obs`` (M, 24) is
         near a face (module docstring)."""
         config = self.config
-        distance, speed, rotation = _faces(obs, config, self.upper.to(obs.dtype), self.lower.to(obs.dtype))
+        distance, speed, rotation = self._faces(obs)
         weights = _smooth_weights(distance, speed, config)
         beta = weights.amax(dim=1)
         thrust = (actions[:, 3] + 1.0) * (0.5 * self.params.thrust_max)
@@ -148,9 +148,14 @@ class Geofence(nn.Module):
         braking = acceleration_to_action(rotation, accel, actions[:, 2], self.params, self.gains)
         return actions + beta[:, None] * (braking - actions)
 
+    def _faces(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """``_faces`` of ``obs`` with this filter's arena corners."""
+        return _faces(obs, self.config, self.upper.to(obs.dtype), self.lower.to(obs.dtype))
+
     def engaged(self, obs: torch.Tensor) -> torch.Tensor:
         """The blend weight ``beta`` (M,) of each observation: 0 where the filter leaves the action alone."""
-        return blend_weights(obs, self.config).amax(dim=1)
+        distance, speed, _ = self._faces(obs)
+        return _smooth_weights(distance, speed, self.config).amax(dim=1)
 
 
 class GeofencedPolicy:

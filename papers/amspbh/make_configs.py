@@ -14,7 +14,7 @@ from pathlib import Path
 from skyduel.runner import EvaluationConfig, PretrainConfig, RunConfig, method_preset, quick_default
 
 HERE = Path(__file__).parent / "configs"
-METHODS = ("amspbh", "amspb", "amsdrl")
+METHODS = ("amspbh", "amspb", "amsdrl", "nash")  # nash: PSRO's reference meta-solver
 # Hedge ablation grid (gamma_h, eta_h): the paper ablates both around the nominal (0.7, 2) and names
 # (0.7, 0.5) as its outlier; it does not list the grid, so this one brackets both on each axis.
 ABLATION_GAMMAS = (0.5, 0.7, 0.9)

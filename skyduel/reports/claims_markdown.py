@@ -31,11 +31,15 @@ def _wide(estimates: pd.DataFrame, metrics: Sequence[str], methods: Sequence[str
 
 def _seeds_text(item: Difference) -> str:
     """The seeds-to-resolve cell: empty once resolved, "~12", or why no count can be given."""
+    from skyduel.reports.claims_statistics import MAX_PROJECTED_SEEDS
+
     if item.verdict.startswith("resolved"):
         return ""
     if item.seeds_needed is not None:
         return f"~{item.seeds_needed}"
-    return "none: one seed" if item.seeds < 2 else "none: the estimate is 0"
+    if item.seeds < 2:
+        return "none: one seed"
+    return f"not resolvable: the estimate is too close to 0 (> {MAX_PROJECTED_SEEDS} seeds)"
 
 
 def _comparisons(differences: Sequence[Difference], level: float) -> str:

@@ -17,7 +17,8 @@ the uncertainty. A difference of two methods combines independent draws of
 both means (paired by seed for two quantities of the same runs). Its verdict: "resolved: A > B" when the
 interval lies above 0, "resolved: A < B" below 0, else "not resolved at this scale", with the seeds per
 method that would resolve it if the half-width shrank as ``sqrt(n_now / n)``; one seed has no spread
-over seeds and resolves nothing.
+over seeds and resolves nothing. A projection past ``MAX_PROJECTED_SEEDS`` is not given: such a difference
+is too close to 0 for its sign to be settled by seeds at this scale ("not resolvable").
 """
 
 from __future__ import annotations
@@ -37,6 +38,7 @@ from skyduel.policy import Role
 
 __all__ = [
     "DRAWS",
+    "MAX_PROJECTED_SEEDS",
     "OUTCOMES",
     "Difference",
     "SeedEstimate",
@@ -56,6 +58,11 @@ OUTCOMES: tuple[str, ...] = tuple(OUTCOME_NAMES.values())
 evader_oob), in the order of a cell's counts."""
 DRAWS = 2000
 """Bootstrap draws per estimate."""
+MAX_PROJECTED_SEEDS = 100
+"""The most seeds per method a projection names. The projection holds the point estimate fixed while the
+interval shrinks; past ~100 seeds the estimate is within a tenth of the present half-width of 0, where
+that assumption says nothing (a difference of -0.00 projected to ~236,244,147 seeds), so such a
+difference reads "not resolvable" instead."""
 Statistic = Callable[[np.ndarray], np.ndarray]
 """``statistic(counts) -> values``: counts (or outcome shares; only each cell's proportions matter) of shape
 ``(draws, cells, outcomes)`` to one value per draw."""
@@ -167,11 +174,12 @@ def verdict(low: float, high: float, first: str, second: str, seeds: int) -> str
 
 def seeds_to_resolve(point: float, low: float, high: float, seeds: int) -> int | None:
     """Seeds per method at which the interval's half-width, shrinking as ``sqrt(seeds / n)``, falls below
-    ``|point|`` (None: one seed, or a zero or missing estimate)."""
+    ``|point|`` (None: one seed, a zero or missing estimate, or past ``MAX_PROJECTED_SEEDS``)."""
     half = (high - low) / 2.0
     if seeds < 2 or not (np.isfinite(point) and np.isfinite(half)) or point == 0:
         return None
-    return max(math.ceil(seeds * (half / abs(point)) ** 2), seeds + 1)
+    needed = max(math.ceil(seeds * (half / abs(point)) ** 2), seeds + 1)
+    return needed if needed <= MAX_PROJECTED_SEEDS else None
 
 
 @dataclasses.dataclass(frozen=True)

@@ -92,6 +92,23 @@ def test_verdict_rule_and_seeds_to_resolve() -> None:
     assert seeds_to_resolve(0.0, -0.1, 0.1, 3) is None
     assert seeds_to_resolve(0.1, -0.1, 0.3, 1) is None
     assert seeds_to_resolve(0.3, 0.29, 0.31, 3) == 4  # never fewer than one more seed
+    # RESULTS.md once printed ~236244147 for -0.00 [-0.26, +0.33]: past the cap no count is given
+    assert seeds_to_resolve(-0.0001, -0.26, 0.33, 3) is None
+    assert seeds_to_resolve(0.05, -0.5, 0.6, 3) is None  # 3 * 11^2 = 363 > MAX_PROJECTED_SEEDS
+    assert seeds_to_resolve(0.1, -0.45, 0.65, 3) == 91  # ceil(3 * 5.5^2), under the cap
+
+
+def test_an_unresolvable_difference_reads_so_in_the_markdown() -> None:
+    from skyduel.reports.claims_markdown import _seeds_text
+    from skyduel.reports.claims_statistics import MAX_PROJECTED_SEEDS, Difference
+
+    tiny = Difference("E agent vs held-out", "amspbh", "amsdrl", -0.0001, -0.26, 0.33, 3)
+    assert tiny.seeds_needed is None
+    assert _seeds_text(tiny).startswith("not resolvable") and str(MAX_PROJECTED_SEEDS) in _seeds_text(tiny)
+    near = Difference("P vs APF", "amspbh", "amsdrl", 0.1, -0.1, 0.3, 3)
+    assert _seeds_text(near) == "~12"
+    assert _seeds_text(Difference("P vs APF", "a", "b", 0.1, -0.1, 0.3, 1)) == "none: one seed"
+    assert _seeds_text(Difference("P vs APF", "a", "b", 0.3, 0.1, 0.5, 3)) == ""
 
 
 def test_paired_difference_of_the_same_runs_and_against_a_constant() -> None:

@@ -65,6 +65,7 @@ def agent_table(game: EmpiricalGame, agent: DeployableAgent, final_member: str |
         if row is not None:
             table[f"{label} ({name})" if label != name else label] = row.reindex(table.index).to_numpy()
     table.attrs["name"] = f"agent_{agent.role}"
+    table.attrs["caption"] = f"{agent.role.capitalize()} agent: win rate per opponent"
     return table
 
 

@@ -118,8 +118,13 @@ def write_report(report: Report, folder: Path) -> None:
                 name = item.attrs.get("name", f"table{table_index}")
                 atomic_write_with(folder / "tables" / f"{name}.csv", lambda path, t=item: t.to_csv(path))
                 shown = item.attrs.get("display", item)  # e.g. "0.82 [0.77, 0.86]" cells; CSV stays numeric
-                markdown += [markdown_table(shown), ""]
-                body.append(shown.to_html(float_format=lambda v: f"{v:.2f}", na_rep="", border=0))
+                caption = item.attrs.get("caption", "")  # tells apart tables that follow each other
+                markdown += [*([f"**{caption}**", ""] if caption else []), markdown_table(shown), ""]
+                table_html = shown.to_html(float_format=lambda v: f"{v:.2f}", na_rep="", border=0)
+                if caption:
+                    head, _, rest = table_html.partition(">")
+                    table_html = f"{head}><caption>{html.escape(caption)}</caption>{rest}"
+                body.append(table_html)
             else:
                 name, figure = item
                 png = _figure_png(figure)
@@ -129,7 +134,9 @@ def write_report(report: Report, folder: Path) -> None:
                 body.append(f'<img alt="{html.escape(name)}" src="data:image/png;base64,{encoded}">')
     atomic_write_text(folder / "report.md", "\n".join(markdown))
     style = ("body{font-family:sans-serif;max-width:1100px;margin:2em auto}img{max-width:100%}"
-             "table{border-collapse:collapse}td,th{padding:2px 8px;border-bottom:1px solid #ddd}"
+             "table{border-collapse:collapse;margin-bottom:1em}"
+             "caption{text-align:left;font-weight:bold;padding:4px 0}"
+             "td,th{padding:2px 8px;border-bottom:1px solid #ddd}"
              "figure.replay{display:inline-block;margin:4px;width:540px}figcaption{font-size:small}"
              "p.verdict{background:#f4f6fa;padding:4px 8px;border-left:4px solid #4a6fa5}")
     atomic_write_text(folder / "report.html", f"<!doctype html><html><head><meta charset='utf-8'>"
@@ -208,6 +215,7 @@ def build_report(game: EmpiricalGame, summary: RunSummary, folder: str | Path, *
         items.append(("opponent_mixture", figures.mixture_figure(mixture_tables)))
         for name, table in mixture_tables.items():
             table.attrs["name"] = f"mixture_{name.split()[0]}"
+            table.attrs["caption"] = f"Opponents of the {name}"
             items.append(table)
         report.section("Opponent mixtures", *items)
     logs = summary.training_logs

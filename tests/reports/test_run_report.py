@@ -69,6 +69,10 @@ def test_report_labels_generations_from_the_member_list(tmp_path: Path) -> None:
     mixture = pd.read_csv(tmp_path / "report" / "tables" / "mixture_pursuer.csv", index_col=0)
     assert list(mixture.columns) == ["hover", "Pre"]
     assert "final pursuer #2 and evader #2" in markdown
+    # tables that follow each other carry their caption in both formats
+    assert "**Opponents of the pursuer training**" in markdown
+    page = (tmp_path / "report" / "report.html").read_text()
+    assert "<caption>Opponents of the pursuer training</caption>" in page
 
 
 def test_unfinished_run_gets_a_partial_report(tmp_path: Path) -> None:

@@ -152,13 +152,16 @@ def _write_outputs(out: Path, outcomes: pd.DataFrame, scores: pd.DataFrame, runs
     summary = cross_method_summary(scores)
     wide = summary.pivot_table(index="method", columns="metric", values="mean", sort=False)
     wide.attrs["name"] = "cross_method"
+    wide.attrs["caption"] = "Per method: mean over seeds [95% interval]"
     wide.attrs["display"] = interval_display(
         wide, *(summary.pivot_table(index="method", columns="metric", values=bound, sort=False,
                                     dropna=False) for bound in ("low", "high")))
     spread = summary.set_index(["method", "metric"])[["mean", "min", "low", "high", "std", "seeds"]]
     spread.attrs["name"] = "cross_method_intervals"
+    spread.attrs["caption"] = "Per method and metric: mean, worst seed, interval, spread over seeds"
     per_run = scores.pivot_table(index="run", columns="metric", values="value", sort=False)
     per_run.attrs["name"] = "cross_method_per_run"
+    per_run.attrs["caption"] = "Per run"
     report = Report("skyduel cross-method comparison")
     report.section("Runs", ", ".join(f"{row.run} ({row.folder})" for row in runs.itertuples()))
     report.section("Cross-method evaluation",

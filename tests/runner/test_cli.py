@@ -28,6 +28,7 @@ def test_run_report_compare_round_trip(tmp_path, capsys) -> None:
     assert "balanced" in printed and "amsdrl" in printed
     assert (out / "figures" / "cross_method.png").is_file()
     assert (out / "tables" / "cross_method.csv").is_file()
+    assert "<caption>Per run</caption>" in (out / "report.html").read_text()
     assert main(["compare", str(first), str(second), "--out", str(out), "--episodes", "16", "--quiet"]) == 0
 
 

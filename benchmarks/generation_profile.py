@@ -87,8 +87,8 @@ class Timers:
         from skyduel.oracles.ppo.oracle import PPOOracle
         from skyduel.oracles.ppo.trainer import Trainer
 
-        undo = [self.wrap(PPOOracle, "train", "ppo"), self.wrap(PPOOracle, "_score", "scoring"),
-                self.wrap(PPOOracle, "_play_round", "scoring"),
+        undo = [self.wrap(PPOOracle, "train", "ppo"), self.wrap(PPOOracle, "_score_many", "scoring"),
+                self.wrap(PPOOracle, "_play_rounds", "scoring"),
                 self.wrap(PPOOracle, "_recheck_finalists", "finalists"),
                 self.wrap(KickstartBuffer, "distill", "distill"),
                 self.wrap(KickstartBuffer, "record", "teacher"), self.wrap(Trainer, "write_csv", "files"),

@@ -4,8 +4,8 @@ Constructed learning curves stand in for a best response's checkpoints: each che
 rate, and one round of scoring draws binomial games of it under two conditions (``RoundResult`` of
 ``skyduel.oracles.ppo.sequential``). Full scoring plays every round of every checkpoint (the quick
 default: 4 rounds of 64 = 256 games per condition); sequential scoring (``selection_sequential``) stops a
-checkpoint once it is resolved worse than the best open one by more than the tolerance (first rounds as
-the checkpoints come, the further rounds raced after training). Over ``--trials``
+checkpoint once it is resolved worse than the best open one by more than the tolerance (every checkpoint's
+first round, then the further rounds raced, all after training). Over ``--trials``
 seeded repetitions it prints, per curve: the games each spends, how often both keep the same checkpoint,
 and the mean true win rate of the kept checkpoint (its regret against the truly best one), the measure
 that matters when near-equal checkpoints make "the same checkpoint" a coin flip for full scoring too.
@@ -46,7 +46,7 @@ def round_games(rates: tuple[float, ...], trial: int) -> Callable[[int, int], tu
 
 
 def play(rates: tuple[float, ...], tolerance: float, trial: int) -> tuple[int, int]:
-    """Score the curve's checkpoints as the oracle does (first rounds as they come, then the race); return
+    """Score the curve's checkpoints as the oracle does (every first round, then the race); return
     the kept one's index (the best open score) and the games played."""
     scorer = SequentialScorer(ROUNDS, [1.0], tolerance)
     play_round = round_games(rates, trial)

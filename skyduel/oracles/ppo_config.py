@@ -133,8 +133,9 @@ class PPOConfig(Checked):
     selection_sequential: bool = False
     """False: every checkpoint plays all ``selection_games`` per condition. True: checkpoints are scored in
     rounds of ``selection_round_games`` per condition (at most ``ceil(selection_games /
-    selection_round_games)``, the same games for every checkpoint): the first when a checkpoint is saved,
-    the others raced after training among the checkpoints still open, each dropped once the upper end of
+    selection_round_games)``, the same games for every checkpoint): after training the first for every
+    checkpoint, then the others raced among the checkpoints still open (a round of all of them in one
+    batched game), each dropped once the upper end of
     its ``selection_confidence`` interval plus ``selection_tolerance`` is below the lower end of the best
     open one's, so neither rule could keep it (``skyduel.oracles.ppo.sequential``). The selection record
     counts each checkpoint's rounds and the games spent."""

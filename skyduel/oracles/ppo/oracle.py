@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import copy
-import dataclasses
 import math
 import os
 from collections.abc import Callable, Sequence
@@ -22,18 +20,12 @@ from skyduel.oracles.ppo.checkpoint import (
     export_onnx,
     load_checkpoint,
 )
+from skyduel.oracles.ppo.checkpoint_scoring import CheckpointScoring
 from skyduel.oracles.ppo.config import PPOConfig, WarmStartMode
 from skyduel.oracles.ppo.kickstart import Kickstart
 from skyduel.oracles.ppo.networks import DeterministicActor
 from skyduel.oracles.ppo.policy import NeuralPolicy
-from skyduel.oracles.ppo.selection import (
-    Candidate,
-    choose_candidate,
-    mixture_win_rates,
-    opponent_win_rates_by_condition,
-    rank_candidates,
-)
-from skyduel.oracles.ppo.sequential import SequentialScorer
+from skyduel.oracles.ppo.selection import Candidate, choose_candidate
 from skyduel.oracles.ppo.trainer import Trainer
 from skyduel.oracles.warm_start import ppo_warm_start
 from skyduel.policy import Policy, Role, as_policy
@@ -42,10 +34,6 @@ __all__ = ["ACTION_SIZE", "OBS_SIZE", "PPOOracle", "WarmStart"]
 
 OBS_SIZE = 24  # paper eq. (obs): o_t in R^24
 ACTION_SIZE = 4  # A = [-1, 1]^4: three body rates and collective thrust
-FINALIST_SEED_OFFSET = 1_000_003
-"""Added to a best response's seed for the finalists' second scoring, so it plays games the first did not."""
-ROUND_SEED_OFFSET = 7_919
-"""Round ``r`` of sequential scoring plays the games of seed ``seed + r * ROUND_SEED_OFFSET``."""
 
 # Two spinning OpenMP threads on 2 shared cores collapse 4x (README "Threads on CPU"); set before OpenMP.
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
@@ -54,7 +42,7 @@ WarmStart = str | Path | NeuralPolicy | dict | None
 EnvFactory = Callable[[int, int], Any]
 
 
-class PPOOracle:
+class PPOOracle(CheckpointScoring):
     """PPO best responses on ``OpponentMixtureEnv(PursuitEvasionEnv(...), role, opponents, probs)``."""
 
     name = "ppo"
@@ -161,36 +149,28 @@ class PPOOracle:
         iterations = math.ceil(frames / self.config.frames_per_rollout)
         segments = [iterations // points + (1 if k < iterations % points else 0) for k in range(points)]
         candidates: list[Candidate] = []
-        scores: list[dict[str, Any]] = []
-        scorer = self._sequential_scorer(probabilities) if self.config.selection_sequential else None
+        rows: list[dict[str, Any] | None] = []  # each checkpoint's train_log row, filled once scored
 
-        def score() -> None:
-            actor = NeuralPolicy(DeterministicActor(trainer.agent.model).cpu(), role, "candidate")
-            if scorer is None:
-                record = self._score(actor, role, opponents, probabilities, seed)
-            else:  # the first round now, the others raced after training
-                index = scorer.add(self._play_round(actor, role, opponents, probabilities, seed, 0))
-                record = self._sequential_record(scorer, index, opponents, probabilities)
-            if trainer.history:
-                trainer.history[-1]["selection/win_rate"] = record["win_rate"]
-                if "worst_win_rate" in record:
-                    trainer.history[-1]["selection/worst_win_rate"] = record["worst_win_rate"]
-            scores.append({"frames": trainer.frames, **record})
-            worst = record.get("worst_win_rate", float("nan"))
-            candidates.append(Candidate.of(trainer.agent, trainer.frames, record["win_rate"],
-                                           trainer.iteration, worst))
+        def save() -> None:
+            candidates.append(Candidate.of(trainer.agent, trainer.frames, float("nan"), trainer.iteration))
+            rows.append(trainer.history[-1] if trainer.history else None)
 
         if select_start:
-            score()
+            save()
         for count in (count for count in segments if count > 0):
             trainer.learn(count * self.config.frames_per_rollout)
-            score()
+            save()
         if not candidates:  # no frames to train
             return trainer.frames, {}
+        scorer, scores = self._score_checkpoints(trainer, candidates, role, opponents, probabilities, seed)
+        for row, record in zip(rows, scores, strict=True):
+            if row is not None:
+                row["selection/win_rate"] = record["win_rate"]
+                if "worst_win_rate" in record:
+                    row["selection/worst_win_rate"] = record["worst_win_rate"]
         spent = len(candidates) * self.config.selection_games * len(self.config.selection_conditions)
         open_candidates, open_scores = candidates, scores
         if scorer is not None:
-            self._race(scorer, trainer, candidates, scores, role, opponents, probabilities, seed)
             spent = scorer.games
             kept = [index for index, record in enumerate(scores) if not record["resolved_worse"]]
             open_candidates, open_scores = [candidates[k] for k in kept], [scores[k] for k in kept]
@@ -206,129 +186,6 @@ class PPOOracle:
         return best.frames, {"selection": {"frames": best.frames, "win_rate": best.win_rate,
                                            "rule": self.config.selection_rule, "games": spent,
                                            "sequential": scorer is not None, "candidates": scores}}
-
-    def _race(self, scorer: SequentialScorer, trainer: Trainer, candidates: list[Candidate],
-              scores: list[dict[str, Any]], role: Role, opponents: Sequence[Policy],
-              probabilities: Sequence[float], seed: int) -> None:
-        """Sequential scoring after training: the open checkpoints play their further rounds (each from
-        its saved weights); every record and candidate then holds its final scores."""
-        model = copy.deepcopy(trainer.agent.model)
-
-        def play_round(index: int, round_index: int) -> tuple[np.ndarray, np.ndarray]:
-            model.load_state_dict(candidates[index].state["model"])
-            actor = NeuralPolicy(DeterministicActor(model).cpu(), role, "candidate")
-            return self._play_round(actor, role, opponents, probabilities, seed, round_index)
-
-        scorer.race(play_round)
-        for index, candidate in enumerate(candidates):
-            record = self._sequential_record(scorer, index, opponents, probabilities)
-            scores[index].update(record)
-            candidates[index] = dataclasses.replace(candidate, win_rate=record["win_rate"],
-                                                    worst_win_rate=record.get("worst_win_rate", float("nan")))
-
-    def _recheck_finalists(self, trainer: Trainer, candidates: list[Candidate], scores: list[dict[str, Any]],
-                           role: Role, opponents: Sequence[Policy], probabilities: Sequence[float],
-                           seed: int) -> list[Candidate]:
-        """Score the ``selection_finalists`` candidates the rule ranks first again on
-        ``selection_final_games`` fresh games per condition, pool both scorings (weighted by their games)
-        into each finalist's record and return the finalists with the pooled scores: the kept checkpoint is
-        chosen among them, so the luck of the first games (the best of many noisy scores is biased upwards)
-        weighs less."""
-        ranked = rank_candidates(candidates, self.config.selection_rule, self.config.selection_tolerance)
-        second = self.config.selection_final_games
-        model = copy.deepcopy(trainer.agent.model)
-        position = {id(candidate): index for index, candidate in enumerate(candidates)}
-        finalists = []
-        for candidate in ranked[:self.config.selection_finalists]:
-            model.load_state_dict(candidate.state["model"])
-            actor = NeuralPolicy(DeterministicActor(model).cpu(), role, "candidate")
-            again = self._score(actor, role, opponents, probabilities, seed + FINALIST_SEED_OFFSET, second)
-            record = scores[position[id(candidate)]]
-            first = record.get("games_per_condition", self.config.selection_games)
-            pooled = self._pool(record, again, first, second, probabilities)
-            first_scores = {key: record[key] for key in ("win_rate", "worst_win_rate", "opponents")
-                            if key in record}
-            record.update({"finalist": True, "first": first_scores, "final": again, **pooled})
-            finalists.append(dataclasses.replace(candidate, win_rate=pooled["win_rate"],
-                                                 worst_win_rate=pooled.get("worst_win_rate", float("nan"))))
-        return finalists
-
-    @staticmethod
-    def _pool(first: dict[str, Any], second: dict[str, Any], first_games: int, second_games: int,
-              probabilities: Sequence[float]) -> dict[str, Any]:
-        """The scores of two scorings pooled by their game counts (per opponent when scored per opponent)."""
-        share = second_games / (first_games + second_games)
-        if "opponents" not in first:
-            return {"win_rate": _pooled_rate(first["win_rate"], second["win_rate"], share)}
-        rates = [_pooled_rate(rate, second["opponents"][name], share)
-                 for name, rate in first["opponents"].items()]
-        weights = np.asarray(probabilities, dtype=np.float64)
-        return _support_scores(list(first["opponents"]), np.asarray(rates), weights[weights > 0])
-
-    def _score(self, actor: Policy, role: Role, opponents: Sequence[Policy], probabilities: Sequence[float],
-               seed: int, games: int | None = None) -> dict[str, Any]:
-        """A checkpoint's selection score over ``games`` (default ``selection_games``) per condition, the
-        mean over ``selection_conditions``: its mixture win rate (``mixture``), or (``mixture_then_worst``)
-        its win rate per opponent of the mixture's support, the mixture's reweighting of those and the worst
-        of them."""
-        games = self.config.selection_games if games is None else games
-        conditions = self.config.selection_conditions  # all played in one batched game
-        if self.config.selection_rule == "mixture":
-            return {"win_rate": float(np.mean(mixture_win_rates(actor, role, opponents, probabilities, games,
-                                                                seed, self.game_config, conditions)))}
-        weights = np.asarray(probabilities, dtype=np.float64)
-        support = np.flatnonzero(weights > 0)
-        judged = [opponents[k] for k in support]
-        per_condition = opponent_win_rates_by_condition(actor, role, judged, games, seed, self.game_config,
-                                                        conditions)[0]
-        names = [str(getattr(opponent, "name", k)) for k, opponent in zip(support, judged, strict=True)]
-        return _support_scores(names, np.nanmean(per_condition, axis=0), weights[support])
-
-    def _sequential_scorer(self, probabilities: Sequence[float]) -> SequentialScorer:
-        """The scorer of one best response's checkpoints (``selection_sequential``)."""
-        weights = np.asarray(probabilities, dtype=np.float64)
-        rounds = math.ceil(self.config.selection_games / self.config.selection_round_games)
-        support = [1.0] if self.config.selection_rule == "mixture" else weights[weights > 0]
-        return SequentialScorer(rounds, support, self.config.selection_tolerance,
-                                self.config.selection_confidence)
-
-    def _play_round(self, actor: Policy, role: Role, opponents: Sequence[Policy],
-                    probabilities: Sequence[float], seed: int, index: int) -> tuple[np.ndarray, np.ndarray]:
-        """Round ``index`` of sequential scoring (``selection_round_games`` per condition, seed ``seed +
-        index x ROUND_SEED_OFFSET``): wins and games per condition (C, 1), or per condition and opponent
-        of the support (C, K) under ``mixture_then_worst``."""
-        games, conditions = self.config.selection_round_games, self.config.selection_conditions
-        round_seed = seed + index * ROUND_SEED_OFFSET
-        if self.config.selection_rule == "mixture":
-            rates = mixture_win_rates(actor, role, opponents, probabilities, games, round_seed,
-                                      self.game_config, conditions)
-            return np.round(rates * games)[:, None], np.full((len(conditions), 1), float(games))
-        weights = np.asarray(probabilities, dtype=np.float64)
-        judged = [opponents[k] for k in np.flatnonzero(weights > 0)]
-        rates, played = opponent_win_rates_by_condition(actor, role, judged, games, round_seed,
-                                                        self.game_config, conditions)
-        return np.round(np.nan_to_num(rates) * played), played.astype(np.float64)
-
-    def _sequential_record(self, scorer: SequentialScorer, index: int, opponents: Sequence[Policy],
-                           probabilities: Sequence[float]) -> dict[str, Any]:
-        """``_score``'s record of checkpoint ``index`` from its games so far, with its ``rounds``,
-        ``games_per_condition``, interval (``low``, ``high``) and ``resolved_worse``."""
-        result = scorer.record(index)
-        if self.config.selection_rule == "mixture":
-            record: dict[str, Any] = {"win_rate": result["score"]}
-        else:
-            weights = np.asarray(probabilities, dtype=np.float64)
-            support = np.flatnonzero(weights > 0)
-            names = [str(getattr(opponents[k], "name", k)) for k in support]
-            games = result["games"]
-            rates = np.where(games > 0, result["wins"] / np.maximum(games, 1), np.nan)
-            with np.errstate(all="ignore"):
-                record = _support_scores(names, np.nanmean(rates, axis=0), weights[support])
-        record.update({"rounds": result["rounds"],
-                       "games_per_condition": result["rounds"] * self.config.selection_round_games,
-                       "low": result["low"], "high": result["high"],
-                       "resolved_worse": result["resolved_worse"]})
-        return record
 
     @staticmethod
     def _payload(warm_start: WarmStart) -> dict[str, Any]:
@@ -351,22 +208,3 @@ class PPOOracle:
             raise ConfigError(f"warm start: checkpoint is a {payload.get('role')} policy, training a "
                               f"{role.value}")
         return agent_from_checkpoint(payload, config=self.config, optimizer=(mode == "full"), seed=seed)
-
-
-def _support_scores(names: list[str], rates: np.ndarray, weights: np.ndarray) -> dict[str, Any]:
-    """The ``mixture_then_worst`` record from win rates against the support's opponents: their mixture
-    reweighting (over the opponents with a rate), the worst of them, and each by name."""
-    seen = np.isfinite(rates)
-    return {"win_rate": float(np.sum(weights[seen] * rates[seen]) / np.sum(weights[seen])),
-            "worst_win_rate": float(np.min(rates[seen])),
-            "opponents": {name: float(rate) for name, rate in zip(names, rates, strict=True)}}
-
-
-def _pooled_rate(first: float, second: float, share: float) -> float:
-    """``(1 - share) * first + share * second``, or the one of them that is not NaN (an opponent that drew
-    no game in one scoring)."""
-    if not math.isfinite(second):
-        return first
-    if not math.isfinite(first):
-        return second
-    return (1 - share) * first + share * second

@@ -4,11 +4,12 @@ PPO maximizes the shaped return of the paper's rewards, but the empirical game s
 rate (capture or evader out of bounds for the pursuer; escape or pursuer out of bounds for the evader). The
 two can disagree: a pursuer can learn gentler, more "rewarding" interceptions (the capture bonus decays
 with the closing speed) that win fewer games. When ``PPOConfig.selection_points`` > 0 the oracle trains in
-that many equal segments, scores the deterministic actor after each on the same games against the training
-mixture (common random numbers; under each of ``selection_conditions``: the training conditions, and, if
-listed, the paper's evaluation spawn with nominal dynamics, which is also the hardware trials' spawn, so
-that a member is chosen that also wins from there) and keeps the checkpoint with the highest mean win rate,
-as an approximate best response in the payoff of the empirical game (the meta-game of PSRO; Lanctot et
+that many equal segments, saves the deterministic actor after each, scores every saved actor once training
+ends on the same games against the training mixture (common random numbers; under each of
+``selection_conditions``: the training conditions, and, if listed, the paper's evaluation spawn with
+nominal dynamics, which is also the hardware trials' spawn, so that a member is chosen that also wins from
+there) and keeps the checkpoint with the highest mean win rate, as an approximate best response in the
+payoff of the empirical game (the meta-game of PSRO; Lanctot et
 al. 2017, "A Unified Game-Theoretic Approach to Multiagent Reinforcement Learning").
 
 ``selection_rule = "mixture_then_worst"`` scores every opponent of the mixture on its own share of the games
@@ -22,7 +23,10 @@ Both conditions of a scoring are played in one batched game (``condition_outcome
 ``len(conditions) x games`` games whose blocks start exactly as the separate env of each condition would
 (its spawns and Table I multipliers, its opponents and their per-episode draws, from the same seed), so the
 outcome of every game equals the one-condition-at-a-time scoring's while the learner's actor and each
-opponent make one call per step instead of one per condition.
+opponent make one call per step instead of one per condition. The checkpoints go in the same env too
+(``batched_condition_outcomes``: all checkpoints of a best response, the finalists, or a sequential round's
+open checkpoints, each checkpoint's actor on its own rows), so that each opponent and the simulator step
+once for all of them.
 """
 
 from __future__ import annotations
@@ -36,8 +40,9 @@ import numpy as np
 
 from skyduel.policy import Policy, Role
 
-__all__ = ["Candidate", "choose_candidate", "condition_outcomes", "mixture_win_rate", "mixture_win_rates",
-           "opponent_win_rates", "opponent_win_rates_by_condition", "rank_candidates"]
+__all__ = ["Candidate", "batched_condition_outcomes", "batched_mixture_win_rates",
+           "batched_opponent_win_rates", "choose_candidate", "condition_outcomes", "mixture_win_rate",
+           "mixture_win_rates", "opponent_win_rates", "opponent_win_rates_by_condition", "rank_candidates"]
 
 
 @dataclasses.dataclass
@@ -114,10 +119,20 @@ def mixture_win_rates(policy: Policy, role: Role | str, opponents: Sequence[Poli
                       probabilities: Sequence[float], games: int, seed: int, game_config: Any = None,
                       conditions: Sequence[str] = ("training",)) -> np.ndarray:
     """``mixture_win_rate`` under each of ``conditions`` (C,), all played in one batched game."""
+    return batched_mixture_win_rates([policy], role, opponents, probabilities, games, seed, game_config,
+                                     conditions)[0]
+
+
+def batched_mixture_win_rates(policies: Sequence[Policy], role: Role | str, opponents: Sequence[Policy],
+                              probabilities: Sequence[float], games: int, seed: int, game_config: Any = None,
+                              conditions: Sequence[str] = ("training",)) -> list[np.ndarray]:
+    """``mixture_win_rates`` of each of ``policies`` (the same games for all), in one batched game."""
     from skyduel.game.outcome import wins
 
-    results = condition_outcomes(policy, role, opponents, probabilities, games, seed, game_config, conditions)
-    return np.array([wins(outcome, Role(role)).mean() for outcome, _ in results], dtype=np.float64)
+    results = batched_condition_outcomes(policies, role, opponents, probabilities, games, seed, game_config,
+                                         conditions)
+    return [np.array([wins(outcome, Role(role)).mean() for outcome, _ in per_condition], dtype=np.float64)
+            for per_condition in results]
 
 
 def opponent_win_rates_by_condition(policy: Policy, role: Role | str, opponents: Sequence[Policy],
@@ -125,19 +140,31 @@ def opponent_win_rates_by_condition(policy: Policy, role: Role | str, opponents:
                                     conditions: Sequence[str] = ("training",)
                                     ) -> tuple[np.ndarray, np.ndarray]:
     """``opponent_win_rates`` under each of ``conditions``: rates and game counts (C, K), one batched game."""
+    return batched_opponent_win_rates([policy], role, opponents, games, seed, game_config, conditions)[0]
+
+
+def batched_opponent_win_rates(policies: Sequence[Policy], role: Role | str, opponents: Sequence[Policy],
+                               games: int, seed: int, game_config: Any = None,
+                               conditions: Sequence[str] = ("training",)
+                               ) -> list[tuple[np.ndarray, np.ndarray]]:
+    """``opponent_win_rates_by_condition`` of each of ``policies`` (the same games for all), in one
+    batched game."""
     from skyduel.game.outcome import wins
 
     count = len(opponents)
-    results = condition_outcomes(policy, role, opponents, np.full(count, 1.0 / count), games, seed,
-                                 game_config, conditions)
-    rates, played = [], []
-    for outcome, opponent in results:
-        won = wins(outcome, Role(role)).astype(np.float64)
-        games_played = np.bincount(opponent, minlength=count)
-        totals = np.bincount(opponent, weights=won, minlength=count)
-        rates.append(np.where(games_played > 0, totals / np.maximum(games_played, 1), np.nan))
-        played.append(games_played)
-    return np.array(rates), np.array(played)
+    results = batched_condition_outcomes(policies, role, opponents, np.full(count, 1.0 / count), games, seed,
+                                         game_config, conditions)
+    per_policy = []
+    for per_condition in results:
+        rates, played = [], []
+        for outcome, opponent in per_condition:
+            won = wins(outcome, Role(role)).astype(np.float64)
+            games_played = np.bincount(opponent, minlength=count)
+            totals = np.bincount(opponent, weights=won, minlength=count)
+            rates.append(np.where(games_played > 0, totals / np.maximum(games_played, 1), np.nan))
+            played.append(games_played)
+        per_policy.append((np.array(rates), np.array(played)))
+    return per_policy
 
 
 def condition_outcomes(policy: Policy, role: Role | str, opponents: Sequence[Policy],
@@ -145,9 +172,22 @@ def condition_outcomes(policy: Policy, role: Role | str, opponents: Sequence[Pol
                        conditions: Sequence[str]) -> list[tuple[np.ndarray, np.ndarray]]:
     """Per condition, the outcome codes of the first episode of ``games`` games and each game's opponent
     index, equal game by game to ``_first_outcomes`` of that condition alone, all in one batched env."""
-    if len(conditions) == 1:
-        return [_first_outcomes(policy, role, opponents, probabilities, games, seed, game_config,
-                                conditions[0])]
+    return batched_condition_outcomes([policy], role, opponents, probabilities, games, seed, game_config,
+                                      conditions)[0]
+
+
+def batched_condition_outcomes(policies: Sequence[Policy], role: Role | str, opponents: Sequence[Policy],
+                               probabilities: Sequence[float], games: int, seed: int, game_config: Any,
+                               conditions: Sequence[str]) -> list[list[tuple[np.ndarray, np.ndarray]]]:
+    """Per policy and condition, ``condition_outcomes``: every policy plays the same games (the conditions'
+    blocks repeated once per policy, each block starting as its condition's own env would), all in one
+    env of ``len(policies) x len(conditions) x games`` games, where each policy acts on its own rows and
+    each opponent makes one call per step for every policy's games."""
+    if not policies:
+        raise ValueError("batched_condition_outcomes: no policies")
+    if len(policies) == 1 and len(conditions) == 1:
+        return [[_first_outcomes(policies[0], role, opponents, probabilities, games, seed, game_config,
+                                 conditions[0])]]
     from skyduel.dynamics import QuadrotorState
     from skyduel.dynamics.randomization import ParameterMultipliers
     from skyduel.game import OpponentMixtureEnv, PursuitEvasionEnv
@@ -161,18 +201,41 @@ def condition_outcomes(policy: Policy, role: Role | str, opponents: Sequence[Pol
         for role_name, rows in (("pursuer", pursuers), ("evader", evaders)):
             states[role_name].append(spawn[role_name])
             multipliers[role_name].append(drawn[rows])
-    options = {"states": {name: QuadrotorState.concatenate(parts) for name, parts in states.items()},
-               "multipliers": {name: ParameterMultipliers.concatenate(parts)
+    copies = len(policies)
+    options = {"states": {name: QuadrotorState.concatenate(parts * copies) for name, parts in states.items()},
+               "multipliers": {name: ParameterMultipliers.concatenate(parts * copies)
                                for name, parts in multipliers.items()}}
-    total = games * len(conditions)
+    blocks = len(conditions) * copies
+    total = games * blocks
     game = PursuitEvasionEnv(total, game_config, seed, condition="evaluation")  # parameters come per game
     env = OpponentMixtureEnv(game, Role(role), list(opponents), list(probabilities), seed=seed,
-                             blocks=len(conditions))
+                             blocks=blocks)
     obs, info = env.reset(seed=seed, options=options)
-    outcome = _play_out(env, policy, game.config.horizon_steps, total, obs)
+    learner = policies[0] if copies == 1 else _RowSlices(policies, games * len(conditions))
+    outcome = _play_out(env, learner, game.config.horizon_steps, total, obs)
     opponent = np.asarray(info["opponent"], dtype=np.int64)
-    return [(outcome[k * games:(k + 1) * games], opponent[k * games:(k + 1) * games])
-            for k in range(len(conditions))]
+    span = games * len(conditions)
+    return [[(outcome[k * games + p * span:(k + 1) * games + p * span],
+              opponent[k * games + p * span:(k + 1) * games + p * span]) for k in range(len(conditions))]
+            for p in range(copies)]
+
+
+class _RowSlices:
+    """Several policies as one: policy ``p`` acts on rows ``[p * rows, (p + 1) * rows)`` (one call each)."""
+
+    def __init__(self, policies: Sequence[Policy], rows: int) -> None:
+        """``policies`` in row order, ``rows`` each."""
+        self.policies = list(policies)
+        self.rows = int(rows)
+
+    def act(self, obs: Any) -> Any:
+        """Every policy's actions on its rows, stacked in row order."""
+        parts = [policy.act(obs[p * self.rows:(p + 1) * self.rows]) for p, policy in enumerate(self.policies)]
+        if isinstance(parts[0], np.ndarray):
+            return np.concatenate(parts)
+        import torch
+
+        return torch.cat(parts)
 
 
 def _play_out(env: Any, policy: Policy, horizon: int, games: int, obs: Any) -> np.ndarray:

@@ -2,15 +2,16 @@
 
 With ``PPOConfig.selection_sequential`` checkpoints are scored in rounds of ``selection_round_games`` games
 per condition (round ``r`` plays the same games for every checkpoint: common random numbers), at most
-``ceil(selection_games / selection_round_games)`` rounds each: every checkpoint plays its first round when
-it is saved, and after training the rounds that follow are played by the checkpoints still open, one round
-at a time (successive elimination). Before each round, and after the last, a checkpoint is dropped once it
-is resolved worse than the best open one: the upper end of its ``selection_confidence`` Wilson interval
-(``skyduel.egta.intervals``) plus ``selection_tolerance`` lies below the lower end of the best's. Such a
-checkpoint can be neither the best (rule ``mixture``) nor within the tolerance of it (``mixture_then_worst``),
-so the oracle keeps none that was dropped; the games it did not play are saved. Racing after training,
-rather than as checkpoints arrive, also drops the early checkpoints of a rising learning curve, which
-were the best so far when they were saved.
+``ceil(selection_games / selection_round_games)`` rounds each: after training every checkpoint plays its
+first round, then the checkpoints still open play the rounds that follow, one round at a time (successive
+elimination), all open checkpoints' games of a round in one batched game (``race_batched``). Before each
+round, and after the last, a checkpoint is dropped once it is resolved worse than the best open one: the
+upper end of its ``selection_confidence`` Wilson interval (``skyduel.egta.intervals``) plus
+``selection_tolerance`` lies below the lower end of the best's. Such a checkpoint can be neither the best
+(rule ``mixture``) nor within the tolerance of it (``mixture_then_worst``), so the oracle keeps none that
+was dropped; the games it did not play are saved. Racing after training, rather than as checkpoints
+arrive, also drops the early checkpoints of a rising learning curve, which were the best so far when they
+were saved.
 
 A score is a weighted mean of win rates: over the conditions (equal weights) and, per opponent, the
 mixture's weights (``mixture_then_worst``). Its interval is the Wilson interval at Kish's effective number
@@ -55,8 +56,8 @@ def score_interval(wins: np.ndarray, games: np.ndarray, weights: np.ndarray,
 
 
 class SequentialScorer:
-    """Successive elimination over a best response's checkpoints: each plays its first round when it is
-    saved (``add``), then ``race`` plays the further rounds of those still open, round by round, and
+    """Successive elimination over a best response's checkpoints: each comes with its first round
+    (``add``), then ``race`` plays the further rounds of those still open, round by round, and
     drops a checkpoint once it is resolved worse than the best by more than ``tolerance``."""
 
     def __init__(self, rounds: int, weights: Sequence[float], tolerance: float, level: float = 0.95) -> None:
@@ -103,11 +104,21 @@ class SequentialScorer:
     def race(self, play_round: Callable[[int, int], RoundResult]) -> None:
         """Play rounds 1, 2, ... (``play_round(checkpoint, round)``) of the open checkpoints, eliminating
         before each round and after the last, until every open one has played all rounds."""
+        self.race_batched(lambda indices, round_index: [play_round(index, round_index) for index in indices])
+
+    def race_batched(self, play_rounds: Callable[[list[int], int], Sequence[RoundResult]]) -> None:
+        """``race`` with one call per round: ``play_rounds(checkpoints, round)`` plays that round of every
+        open checkpoint that has not played it yet (in one batched game, say) and returns their counts in
+        the order given."""
         for round_index in range(1, self.rounds):
-            for index in self.eliminate():
-                if self.rounds_played[index] > round_index:
-                    continue
-                wins, games = (np.asarray(part, dtype=np.float64) for part in play_round(index, round_index))
+            due = [index for index in self.eliminate() if self.rounds_played[index] <= round_index]
+            if not due:
+                continue
+            results = list(play_rounds(due, round_index))
+            if len(results) != len(due):
+                raise ValueError(f"play_rounds returned {len(results)} results for {len(due)} checkpoints")
+            for index, result in zip(due, results, strict=True):
+                wins, games = (np.asarray(part, dtype=np.float64) for part in result)
                 self.wins[index] = self.wins[index] + wins
                 self.played[index] = self.played[index] + games
                 self.rounds_played[index] += 1

@@ -9,7 +9,7 @@ import pytest
 from skyduel.errors import ConfigError
 from skyduel.oracles import make_policy
 from skyduel.oracles.ppo import NeuralPolicy, PPOConfig, PPOOracle
-from skyduel.oracles.ppo.oracle import FINALIST_SEED_OFFSET
+from skyduel.oracles.ppo.checkpoint_scoring import FINALIST_SEED_OFFSET
 from skyduel.oracles.ppo.selection import (
     Candidate,
     choose_candidate,

@@ -94,3 +94,50 @@ def test_network_actors_play_the_same_games_batched() -> None:
                                             condition)
         np.testing.assert_array_equal(batched[index][0], outcome)
         np.testing.assert_array_equal(batched[index][1], opponent)
+
+
+def test_several_policies_in_one_game_play_what_each_plays_alone() -> None:
+    """``batched_condition_outcomes``: two learners (handcrafted and an untrained network) on the same
+    games in one env get, game by game, the outcomes and opponents each gets alone."""
+    from skyduel.oracles.ppo import PPO, NeuralPolicy
+    from skyduel.oracles.ppo.networks import DeterministicActor
+    from skyduel.oracles.ppo.selection import batched_condition_outcomes
+
+    config = PPOConfig.cpu()
+
+    def learners() -> list:
+        net = NeuralPolicy(DeterministicActor(PPO(24, 4, config, seed=1).model), "pursuer", "net1")
+        return [make_policy("frpn", 32, None, 0), net]
+
+    def judges() -> list:
+        return [make_policy("trajectories", 32, None, 4), make_policy("apf", 32, None, 5)]
+
+    opponents = judges()
+    batched = batched_condition_outcomes(learners(), "pursuer", opponents, [0.4, 0.6], 32, 9, None,
+                                         CONDITIONS)
+    assert len(batched) == 2 and all(len(per_condition) == 2 for per_condition in batched)
+    for learner, per_condition in zip(learners(), batched, strict=True):
+        alone = condition_outcomes(learner, "pursuer", judges(), [0.4, 0.6], 32, 9, None, CONDITIONS)
+        for (outcome, opponent), (alone_outcome, alone_opponent) in zip(per_condition, alone, strict=True):
+            np.testing.assert_array_equal(outcome, alone_outcome)
+            np.testing.assert_array_equal(opponent, alone_opponent)
+    assert not np.array_equal(batched[0][0][0], batched[1][0][0])  # two learners, not one copy
+
+
+@pytest.mark.parametrize("rule", ["mixture", "mixture_then_worst"])
+def test_a_sequential_round_of_several_checkpoints_equals_their_rounds_one_by_one(rule: str) -> None:
+    """The oracle's batched round (the race after training) gives each checkpoint the counts of its round
+    played alone, for both rules."""
+    config = dataclasses.replace(PPOConfig.cpu(), selection_conditions=CONDITIONS, selection_rule=rule,
+                                 selection_sequential=True, selection_round_games=16)
+    oracle = PPOOracle(config, progress=False, tensorboard=False)
+
+    def actors() -> list:
+        return [make_policy("frpn", 16, None, 0), make_policy("pure_pursuit", 16, None, 1)]
+
+    judges = [make_policy("circle", 16, None, 4), make_policy("lemniscate", 16, None, 5)]
+    batched = oracle._play_rounds(actors(), Role.PURSUER, judges, [0.3, 0.7], seed=2, index=1)
+    for actor, (wins, games) in zip(actors(), batched, strict=True):
+        alone_wins, alone_games = oracle._play_round(actor, Role.PURSUER, judges, [0.3, 0.7], seed=2, index=1)
+        np.testing.assert_array_equal(wins, alone_wins)
+        np.testing.assert_array_equal(games, alone_games)

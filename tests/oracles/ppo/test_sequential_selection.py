@@ -112,3 +112,31 @@ def test_oracle_records_rounds_and_games_spent(rule: str) -> None:
     kept = next(candidate for candidate in candidates if candidate["frames"] == selection["frames"])
     assert not kept["resolved_worse"]
     assert all(candidate["rounds"] == 2 for candidate in candidates if not candidate["resolved_worse"])
+
+
+def test_the_batched_race_plays_the_same_rounds_as_the_one_by_one_race() -> None:
+    """``race_batched`` asks for each round once, for exactly the checkpoints the one-by-one race plays,
+    and ends with the same records; a wrong number of results is refused."""
+    one_by_one, records = _score_all(tolerance=0.05)
+    batched = SequentialScorer(ROUNDS, [1.0], 0.05)
+    for checkpoint, rate in enumerate(TRUE_RATES):
+        batched.add(_rounds(rate, checkpoint)(0))
+    calls: list[tuple[list[int], int]] = []
+
+    def play_rounds(indices: list[int], round_index: int) -> list:
+        calls.append((list(indices), round_index))
+        return [_rounds(TRUE_RATES[index], index)(round_index) for index in indices]
+
+    batched.race_batched(play_rounds)
+    assert [round_index for _, round_index in calls] == list(range(1, ROUNDS))
+    assert calls[0][0] == [2, 4]  # the three resolved worse after round 0 play no more
+    for index, record in enumerate(records):
+        again = batched.record(index)
+        assert again["rounds"] == record["rounds"] and again["resolved_worse"] == record["resolved_worse"]
+        np.testing.assert_array_equal(again["wins"], record["wins"])
+    assert batched.games == one_by_one.games
+    with pytest.raises(ValueError, match="returned 1 results for 2 checkpoints"):
+        fresh = SequentialScorer(ROUNDS, [1.0], 0.05)
+        for checkpoint, rate in enumerate(TRUE_RATES):
+            fresh.add(_rounds(rate, checkpoint)(0))
+        fresh.race_batched(lambda indices, round_index: [_rounds(0.9, 0)(round_index)])

@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 
 import pandas as pd
+import pytest
 
 from tests.docs.blocks import DOCS, page_blocks
 
@@ -42,6 +43,7 @@ def test_custom_oracle_tutorial_runs_as_one_script(tmp_path: Path) -> None:
     assert newest["warm_start"] == "P-gen00"
 
 
+@pytest.mark.slow  # ~42 s; the plugins key in two workers is also covered by tests/runner/test_plugins.py
 def test_custom_oracle_from_the_command_line_with_two_workers(tmp_path: Path) -> None:
     """The page's last section as a user follows it: the first block saved as ``my_oracle.py``, the TOML
     block as ``random-search.toml``, the ``skyduel run ... --workers 2`` line run from that folder; the

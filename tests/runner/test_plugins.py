@@ -154,6 +154,7 @@ def test_plugins_key_loads_an_uninstalled_module_in_every_worker(tmp_path: Path)
 
 
 @pytest.mark.ray
+@pytest.mark.slow  # ~18 s; plugins in worker processes stay in the default run (two-worker tests above)
 def test_plugin_oracle_runs_on_ray(tmp_path: Path) -> None:
     """The same run on a local Ray instance the CLI starts: Ray workers load the plugin too."""
     pytest.importorskip("ray")

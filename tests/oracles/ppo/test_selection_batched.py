@@ -135,7 +135,7 @@ def test_a_sequential_round_of_several_checkpoints_equals_their_rounds_one_by_on
     def actors() -> list:
         return [make_policy("frpn", 16, None, 0), make_policy("pure_pursuit", 16, None, 1)]
 
-    judges = [make_policy("circle", 16, None, 4), make_policy("lemniscate", 16, None, 5)]
+    judges = [make_policy("hover", 16, None, 4), make_policy("circle", 16, None, 5)]
     batched = oracle._play_rounds(actors(), Role.PURSUER, judges, [0.3, 0.7], seed=2, index=1)
     for actor, (wins, games) in zip(actors(), batched, strict=True):
         alone_wins, alone_games = oracle._play_round(actor, Role.PURSUER, judges, [0.3, 0.7], seed=2, index=1)

@@ -46,11 +46,11 @@ class CheckpointScoring:
 
     def _score_checkpoints(self, trainer: Trainer, candidates: list[Candidate], role: Role,
                            opponents: Sequence[Policy], probabilities: Sequence[float],
-                           seed: int) -> tuple[SequentialScorer | None, list[dict[str, Any]]]:
+                           seed: int) -> tuple[SequentialScorer | None, list[dict[str, Any]], list[Policy]]:
         """Score the saved checkpoints after training, all of them in one batched game (every
         checkpoint's ``selection_games``, or under ``selection_sequential`` their first round); return the
-        sequential scorer (None when scoring in full) and each checkpoint's record, its candidate's
-        scores set from it."""
+        sequential scorer (None when scoring in full), each checkpoint's record (its candidate's scores set
+        from it) and each checkpoint's actor, for the finalists' scoring."""
         actors = self._actors(trainer, candidates, role)
         if not self.config.selection_sequential:
             records = self._score_many(actors, role, opponents, probabilities, seed)
@@ -64,11 +64,11 @@ class CheckpointScoring:
         scores = [{"frames": candidate.frames, **record} for candidate, record in zip(candidates, records,
                                                                                       strict=True)]
         if scorer is not None:
-            self._race(scorer, trainer, candidates, scores, role, opponents, probabilities, seed)
+            self._race(scorer, actors, scores, role, opponents, probabilities, seed)
         for index, (candidate, record) in enumerate(zip(candidates, scores, strict=True)):
             candidates[index] = dataclasses.replace(candidate, win_rate=record["win_rate"],
                                                     worst_win_rate=record.get("worst_win_rate", float("nan")))
-        return scorer, scores
+        return scorer, scores, actors
 
     @staticmethod
     def _actors(trainer: Trainer, candidates: Sequence[Candidate], role: Role) -> list[Policy]:
@@ -81,22 +81,21 @@ class CheckpointScoring:
             actors.append(NeuralPolicy(DeterministicActor(model).cpu(), role, "candidate"))
         return actors
 
-    def _race(self, scorer: SequentialScorer, trainer: Trainer, candidates: list[Candidate],
-              scores: list[dict[str, Any]], role: Role, opponents: Sequence[Policy],
-              probabilities: Sequence[float], seed: int) -> None:
-        """Sequential scoring's further rounds: the open checkpoints play each round in one batched game
-        (each from its saved weights); every record then holds its final scores."""
+    def _race(self, scorer: SequentialScorer, actors: Sequence[Policy], scores: list[dict[str, Any]],
+              role: Role, opponents: Sequence[Policy], probabilities: Sequence[float], seed: int) -> None:
+        """Sequential scoring's further rounds: the open checkpoints (``actors``, one per checkpoint) play
+        each round in one batched game; every record then holds its final scores."""
         def play_rounds(indices: list[int], round_index: int) -> list[tuple[np.ndarray, np.ndarray]]:
-            actors = self._actors(trainer, [candidates[index] for index in indices], role)
-            return self._play_rounds(actors, role, opponents, probabilities, seed, round_index)
+            return self._play_rounds([actors[index] for index in indices], role, opponents, probabilities,
+                                     seed, round_index)
 
         scorer.race_batched(play_rounds)
-        for index in range(len(candidates)):
+        for index in range(len(scores)):
             scores[index].update(self._sequential_record(scorer, index, opponents, probabilities))
 
-    def _recheck_finalists(self, trainer: Trainer, candidates: list[Candidate], scores: list[dict[str, Any]],
-                           role: Role, opponents: Sequence[Policy], probabilities: Sequence[float],
-                           seed: int) -> list[Candidate]:
+    def _recheck_finalists(self, candidates: list[Candidate], scores: list[dict[str, Any]],
+                           actors: Sequence[Policy], role: Role, opponents: Sequence[Policy],
+                           probabilities: Sequence[float], seed: int) -> list[Candidate]:
         """Score the ``selection_finalists`` candidates the rule ranks first again on
         ``selection_final_games`` fresh games per condition, pool both scorings (weighted by their games)
         into each finalist's record and return the finalists with the pooled scores: the kept checkpoint is
@@ -106,8 +105,8 @@ class CheckpointScoring:
         second = self.config.selection_final_games
         position = {id(candidate): index for index, candidate in enumerate(candidates)}
         chosen = ranked[:self.config.selection_finalists]
-        scored = self._score_many(self._actors(trainer, chosen, role), role, opponents, probabilities,
-                                  seed + FINALIST_SEED_OFFSET, second)  # the finalists in one batched game
+        scored = self._score_many([actors[position[id(candidate)]] for candidate in chosen], role, opponents,
+                                  probabilities, seed + FINALIST_SEED_OFFSET, second)  # one batched game
         finalists = []
         for candidate, again in zip(chosen, scored, strict=True):
             record = scores[position[id(candidate)]]

@@ -162,20 +162,22 @@ class PPOOracle(CheckpointScoring):
             save()
         if not candidates:  # no frames to train
             return trainer.frames, {}
-        scorer, scores = self._score_checkpoints(trainer, candidates, role, opponents, probabilities, seed)
+        scorer, scores, actors = self._score_checkpoints(trainer, candidates, role, opponents, probabilities,
+                                                         seed)
         for row, record in zip(rows, scores, strict=True):
             if row is not None:
                 row["selection/win_rate"] = record["win_rate"]
                 if "worst_win_rate" in record:
                     row["selection/worst_win_rate"] = record["worst_win_rate"]
         spent = len(candidates) * self.config.selection_games * len(self.config.selection_conditions)
-        open_candidates, open_scores = candidates, scores
+        kept = list(range(len(candidates)))
         if scorer is not None:
             spent = scorer.games
             kept = [index for index, record in enumerate(scores) if not record["resolved_worse"]]
-            open_candidates, open_scores = [candidates[k] for k in kept], [scores[k] for k in kept]
+        open_candidates = [candidates[k] for k in kept]
         if self.config.selection_finalists > 0 and len(open_candidates) > 1:
-            open_candidates = self._recheck_finalists(trainer, open_candidates, open_scores, role, opponents,
+            open_candidates = self._recheck_finalists(open_candidates, [scores[k] for k in kept],
+                                                      [actors[k] for k in kept], role, opponents,
                                                       probabilities, seed)
             spent += (len(open_candidates) * self.config.selection_final_games
                       * len(self.config.selection_conditions))

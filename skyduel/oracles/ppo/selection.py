@@ -104,11 +104,18 @@ def opponent_win_rates(policy: Policy, role: Role | str, opponents: Sequence[Pol
     """Win rate of ``policy`` against each opponent (NaN for one that drew no game) and its game count,
     over the first episode of ``games`` games whose opponents are drawn uniformly (the same games for the
     same ``seed``)."""
-    from skyduel.game.outcome import wins
-
     count = len(opponents)
     outcome, opponent = _first_outcomes(policy, role, opponents, np.full(count, 1.0 / count), games, seed,
                                         game_config, condition)
+    return _rates_per_opponent(outcome, opponent, count, role)
+
+
+def _rates_per_opponent(outcome: np.ndarray, opponent: np.ndarray, count: int,
+                        role: Role | str) -> tuple[np.ndarray, np.ndarray]:
+    """``role``'s win rate against each of ``count`` opponents (NaN for one that drew no game) and its game
+    count, from each game's outcome code and opponent index."""
+    from skyduel.game.outcome import wins
+
     won = wins(outcome, Role(role)).astype(np.float64)
     played = np.bincount(opponent, minlength=count)
     totals = np.bincount(opponent, weights=won, minlength=count)
@@ -149,20 +156,13 @@ def batched_opponent_win_rates(policies: Sequence[Policy], role: Role | str, opp
                                ) -> list[tuple[np.ndarray, np.ndarray]]:
     """``opponent_win_rates_by_condition`` of each of ``policies`` (the same games for all), in one
     batched game."""
-    from skyduel.game.outcome import wins
-
     count = len(opponents)
     results = batched_condition_outcomes(policies, role, opponents, np.full(count, 1.0 / count), games, seed,
                                          game_config, conditions)
     per_policy = []
     for per_condition in results:
-        rates, played = [], []
-        for outcome, opponent in per_condition:
-            won = wins(outcome, Role(role)).astype(np.float64)
-            games_played = np.bincount(opponent, minlength=count)
-            totals = np.bincount(opponent, weights=won, minlength=count)
-            rates.append(np.where(games_played > 0, totals / np.maximum(games_played, 1), np.nan))
-            played.append(games_played)
+        rates, played = zip(*(_rates_per_opponent(outcome, opponent, count, role)
+                              for outcome, opponent in per_condition), strict=True)
         per_policy.append((np.array(rates), np.array(played)))
     return per_policy
 
@@ -213,11 +213,10 @@ def batched_condition_outcomes(policies: Sequence[Policy], role: Role | str, opp
     obs, info = env.reset(seed=seed, options=options)
     learner = policies[0] if copies == 1 else _RowSlices(policies, games * len(conditions))
     outcome = _play_out(env, learner, game.config.horizon_steps, total, obs)
-    opponent = np.asarray(info["opponent"], dtype=np.int64)
-    span = games * len(conditions)
-    return [[(outcome[k * games + p * span:(k + 1) * games + p * span],
-              opponent[k * games + p * span:(k + 1) * games + p * span]) for k in range(len(conditions))]
-            for p in range(copies)]
+    shape = (copies, len(conditions), games)  # rows: policy-major, then condition blocks
+    outcome = outcome.reshape(shape)
+    opponent = np.asarray(info["opponent"], dtype=np.int64).reshape(shape)
+    return [[(outcome[p, k], opponent[p, k]) for k in range(len(conditions))] for p in range(copies)]
 
 
 class _RowSlices:

@@ -1,0 +1,289 @@
+"""Hardening a finished run's deployable agents against fresh exploiters, cached and resumable on disk.
+
+``harden_run`` applies ``skyduel.egta.hardening`` to a run: per role, the population and the opponents its
+agent was chosen from (``RUN/agents/<role>/agent.json``) and their win rates in the final evaluation; each
+round trains one fresh exploiter (the run's own oracle for the exploiter's role, no warm start, a fixed
+frame budget, the learner seed ``step_seed(run seed, "harden/<role>/round<k>")``, so never one of
+``skyduel exploit``'s seeds) against the current mixture, plays it against every member of the population
+under the paper's evaluation protocol, and re-solves. Both roles' exploiters of a round train at once when
+the world has workers. The result is a new agent per role, beside the run's own (which stays untouched):
+
+```
+RUN/agents/<role>-hardened/agent.json      the hardened agent (scorecard, replay, fly, exploit take it)
+RUN/hardening/<frames>/manifest.json       the request and the populations (a different one is refused)
+RUN/hardening/<frames>/members/...         copies of the learned members, and each exploiter
+                                           (<exploiter role>/H-<role>-round<k>/, member.json: complete)
+RUN/hardening/<frames>/rounds.csv          each exploiter's wins and games against each member
+```
+
+A killed call resumes: complete exploiters are not trained again and scored rounds are not played again;
+asking for more rounds later adds them. Exploiters never enter the run's populations or its agents' member
+lists; they are opponents only.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from skyduel.egta.hardening import Hardening, HardeningRound, harden, training_support
+from skyduel.egta.oracle import step_seed
+from skyduel.errors import ConfigError
+from skyduel.io import atomic_write_text
+from skyduel.oracles.mixture_policy import AGENT_FILE
+from skyduel.policy import ROLES, Role, opposite
+from skyduel.runner.agents import AGENTS_FOLDER, read_agents
+from skyduel.runner.config import RunConfig, load_run_config
+from skyduel.runner.exploit import GAMES_SEED, _copy_member, _TrainedExploiters, _world_evaluator
+from skyduel.runner.members import Member, read_member, write_member_json
+from skyduel.runner.world import TrainRequest, World, make_world, train_all
+
+__all__ = ["HARDENED_SUFFIX", "HARDENING_FOLDER", "HardeningRequest", "exploiter_name", "harden_run",
+           "hardened_agent_folder", "read_hardening"]
+
+HARDENING_FOLDER = "hardening"
+"""A run's hardening cache: ``RUN/hardening/<frames>/``."""
+HARDENED_SUFFIX = "-hardened"
+"""The hardened agent's folder and label: ``RUN/agents/pursuer-hardened``."""
+_ROUND_COLUMNS = ("role", "round", "exploiter", "member", "probability", "wins", "games")
+
+
+def exploiter_name(role: Role | str, round_number: int) -> str:
+    """The exploiter of ``role``'s agent in round ``round_number``: ``H-pursuer-round1`` (an evader)."""
+    return f"H-{Role(role).value}-round{round_number}"
+
+
+def hardened_agent_folder(root: str | Path, role: Role | str) -> Path:
+    """``RUN/agents/<role>-hardened``."""
+    return Path(root) / AGENTS_FOLDER / f"{Role(role).value}{HARDENED_SUFFIX}"
+
+
+@dataclasses.dataclass(frozen=True)
+class HardeningRequest:
+    """How a run's agents are hardened: rounds, frames per exploiter, games per member, the roles."""
+
+    rounds: int
+    frames: int
+    games: int
+    roles: tuple[str, ...] = ("pursuer", "evader")
+    oracle: dict[str, str] | None = None  # exploiter oracle per exploiter role (None: the run config's)
+
+    def __post_init__(self) -> None:
+        """Check the budget and the roles."""
+        if self.rounds < 1:
+            raise ConfigError(f"--rounds: must be >= 1, got {self.rounds}")
+        if self.frames < 1:
+            raise ConfigError(f"--frames: must be >= 1, got {self.frames}")
+        if self.games < 1:
+            raise ConfigError(f"--games: must be >= 1, got {self.games}")
+        if not self.roles or any(role not in [r.value for r in ROLES] for role in self.roles):
+            raise ConfigError(f"--role: give pursuer and/or evader, got {list(self.roles)}")
+
+
+class _Rounds:
+    """``rounds.csv``: every scored round of every role, appended atomically."""
+
+    def __init__(self, path: Path) -> None:
+        """Read what earlier calls scored; a damaged file is a ``ConfigError`` naming it."""
+        self.path = path
+        self.frame = pd.DataFrame(columns=list(_ROUND_COLUMNS))
+        if path.is_file():
+            try:
+                self.frame = pd.read_csv(path)
+            except (OSError, ValueError) as error:
+                raise ConfigError(f"{path}: damaged hardening rounds ({error}); delete it to score again"
+                                  ) from None
+            missing = [column for column in _ROUND_COLUMNS if column not in self.frame.columns]
+            if missing:
+                raise ConfigError(f"{path}: damaged hardening rounds (no column {', '.join(missing)}); "
+                                  "delete it to score again")
+
+    def kept(self, role: str, number: int, members: Sequence[str]) -> HardeningRound | None:
+        """The stored round ``number`` of ``role`` (None when it has not been scored)."""
+        rows = self.frame[(self.frame["role"] == role) & (self.frame["round"] == number)].set_index("member")
+        if rows.empty or not set(members) <= set(rows.index):
+            return None
+        rows = rows.loc[list(members)]
+        return HardeningRound(number, str(rows["exploiter"].iloc[0]),
+                              rows["probability"].to_numpy(np.float64), rows["wins"].to_numpy(np.int64),
+                              rows["games"].to_numpy(np.int64))
+
+    def record(self, role: str, played: HardeningRound, members: Sequence[str]) -> None:
+        """Append one round and save."""
+        new = pd.DataFrame({"role": role, "round": played.round, "exploiter": played.exploiter,
+                            "member": list(members), "probability": played.mixture, "wins": played.wins,
+                            "games": played.games})
+        self.frame = new if self.frame.empty else pd.concat([self.frame, new], ignore_index=True)
+        atomic_write_text(self.path, self.frame.to_csv(index=False))
+
+
+def _start(root: Path, role: Role) -> Hardening:
+    """The role's hardening before any round: its agent's population and opponents, from the final games."""
+    from skyduel.runner.summary import load_evaluation_game
+
+    agents = read_agents(root)
+    if role not in agents:
+        raise ConfigError(f"{root} has no {role.value} agent yet (agents/{role.value}/{AGENT_FILE}); finish "
+                          "the run first (skyduel run --resume)")
+    agent = agents[role]
+    table = load_evaluation_game(root).win_rates(role.value)
+    missing = [name for name in (*agent.members, *agent.opponents)
+               if name not in (table.index if name in agent.members else table.columns)]
+    if missing:
+        raise ConfigError(f"{root}: the final evaluation has no games of {', '.join(missing)}")
+    rates = table.loc[list(agent.members), list(agent.opponents)].to_numpy(np.float64)
+    return Hardening(role.value, agent.members, agent.opponents, rates)
+
+
+def _members(root: Path, role: Role, names: Sequence[str], out: Path) -> list[Member]:
+    """The population's members, learned ones copied under ``out`` (where the world resolves them)."""
+    members = []
+    for name in names:
+        folder = root / "members" / role.value / name
+        member = read_member(folder) if folder.is_dir() else None
+        member = member or Member.handcrafted(role, name)
+        _copy_member(member, root / "members", out)
+        members.append(member)
+    return members
+
+
+def _check_manifest(path: Path, wanted: dict[str, Any]) -> None:
+    """Write the manifest, or check that the folder holds the same request (else refuse, naming it)."""
+    if path.is_file():
+        try:
+            stored = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, ValueError) as error:
+            raise ConfigError(f"{path}: damaged hardening manifest ({error}); delete {path.parent} to start "
+                              "again") from None
+        changed = [key for key, value in wanted.items() if key in stored and stored[key] != value]
+        if changed:
+            raise ConfigError(f"{path.parent} holds another hardening ({', '.join(changed)} differ); delete "
+                              "that folder or use other --frames")
+        wanted = {**stored, **wanted}
+    path.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(path, json.dumps(wanted, indent=2))
+
+
+def _write_agent(root: Path, state: Hardening, members: Sequence[Member], frames: int) -> Path:
+    """``RUN/agents/<role>-hardened/agent.json`` from the hardening so far."""
+    mixture = state.mixture()
+    value, worst = state.value()
+    table = state.table()
+    worst_cases = table.min(axis=1)
+    order = sorted(range(len(members)), key=lambda i: (worst_cases[i], table[i].mean(), i))
+    best = order[-1]
+    role = Role(state.role)
+    folder = hardened_agent_folder(root, role)
+    folder.mkdir(parents=True, exist_ok=True)
+    record = {
+        "role": role.value, "members": list(state.members), "probabilities": [float(p) for p in mixture],
+        "value": value, "worst_opponent": worst, "best_member": state.members[best],
+        "best_member_worst_case": float(worst_cases[best]), "opponents": list(state.all_opponents()),
+        "handcrafted": [m.name for m in members if not m.learned], "candidates": "population",
+        "label": f"{role.value}{HARDENED_SUFFIX}",
+        "member_folders": {m.name: f"../../members/{role.value}/{m.name}" if m.learned else None
+                           for m in members},
+        "rule": "maximin mixture over the run agent's population against its opponents and each hardening "
+                "round's fresh exploiter (skyduel.egta.hardening); best_member: the member with the best "
+                "worst case over the same opponents",
+        "game": "final evaluation (evaluation spawn, nominal dynamics, deterministic actors)",
+        "hardening": {"frames": frames, "cache": f"{HARDENING_FOLDER}/{frames}",
+                      "rounds": [{"round": r.round, "exploiter": r.exploiter,
+                                  "exploiter_win_rate": r.exploiter_win_rate,
+                                  "trained_against": {n: float(p) for n, p in zip(state.members, r.mixture,
+                                                                                   strict=True) if p > 0}}
+                                 for r in state.rounds]},
+    }
+    atomic_write_text(folder / AGENT_FILE, json.dumps(record, indent=2))
+    return folder
+
+
+def _play_round(state: Hardening, members: Sequence[Member], number: int, world: World, rounds: _Rounds,
+                request: HardeningRequest, *, seed: Any, folder: Any) -> Hardening:
+    """Score round ``number`` of one role (its exploiter is trained) and return the hardening with it."""
+    role = Role(state.role)
+    return harden(state, members, _TrainedExploiters(), _world_evaluator(world, opposite(role), GAMES_SEED),
+                  rounds=number, games=request.games, budget=request.frames,
+                  exploiter_role=opposite(role).value,
+                  seed_of_round=seed, name_of_round=lambda k: exploiter_name(role, k), folder=folder,
+                  done=lambda k: rounds.kept(role.value, k, state.members),
+                  record=lambda played: rounds.record(role.value, played, state.members))
+
+
+def harden_run(root: str | Path, request: HardeningRequest, world: World | None = None,
+               config: RunConfig | None = None) -> dict[Role, Hardening]:
+    """Harden the agents of the finished run ``root`` (module docstring); return each role's hardening.
+    ``world`` must resolve members under ``RUN/hardening/<frames>/members`` (default: the run config's
+    world in this process)."""
+    root = Path(root)
+    config = config or load_run_config(root / "config.toml")
+    out = root / HARDENING_FOLDER / str(request.frames)
+    members_root = out / "members"
+    roles = [Role(role) for role in request.roles]
+    states = {role: _start(root, role) for role in roles}
+    members = {role: _members(root, role, states[role].members, members_root) for role in roles}
+    oracles = {role: (request.oracle or {}).get(opposite(role).value) or config.oracles.of(opposite(role))
+               for role in roles}
+    _check_manifest(out / "manifest.json", {
+        "frames": request.frames, "games": request.games, "world": config.world,
+        "seed_of_games": GAMES_SEED, "run_seed": config.seed,
+        **{f"{role.value}_population": list(states[role].members) for role in roles},
+        **{f"{role.value}_opponents": list(states[role].opponents) for role in roles},
+        **{f"{role.value}_exploiter_oracle": oracles[role] for role in roles}})
+    world = world if world is not None else make_world(config, members_root)
+    rounds = _Rounds(out / "rounds.csv")
+
+    def folder(role: Role, number: int) -> Path:
+        return members_root / opposite(role).value / exploiter_name(role, number)
+
+    def seed(role: Role, number: int) -> int:
+        return step_seed(config.seed, f"harden/{role.value}/round{number}")
+
+    for number in range(1, request.rounds + 1):
+        pending = [role for role in roles if rounds.kept(role.value, number, states[role].members) is None
+                   and read_member(folder(role, number)) is None]
+        requests = []
+        for role in pending:
+            mixture = states[role].mixture()
+            support = training_support(mixture)
+            requests.append(TrainRequest(opposite(role), tuple(members[role][i] for i in support),
+                                         mixture[support] / mixture[support].sum(), int(request.frames), None,
+                                         seed(role, number), folder(role, number), oracle=oracles[role]))
+        if requests:
+            train_all(world, requests)
+            for role in pending:
+                write_member_json(folder(role, number), Member(opposite(role), exploiter_name(role, number),
+                                                               "learned", 0), {"exploiter": True})
+        for role in roles:
+            states[role] = _play_round(states[role], members[role], number, world, rounds, request,
+                                       seed=lambda k, r=role: seed(r, k),
+                                       folder=lambda k, r=role: folder(r, k))
+            _write_agent(root, states[role], members[role], request.frames)
+    return states
+
+
+def read_hardening(root: str | Path, frames: int) -> dict[Role, Hardening]:
+    """The hardening cached in ``RUN/hardening/<frames>`` so far, per role that has a scored round."""
+    root = Path(root)
+    out = root / HARDENING_FOLDER / str(frames)
+    if not (out / "manifest.json").is_file():
+        raise ConfigError(f"{out}: no hardening here (`skyduel harden {root} --frames {frames}` makes one)")
+    rounds = _Rounds(out / "rounds.csv")
+    states = {}
+    for role in ROLES:
+        if rounds.frame.empty or not (rounds.frame["role"] == role.value).any():
+            continue
+        state = _start(root, role)
+        for number in sorted({int(k) for k in rounds.frame.loc[rounds.frame["role"] == role.value, "round"]}):
+            kept = rounds.kept(role.value, number, state.members)
+            if kept is None:
+                break
+            state = state.add(kept)
+        states[role] = state
+    return states

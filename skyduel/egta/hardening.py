@@ -59,7 +59,7 @@ def maximin_mixture(win_rates: np.ndarray) -> tuple[np.ndarray, float, int]:
     return mixture, float(against[worst]), worst
 
 
-@dataclasses.dataclass(frozen=True)
+@dataclasses.dataclass(frozen=True, eq=False)
 class HardeningRound:
     """One round: the exploiter trained against ``mixture`` and its games against every member."""
 
@@ -93,7 +93,7 @@ class HardeningRound:
         return 1.0 - self.wins / self.games
 
 
-@dataclasses.dataclass(frozen=True)
+@dataclasses.dataclass(frozen=True, eq=False)
 class Hardening:
     """One role's hardening so far: its population, the opponents it started from and the rounds played."""
 

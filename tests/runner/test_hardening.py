@@ -1,0 +1,103 @@
+"""Hardening a finished run's agents (skyduel.runner.hardening, ``skyduel harden``) on the toy world:
+plumbing, caching and what must stay untouched; the algorithm's guarantees are tested on matrix games
+(tests/egta/test_hardening.py)."""
+
+from __future__ import annotations
+
+import json
+
+import pandas as pd
+import pytest
+
+from skyduel.errors import ConfigError
+from skyduel.policy import Role
+from skyduel.runner import start_run
+from skyduel.runner.agents import agent_folder, read_agents
+from skyduel.runner.hardening import (
+    HardeningRequest,
+    exploiter_name,
+    harden_run,
+    hardened_agent_folder,
+    read_hardening,
+)
+from tests.runner.conftest import build_toy_config
+
+FRAMES = 200_000
+
+
+@pytest.fixture
+def finished_run(tmp_path):
+    """A finished one-generation toy run."""
+    return start_run(build_toy_config("amspbh", generations=1), tmp_path / "run", report=False).root
+
+
+def test_hardening_writes_new_agents_and_leaves_the_run_untouched(finished_run) -> None:
+    """Two rounds for both roles: each round's exploiter is scored against every member of the agent's
+    population, the hardened agents keep that population (the exploiters are opponents only) and the
+    run's own agents, populations and member folders are byte for byte what they were."""
+    before = {role: (agent_folder(finished_run, role) / "agent.json").read_bytes() for role in ("pursuer",
+                                                                                             "evader")}
+    members_before = sorted(p.name for p in (finished_run / "members" / "evader").iterdir())
+    states = harden_run(finished_run, HardeningRequest(2, FRAMES, 64))
+    agents = read_agents(finished_run)
+    for role in (Role.PURSUER, Role.EVADER):
+        state = states[role]
+        assert [r.exploiter for r in state.rounds] == [exploiter_name(role, 1), exploiter_name(role, 2)]
+        assert state.members == agents[role].members
+        assert state.all_opponents()[-2:] == (exploiter_name(role, 1), exploiter_name(role, 2))
+        record = json.loads((hardened_agent_folder(finished_run, role) / "agent.json").read_text())
+        assert record["members"] == list(agents[role].members)
+        assert sum(record["probabilities"]) == pytest.approx(1.0)
+        assert record["label"] == f"{role.value}-hardened" and len(record["hardening"]["rounds"]) == 2
+        assert (agent_folder(finished_run, role) / "agent.json").read_bytes() == before[role.value]
+    assert sorted(p.name for p in (finished_run / "members" / "evader").iterdir()) == members_before
+    rounds = pd.read_csv(finished_run / "hardening" / str(FRAMES) / "rounds.csv")
+    assert len(rounds) == 2 * sum(len(agents[role].members) for role in agents)
+    assert (rounds["games"] == 64).all()
+    read_back = read_hardening(finished_run, FRAMES)[Role.PURSUER]
+    assert read_back.exploitability_by_round() == states[Role.PURSUER].exploitability_by_round()
+    assert (read_back.table() == states[Role.PURSUER].table()).all()
+
+
+def test_hardening_resumes_adds_rounds_and_refuses_another_request(finished_run, monkeypatch) -> None:
+    """A second call with the same rounds trains and plays nothing; one more round trains one exploiter
+    per role; other games per member in the same folder are refused."""
+    import skyduel.runner.hardening as hardening
+
+    harden_run(finished_run, HardeningRequest(1, FRAMES, 64, ("pursuer",)))
+    trained = []
+    real = hardening.train_all
+    monkeypatch.setattr(hardening, "train_all", lambda world, requests: trained.append(len(requests)) or
+                        real(world, requests))
+    again = harden_run(finished_run, HardeningRequest(1, FRAMES, 64, ("pursuer",)))
+    assert trained == [] and len(again[Role.PURSUER].rounds) == 1
+    more = harden_run(finished_run, HardeningRequest(2, FRAMES, 64, ("pursuer",)))
+    assert trained == [1] and len(more[Role.PURSUER].rounds) == 2
+    with pytest.raises(ConfigError, match="games differ"):
+        harden_run(finished_run, HardeningRequest(2, FRAMES, 32, ("pursuer",)))
+
+
+def test_bad_requests_and_unfinished_runs_are_refused(tmp_path) -> None:
+    """Rounds, frames, games and roles are checked; a run without agents says to finish it."""
+    for changes, message in (({"rounds": 0}, "rounds"), ({"frames": 0}, "frames"), ({"games": 0}, "games"),
+                             ({"roles": ("hunter",)}, "role")):
+        with pytest.raises(ConfigError, match=message):
+            HardeningRequest(**{"rounds": 1, "frames": 10, "games": 10, **changes})
+    with pytest.raises(ConfigError, match=r"config\.toml"):
+        harden_run(tmp_path, HardeningRequest(1, FRAMES, 8))
+
+
+def test_the_harden_verb_then_exploit_on_the_hardened_agent(finished_run, capsys) -> None:
+    """``skyduel harden RUN --role pursuer`` prints each round's exploitability and the hardened agent;
+    ``skyduel exploit RUN/agents/pursuer-hardened`` caches under its own label, beside the run agent's."""
+    from skyduel.cli import main
+
+    assert main(["harden", str(finished_run), "--role", "pursuer", "--rounds", "1", "--frames", str(FRAMES),
+                 "--games", "32", "--workers", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "round 1" in out and "pursuer-hardened" in out
+    assert main(["exploit", str(hardened_agent_folder(finished_run, "pursuer")), "--frames", str(FRAMES),
+                 "--seeds", "0", "--games", "32", "--no-reference", "--workers", "1", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["target"]["target"] == "pursuer-hardened"
+    assert (finished_run / "exploit" / f"pursuer-hardened-{FRAMES}" / "target" / "scores.csv").is_file()
+    assert main(["harden", str(finished_run / "nowhere")]) == 2

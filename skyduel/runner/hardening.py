@@ -32,7 +32,9 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from skyduel.egta.deployable import DeployableAgent
 from skyduel.egta.hardening import Hardening, HardeningRound, harden, training_support
+from skyduel.egta.members import EmpiricalGameError
 from skyduel.egta.oracle import step_seed
 from skyduel.errors import ConfigError
 from skyduel.io import atomic_write_text
@@ -45,7 +47,7 @@ from skyduel.runner.members import Member, read_member, write_member_json
 from skyduel.runner.world import TrainRequest, World, make_world, train_all
 
 __all__ = ["HARDENED_SUFFIX", "HARDENING_FOLDER", "HardeningRequest", "exploiter_name", "harden_run",
-           "hardened_agent_folder", "read_hardening"]
+           "hardened_agent_folder", "read_hardened_agents", "read_hardening"]
 
 HARDENING_FOLDER = "hardening"
 """A run's hardening cache: ``RUN/hardening/<frames>/``."""
@@ -287,3 +289,18 @@ def read_hardening(root: str | Path, frames: int) -> dict[Role, Hardening]:
             state = state.add(kept)
         states[role] = state
     return states
+
+
+def read_hardened_agents(root: str | Path) -> dict[Role, DeployableAgent]:
+    """The hardened agents ``skyduel harden`` wrote for the run ``root`` (only the roles it hardened); a
+    damaged record is a ``ConfigError`` naming it."""
+    agents = {}
+    for role in ROLES:
+        path = hardened_agent_folder(root, role) / AGENT_FILE
+        if path.is_file():
+            try:
+                agents[role] = DeployableAgent.from_dict(json.loads(path.read_text(encoding="utf-8")))
+            except (ValueError, KeyError, EmpiricalGameError) as error:
+                raise ConfigError(f"{path} is damaged ({error}); delete it and run `skyduel harden` again"
+                                  ) from None
+    return agents

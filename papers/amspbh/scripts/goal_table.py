@@ -3,6 +3,10 @@ and print every goal column with its interval, the minimum and mean over seeds, 
 
     python papers/amspbh/scripts/goal_table.py OUT [--seeds 0 1 2 3 4 5] [--config FILE]
         [--exploit-frames 4000000] [--exploit-seeds 0 1 2] [--exploit-workers 2] [--no-exploit] [--table-only]
+        [--hardened]
+
+``--hardened`` scores the agents ``skyduel harden RUN`` wrote (``RUN/agents/<role>-hardened``) in place of
+the run's own, role by role where they exist.
 
 Every cell comes from the run's final evaluation (evaluation spawn, nominal dynamics, deterministic actors;
 the paper's win rule) or from ``skyduel.runner.exploit``:
@@ -91,8 +95,27 @@ def own_oob_share(game: Any, agent: Any, opponents: tuple[str, ...]) -> float:
     return float(out_of_bounds.loc[present].sum()) / lost
 
 
+def agents_of(folder: Path, hardened: bool) -> dict[str, Any]:
+    """The run's deployable agents by role name; with ``hardened``, the ``skyduel harden`` agent of each
+    role that has one in its place (``RUN/agents/<role>-hardened``)."""
+    from skyduel.runner.hardening import read_hardened_agents
+
+    agents = {role.value: agent for role, agent in read_agents(folder).items()}
+    if hardened:
+        agents.update({role.value: agent for role, agent in read_hardened_agents(folder).items()})
+    return agents
+
+
+def agent_path(folder: Path, role: str, hardened: bool) -> Path:
+    """The folder of the agent ``agents_of`` picks for ``role``."""
+    from skyduel.runner.hardening import hardened_agent_folder
+
+    path = hardened_agent_folder(folder, role)
+    return path if hardened and (path / "agent.json").is_file() else folder / "agents" / role
+
+
 def exploit_cells(folder: Path, out: Path, frames: int, seeds: list[int],
-                  workers: int = 2) -> dict[str, tuple[float, str]]:
+                  workers: int = 2, hardened: bool = False) -> dict[str, tuple[float, str]]:
     """Exploit both agents of a run and FRPN (cached once in ``out``), ``workers`` exploiters at once in
     worker processes; the goal cells."""
     from skyduel.distributed.executor_world import process_world
@@ -113,7 +136,7 @@ def exploit_cells(folder: Path, out: Path, frames: int, seeds: list[int],
     config = load_run_config(folder / "config.toml")
     request = ExploitRequest(frames, tuple(seeds), config.evaluation.final_episodes)
     for role in ("pursuer", "evader"):
-        resolved = resolve_target(str(folder / "agents" / role))
+        resolved = resolve_target(str(agent_path(folder, role, hardened)))
         results[role] = exploit_into(resolved.config, resolved.target, resolved.target_root,
                                      exploit_folder(resolved, frames) / "target")
     frpn = exploit_into(config, reference_target("pursuer"), Path("."), out / f"exploit-frpn-{frames}")
@@ -125,11 +148,12 @@ def exploit_cells(folder: Path, out: Path, frames: int, seeds: list[int],
     return cells
 
 
-def seed_cells(folder: Path) -> dict[str, tuple[float, str]]:
-    """The goal cells of one finished run directory (without exploitability)."""
+def seed_cells(folder: Path, hardened: bool = False) -> dict[str, tuple[float, str]]:
+    """The goal cells of one finished run directory (without exploitability); ``hardened``: of its hardened
+    agents where ``skyduel harden`` wrote them."""
     config = load_run_config(folder / "config.toml")
     game = load_evaluation_game(folder)
-    agents = read_agents(folder)
+    agents = agents_of(folder, hardened)
     rates = evaluation_win_rates(folder)
     pursuer = agent_win_rates(game, agents["pursuer"])
     evader = agent_win_rates(game, agents["evader"])
@@ -152,15 +176,16 @@ def seed_cells(folder: Path) -> dict[str, tuple[float, str]]:
     return cells
 
 
-def goal_table(out: Path, seeds: list[int], exploit: dict | None) -> tuple[pd.DataFrame, pd.DataFrame]:
+def goal_table(out: Path, seeds: list[int], exploit: dict | None,
+               hardened: bool = False) -> tuple[pd.DataFrame, pd.DataFrame]:
     """Numbers and display text: one row per seed, then min, mean, goal and met."""
     values, texts = {}, {}
     for seed in seeds:
         folder = out / f"quick-s{seed}"
-        cells = seed_cells(folder)
+        cells = seed_cells(folder, hardened)
         if exploit is not None:
             cells.update(exploit_cells(folder, out, exploit["frames"], exploit["seeds"],
-                                       exploit.get("workers", 2)))
+                                       exploit.get("workers", 2), hardened))
         label = f"seed {seed}" + (" (confirmation)" if seed in CONFIRMATION_SEEDS else "")
         values[label] = {key: value for key, (value, _) in cells.items()}
         texts[label] = {key: text for key, (_, text) in cells.items()}
@@ -196,6 +221,8 @@ def main() -> int:
                         help="exploiters trained at once in worker processes (default 2)")
     parser.add_argument("--no-exploit", action="store_true", help="leave the exploitability columns out")
     parser.add_argument("--table-only", action="store_true", help="read existing runs, start none")
+    parser.add_argument("--hardened", action="store_true",
+                        help="score each run's hardened agents (`skyduel harden`) where it has them")
     args = parser.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -204,7 +231,7 @@ def main() -> int:
             run_seed(out, seed, args.config)
     exploit = None if args.no_exploit else {"frames": args.exploit_frames, "seeds": args.exploit_seeds,
                                             "workers": args.exploit_workers}
-    numbers, display = goal_table(out, args.seeds, exploit)
+    numbers, display = goal_table(out, args.seeds, exploit, args.hardened)
     numbers.to_csv(out / "goal_table.csv")
     write_machine_table(display, out / "goal_table.md")
     return 0

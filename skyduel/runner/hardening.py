@@ -134,6 +134,12 @@ def _start(root: Path, role: Role) -> Hardening:
         raise ConfigError(f"{root} has no {role.value} agent yet (agents/{role.value}/{AGENT_FILE}); finish "
                           "the run first (skyduel run --resume)")
     agent = agents[role]
+    from skyduel.oracles.heldout import check_not_heldout
+
+    # exploiters train against the members and the agent is chosen on the opponents: the held-out pool
+    # never enters either (a run never writes one into an agent; a hand-edited record could)
+    check_not_heldout(f"the {role.value} agent's population", list(agent.members))
+    check_not_heldout(f"the {role.value} agent's opponents", list(agent.opponents))
     table = load_evaluation_game(root).win_rates(role.value)
     missing = [name for name in (*agent.members, *agent.opponents)
                if name not in (table.index if name in agent.members else table.columns)]

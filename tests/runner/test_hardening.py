@@ -101,3 +101,15 @@ def test_the_harden_verb_then_exploit_on_the_hardened_agent(finished_run, capsys
     assert json.loads(capsys.readouterr().out)["target"]["target"] == "pursuer-hardened"
     assert (finished_run / "exploit" / f"pursuer-hardened-{FRAMES}" / "target" / "scores.csv").is_file()
     assert main(["harden", str(finished_run / "nowhere")]) == 2
+
+
+def test_an_agent_naming_a_held_out_policy_is_refused(finished_run) -> None:
+    """Hardening trains exploiters against the agent's members and chooses on its opponents: a record that
+    names a held-out policy in either (hand-edited) stops it before anything trains."""
+    path = agent_folder(finished_run, "pursuer") / "agent.json"
+    record = json.loads(path.read_text())
+    record["opponents"] = [*record["opponents"], "wall_runner"]
+    path.write_text(json.dumps(record))
+    with pytest.raises(ConfigError, match="wall_runner"):
+        harden_run(finished_run, HardeningRequest(1, FRAMES, 8, ("pursuer",)))
+    assert not (finished_run / "hardening").exists()

@@ -16,7 +16,7 @@ from skyduel.game.outcome import OUTCOME_NAMES
 from skyduel.game.outcome import OWN_OUT_OF_BOUNDS as OWN_OUT_OF_BOUNDS_OUTCOMES
 
 __all__ = ["HANDCRAFTED_WARNING", "OWN_OUT_OF_BOUNDS", "REFERENCE", "agent_items", "agent_table",
-           "agent_verdict", "own_out_of_bounds"]
+           "agent_verdict", "hardened_items", "own_out_of_bounds"]
 
 HANDCRAFTED_WARNING = 0.5
 """Above this share of handcrafted members in an agent's mixture the verdict says so."""
@@ -117,3 +117,31 @@ def agent_items(game: EmpiricalGame, agents: Mapping[str, Any],
         verdicts.append(agent_verdict(table, agent))
         items.append(table)
     return verdicts, items
+
+
+def hardened_items(game: EmpiricalGame, records: Mapping[str, Mapping[str, Any]]) -> list[Any]:
+    """The section's items for the agents ``skyduel harden`` wrote: per role, each round's exploiter and
+    its win rate against the mixture it trained on, then the hardened agent against every opponent of the
+    final evaluation (the rounds' exploiters are not in that game, so they have no row)."""
+    items: list[Any] = []
+    for role in ("pursuer", "evader"):
+        record = records.get(role)
+        if record is None:
+            continue
+        agent = DeployableAgent.from_dict(record)
+        rounds = record.get("hardening", {}).get("rounds", [])
+        curve = "; ".join(
+            f"round {entry['round']}: {entry['exploiter']} won {entry['exploiter_win_rate']:.2f} against "
+            + ", ".join(f"{name} {p:.2f}" for name, p in entry["trained_against"].items())
+            for entry in rounds)
+        support = ", ".join(f"{name} {p:.2f}" for name, p in agent.support(0.005).items())
+        items.append(f"Hardened {role} (`RUN/agents/{role}-hardened`, {len(rounds)} rounds of "
+                     f"{record.get('hardening', {}).get('frames', '?')}-frame exploiters): {support}; worst "
+                     f"case {agent.value:.2f} against {agent.worst_opponent}. Each round's exploiter against "
+                     f"the mixture it trained on (the agent's exploitability by round): {curve}. A fresh "
+                     f"exploiter measures the result: `skyduel exploit RUN/agents/{role}-hardened`.")
+        table = agent_table(game, agent, None)
+        table.attrs["name"] = f"agent_{role}_hardened"
+        table.attrs["caption"] = f"Hardened {role} agent: win rate per opponent"
+        items.append(table)
+    return items

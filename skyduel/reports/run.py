@@ -73,6 +73,9 @@ class RunSummary:
     """When ``rollouts`` was recorded (a POSIX time): replays drawn before it are drawn again."""
     agents: Mapping[str, Any] = dataclasses.field(default_factory=dict)
     """Each role's deployable agent (``skyduel.egta.deployable.DeployableAgent``), once the run wrote it."""
+    hardened: Mapping[str, Any] = dataclasses.field(default_factory=dict)
+    """Each role's hardened agent record (``RUN/agents/<role>-hardened/agent.json``), where ``skyduel
+    harden`` wrote one."""
 
     @property
     def learned_generations(self) -> dict[str, int]:

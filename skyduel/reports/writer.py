@@ -24,7 +24,7 @@ from skyduel.egta import EmpiricalGame
 from skyduel.io import atomic_write_bytes, atomic_write_text, atomic_write_with
 from skyduel.oracles.heldout import HELDOUT_NAMES
 from skyduel.reports import figures, tables
-from skyduel.reports.agents import agent_items
+from skyduel.reports.agents import agent_items, hardened_items
 from skyduel.reports.convergence import nash_conv_items
 from skyduel.reports.exploit import CachedExploit, exploit_items
 from skyduel.reports.run import RunSummary
@@ -186,6 +186,8 @@ def build_report(game: EmpiricalGame, summary: RunSummary, folder: str | Path, *
     report.section("Run", _run_summary(summary))
     if agent_section:
         report.section("Deployable agents", *agent_section)
+    if summary.hardened:
+        report.section("Hardened agents", *hardened_items(game, summary.hardened))
     if exploits is not None:
         report.section("Exploitability", *exploit_items(exploits, summary.name, summary.frames_per_oracle))
     _final_section(report, outcomes, cards, generations)

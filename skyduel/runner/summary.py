@@ -125,7 +125,8 @@ def load_run_summary(root: str | Path, game: EmpiricalGame | None = None) -> Run
         game_config=_game_config(root),
         rollouts=pd.read_parquet(rollouts_path) if rollouts_path.is_file() else pd.DataFrame(),
         rollouts_time=rollouts_path.stat().st_mtime if rollouts_path.is_file() else 0.0,
-        agents={role.value: agent for role, agent in read_agents(root).items()})
+        agents={role.value: agent for role, agent in read_agents(root).items()},
+        hardened=_hardened_records(root))
 
 
 def load_exploits(root: str | Path, labels: Sequence[str] | None = None) -> tuple[CachedExploit, ...]:
@@ -157,3 +158,20 @@ def write_run_report(root: str | Path, *, scorecard_episodes: int | None = None,
     game = load_evaluation_game(root)
     return build_report(game, load_run_summary(root, game), root / "report",
                         scorecard_episodes=scorecard_episodes, replays=replays, exploits=exploits)
+
+
+def _hardened_records(root: Path) -> dict[str, dict]:
+    """The hardened agents' records ``skyduel harden`` wrote, by role (none: empty)."""
+    from skyduel.oracles.mixture_policy import AGENT_FILE
+    from skyduel.runner.hardening import hardened_agent_folder
+
+    records = {}
+    for role in ("pursuer", "evader"):
+        path = hardened_agent_folder(root, role) / AGENT_FILE
+        if path.is_file():
+            try:
+                records[role] = json.loads(path.read_text(encoding="utf-8"))
+            except ValueError as error:
+                raise ConfigError(f"{path} is damaged ({error}); delete it and run `skyduel harden` again"
+                                  ) from None
+    return records

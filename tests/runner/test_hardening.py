@@ -113,3 +113,15 @@ def test_an_agent_naming_a_held_out_policy_is_refused(finished_run) -> None:
     with pytest.raises(ConfigError, match="wall_runner"):
         harden_run(finished_run, HardeningRequest(1, FRAMES, 8, ("pursuer",)))
     assert not (finished_run / "hardening").exists()
+
+
+def test_the_report_shows_the_hardened_agents(finished_run) -> None:
+    """After ``harden_run`` the run's report has a "Hardened agents" section with each round's exploiter and
+    a table of the hardened agent against the final evaluation's opponents."""
+    from skyduel.runner.summary import write_run_report
+
+    harden_run(finished_run, HardeningRequest(1, FRAMES, 32, ("pursuer",)))
+    text = write_run_report(finished_run, replays=False).read_text()
+    section = text.split("## Hardened agents", 1)[1].split("\n## ", 1)[0]
+    assert "Hardened pursuer" in section and "H-pursuer-round1 won" in section
+    assert (finished_run / "report" / "tables" / "agent_pursuer_hardened.csv").is_file()

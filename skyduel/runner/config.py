@@ -124,6 +124,13 @@ class EvaluationConfig(Checked):
     (each role's maximin over the members the run trained, against the whole opposite population)."""
     trajectory_plots: int = bounded(3, 0)
     """Representative engagements drawn as top-view trajectories in the report (0: none)."""
+    hardening_rounds: int = bounded(0, 0)
+    """Rounds of hardening after the deployable agents (``skyduel.runner.hardening``, as ``skyduel harden``
+    does): each trains one fresh exploiter of ``frames_per_oracle`` frames per role in
+    ``hardening_roles`` against that role's agent and re-solves its mixture over the same population; the
+    hardened agents go to ``RUN/agents/<role>-hardened``. 0 (the default, the paper): none."""
+    hardening_roles: tuple[str, ...] = ("pursuer", "evader")
+    """The agents hardened when ``hardening_rounds`` > 0."""
     adaptive: AdaptiveEvaluationConfig | None = None
     """Adaptive evaluation (``[evaluation.adaptive]``, ``skyduel.egta.adaptive``): instead of a fixed
     ``training_episodes`` / ``final_episodes`` per matchup, play rounds and give the next round's episodes
@@ -133,6 +140,11 @@ class EvaluationConfig(Checked):
     def __post_init__(self) -> None:
         """Check the declared ranges and the handcrafted names."""
         super().__post_init__()
+        roles = ("pursuer", "evader")
+        if not self.hardening_roles or any(role not in roles for role in self.hardening_roles) \
+                or len(set(self.hardening_roles)) != len(self.hardening_roles):
+            raise ConfigError(f"evaluation.hardening_roles: give pursuer and/or evader once each, got "
+                              f"{list(self.hardening_roles)}")
         known = known_policies()
         for name in self.final_opponents:
             if name not in known:

@@ -47,7 +47,7 @@ from skyduel.runner.members import Member, read_member, write_member_json
 from skyduel.runner.world import TrainRequest, World, make_world, train_all
 
 __all__ = ["HARDENED_SUFFIX", "HARDENING_FOLDER", "HardeningRequest", "exploiter_name", "harden_run",
-           "hardened_agent_folder", "read_hardened_agents", "read_hardening"]
+           "hardened_agent_folder", "hardening_world", "read_hardened_agents", "read_hardening"]
 
 HARDENING_FOLDER = "hardening"
 """A run's hardening cache: ``RUN/hardening/<frames>/``."""
@@ -222,6 +222,18 @@ def _play_round(state: Hardening, members: Sequence[Member], number: int, world:
                   seed_of_round=seed, name_of_round=lambda k: exploiter_name(role, k), folder=folder,
                   done=lambda k: rounds.kept(role.value, k, state.members),
                   record=lambda played: rounds.record(role.value, played, state.members))
+
+
+def hardening_world(world: World | None, config: RunConfig, root: str | Path, frames: int) -> World:
+    """A world like the run's ``world`` (its executor and workers when it has them) that resolves members
+    under ``RUN/hardening/<frames>/members``, where the exploiters and the members' copies live."""
+    from skyduel.distributed.executor_world import ExecutorWorld
+
+    members_root = Path(root) / HARDENING_FOLDER / str(frames) / "members"
+    if isinstance(world, ExecutorWorld):
+        return ExecutorWorld(config, members_root, world.executor, train_executor=world.train_executor,
+                             chunk_size=world.chunk_size, shared_filesystem=world.shared_filesystem)
+    return make_world(config, members_root)
 
 
 def harden_run(root: str | Path, request: HardeningRequest, world: World | None = None,

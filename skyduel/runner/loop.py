@@ -246,6 +246,17 @@ class GenerationLoop:
         write_agents(self.directory.root, load_evaluation_game(self.directory.root), populations, learned,
                      self.config.evaluation.agent_candidates)
 
+    def harden_agents(self) -> None:
+        """Harden the deployable agents (``[evaluation] hardening_rounds``; ``skyduel.runner.hardening``) on
+        this run's workers, in a world that resolves members under the hardening folder."""
+        from skyduel.runner.hardening import HardeningRequest, harden_run, hardening_world
+
+        evaluation = self.config.evaluation
+        request = HardeningRequest(evaluation.hardening_rounds, self.config.frames_per_oracle,
+                                   evaluation.final_episodes, tuple(evaluation.hardening_roles))
+        harden_run(self.directory.root, request, hardening_world(self.world, self.config, self.directory.root,
+                                                                 request.frames), self.config)
+
     # ----- the run -------------------------------------------------------------------------------
 
     def run(self, report: Callable[[], None] | None = None, bar: bool = False) -> None:
@@ -262,6 +273,8 @@ class GenerationLoop:
             self.store.write_members_table()  # also after a kill between a member's move and this table
         self.psro.step("final/evaluate", self.final_evaluation)
         self.psro.step("final/agents", self.write_agents)
+        if self.config.evaluation.hardening_rounds > 0:
+            self.psro.step("final/harden", self.harden_agents)
         if report is not None:
             self.psro.step("report", report)
 

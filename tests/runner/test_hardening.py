@@ -125,3 +125,25 @@ def test_the_report_shows_the_hardened_agents(finished_run) -> None:
     section = text.split("## Hardened agents", 1)[1].split("\n## ", 1)[0]
     assert "Hardened pursuer" in section and "H-pursuer-round1 won" in section
     assert (finished_run / "report" / "tables" / "agent_pursuer_hardened.csv").is_file()
+
+
+def test_a_run_with_hardening_rounds_ends_with_hardened_agents(tmp_path) -> None:
+    """``[evaluation] hardening_rounds = 1``: the run hardens both agents after writing them (one exploiter
+    per role, the run's frames per oracle and final-evaluation games) and records the step; a bad role
+    list is refused with its key."""
+    import dataclasses
+
+    from skyduel.runner.config import EvaluationConfig
+
+    base = build_toy_config("amspbh", generations=1)
+    config = dataclasses.replace(base, evaluation=dataclasses.replace(base.evaluation, hardening_rounds=1))
+    directory = start_run(config, tmp_path / "run", report=False)
+    assert directory.progress.done("final/harden")
+    for role in ("pursuer", "evader"):
+        record = json.loads((hardened_agent_folder(directory.root, role) / "agent.json").read_text())
+        assert record["hardening"]["frames"] == base.frames_per_oracle
+        assert [entry["exploiter"] for entry in record["hardening"]["rounds"]] == [exploiter_name(role, 1)]
+    rounds = pd.read_csv(directory.root / "hardening" / str(base.frames_per_oracle) / "rounds.csv")
+    assert (rounds["games"] == base.evaluation.final_episodes).all()
+    with pytest.raises(ConfigError, match="evaluation.hardening_roles"):
+        EvaluationConfig(hardening_roles=("pursuer", "pursuer"))

@@ -112,6 +112,12 @@ class ExecutorWorld:
         self._packed: dict[tuple[str, str], FolderFiles] = {}
         self._local: World | None = None
 
+    def with_members_root(self, members_root: Path) -> ExecutorWorld:
+        """The same world (config, executors, chunking, filesystem mode) resolving members under
+        ``members_root``."""
+        return ExecutorWorld(self.config, members_root, self.executor, train_executor=self.train_executor,
+                             chunk_size=self.chunk_size, shared_filesystem=self.shared_filesystem)
+
     def _ship(self, members: Sequence[Member | None]) -> tuple[MemberFiles, str | None]:
         """What a job carries to find ``members``: their files, or the shared members root."""
         if self.shared_filesystem:

@@ -225,14 +225,13 @@ def _play_round(state: Hardening, members: Sequence[Member], number: int, world:
 
 
 def hardening_world(world: World | None, config: RunConfig, root: str | Path, frames: int) -> World:
-    """A world like the run's ``world`` (its executor and workers when it has them) that resolves members
-    under ``RUN/hardening/<frames>/members``, where the exploiters and the members' copies live."""
-    from skyduel.distributed.executor_world import ExecutorWorld
-
+    """A world like the run's ``world`` that resolves members under ``RUN/hardening/<frames>/members``, where
+    the exploiters and the members' copies live: the same executor and workers for a world that can be
+    rerooted (``ExecutorWorld.with_members_root``), else the config's world in this process."""
     members_root = Path(root) / HARDENING_FOLDER / str(frames) / "members"
-    if isinstance(world, ExecutorWorld):
-        return ExecutorWorld(config, members_root, world.executor, train_executor=world.train_executor,
-                             chunk_size=world.chunk_size, shared_filesystem=world.shared_filesystem)
+    reroot = getattr(world, "with_members_root", None)
+    if reroot is not None:
+        return reroot(members_root)
     return make_world(config, members_root)
 
 

@@ -147,3 +147,21 @@ def test_a_run_with_hardening_rounds_ends_with_hardened_agents(tmp_path) -> None
     assert (rounds["games"] == base.evaluation.final_episodes).all()
     with pytest.raises(ConfigError, match="evaluation.hardening_roles"):
         EvaluationConfig(hardening_roles=("pursuer", "pursuer"))
+
+
+def test_the_hardening_world_keeps_the_run_worlds_executor(finished_run) -> None:
+    """In a run on workers, hardening trains on the same executor, resolving members under its own folder;
+    a world without executors falls back to the config's world in this process."""
+    from skyduel.distributed.executor_world import ExecutorWorld
+    from skyduel.egta.executor import LocalExecutor
+    from skyduel.runner.hardening import hardening_world
+    from skyduel.runner.toy import ToyWorld
+
+    config = build_toy_config("amspbh", generations=1)
+    executor = LocalExecutor()
+    world = ExecutorWorld(config, finished_run / "members", executor, chunk_size=2, shared_filesystem=True)
+    rerooted = hardening_world(world, config, finished_run, FRAMES)
+    assert isinstance(rerooted, ExecutorWorld) and rerooted.executor is executor
+    assert rerooted.members_root == finished_run / "hardening" / str(FRAMES) / "members"
+    assert rerooted.chunk_size == 2 and rerooted.shared_filesystem
+    assert isinstance(hardening_world(None, config, finished_run, FRAMES), ToyWorld)

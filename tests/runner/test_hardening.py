@@ -145,7 +145,7 @@ def test_a_run_with_hardening_rounds_ends_with_hardened_agents(tmp_path) -> None
         assert [entry["exploiter"] for entry in record["hardening"]["rounds"]] == [exploiter_name(role, 1)]
     rounds = pd.read_csv(directory.root / "hardening" / str(base.frames_per_oracle) / "rounds.csv")
     assert (rounds["games"] == base.evaluation.final_episodes).all()
-    with pytest.raises(ConfigError, match="evaluation.hardening_roles"):
+    with pytest.raises(ConfigError, match=r"evaluation\.hardening_roles"):
         EvaluationConfig(hardening_roles=("pursuer", "pursuer"))
 
 

@@ -42,7 +42,8 @@ from skyduel.oracles.mixture_policy import AGENT_FILE
 from skyduel.policy import ROLES, Role, opposite
 from skyduel.runner.agents import AGENTS_FOLDER, read_agents
 from skyduel.runner.config import RunConfig, load_run_config
-from skyduel.runner.exploit import GAMES_SEED, _copy_member, _TrainedExploiters, _world_evaluator
+from skyduel.runner.exploit import GAMES_SEED
+from skyduel.runner.exploiters import TrainedExploiters, copy_member, read_checked_csv, world_evaluator
 from skyduel.runner.members import Member, read_member, write_member_json
 from skyduel.runner.world import TrainRequest, World, make_world, train_all
 
@@ -94,17 +95,7 @@ class _Rounds:
     def __init__(self, path: Path) -> None:
         """Read what earlier calls scored; a damaged file is a ``ConfigError`` naming it."""
         self.path = path
-        self.frame = pd.DataFrame(columns=list(_ROUND_COLUMNS))
-        if path.is_file():
-            try:
-                self.frame = pd.read_csv(path)
-            except (OSError, ValueError) as error:
-                raise ConfigError(f"{path}: damaged hardening rounds ({error}); delete it to score again"
-                                  ) from None
-            missing = [column for column in _ROUND_COLUMNS if column not in self.frame.columns]
-            if missing:
-                raise ConfigError(f"{path}: damaged hardening rounds (no column {', '.join(missing)}); "
-                                  "delete it to score again")
+        self.frame = read_checked_csv(path, _ROUND_COLUMNS, "hardening rounds")
 
     def kept(self, role: str, number: int, members: Sequence[str]) -> HardeningRound | None:
         """The stored round ``number`` of ``role`` (None when it has not been scored)."""
@@ -156,7 +147,7 @@ def _members(root: Path, role: Role, names: Sequence[str], out: Path) -> list[Me
         folder = root / "members" / role.value / name
         member = read_member(folder) if folder.is_dir() else None
         member = member or Member.handcrafted(role, name)
-        _copy_member(member, root / "members", out)
+        copy_member(member, root / "members", out)
         members.append(member)
     return members
 
@@ -216,7 +207,7 @@ def _play_round(state: Hardening, members: Sequence[Member], number: int, world:
                 request: HardeningRequest, *, seed: Any, folder: Any) -> Hardening:
     """Score round ``number`` of one role (its exploiter is trained) and return the hardening with it."""
     role = Role(state.role)
-    return harden(state, members, _TrainedExploiters(), _world_evaluator(world, opposite(role), GAMES_SEED),
+    return harden(state, members, TrainedExploiters(), world_evaluator(world, opposite(role), GAMES_SEED),
                   rounds=number, games=request.games, budget=request.frames,
                   exploiter_role=opposite(role).value,
                   seed_of_round=seed, name_of_round=lambda k: exploiter_name(role, k), folder=folder,

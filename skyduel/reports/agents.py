@@ -16,7 +16,7 @@ from skyduel.game.outcome import OUTCOME_NAMES
 from skyduel.game.outcome import OWN_OUT_OF_BOUNDS as OWN_OUT_OF_BOUNDS_OUTCOMES
 
 __all__ = ["HANDCRAFTED_WARNING", "OWN_OUT_OF_BOUNDS", "REFERENCE", "agent_items", "agent_table",
-           "agent_verdict", "hardened_items", "own_out_of_bounds"]
+           "agent_verdict", "hardened_items", "hardened_verdicts", "own_out_of_bounds"]
 
 HANDCRAFTED_WARNING = 0.5
 """Above this share of handcrafted members in an agent's mixture the verdict says so."""
@@ -117,6 +117,23 @@ def agent_items(game: EmpiricalGame, agents: Mapping[str, Any],
         verdicts.append(agent_verdict(table, agent))
         items.append(table)
     return verdicts, items
+
+
+def hardened_verdicts(records: Mapping[str, Mapping[str, Any]]) -> list[str]:
+    """One sentence per hardened agent: its mixture and its exploitability by hardening round."""
+    verdicts = []
+    for role in ("pursuer", "evader"):
+        record = records.get(role)
+        if record is None:
+            continue
+        agent = DeployableAgent.from_dict(record)
+        rounds = record.get("hardening", {}).get("rounds", [])
+        curve = " -> ".join(f"{entry['exploiter_win_rate']:.2f}" for entry in rounds)
+        support = ", ".join(f"{name} {p:.2f}" for name, p in agent.support(0.005).items())
+        verdicts.append(f"Hardened {role} ({support}; `RUN/agents/{role}-hardened`): fresh exploiters won "
+                        f"{curve} against the mixtures of its {len(rounds)} hardening rounds; measure the "
+                        f"final mixture with `skyduel exploit RUN/agents/{role}-hardened`.")
+    return verdicts
 
 
 def hardened_items(game: EmpiricalGame, records: Mapping[str, Mapping[str, Any]]) -> list[Any]:

@@ -24,7 +24,7 @@ from skyduel.egta import EmpiricalGame
 from skyduel.io import atomic_write_bytes, atomic_write_text, atomic_write_with
 from skyduel.oracles.heldout import HELDOUT_NAMES
 from skyduel.reports import figures, tables
-from skyduel.reports.agents import agent_items, hardened_items
+from skyduel.reports.agents import agent_items, hardened_items, hardened_verdicts
 from skyduel.reports.convergence import nash_conv_items
 from skyduel.reports.exploit import CachedExploit, exploit_items
 from skyduel.reports.run import RunSummary
@@ -181,7 +181,8 @@ def build_report(game: EmpiricalGame, summary: RunSummary, folder: str | Path, *
     matrix = tables.generation_matrix(outcomes, "evaluation", generations)
     finals = {role: _final_names(outcomes, role, generations) for role in ("pursuer", "evader")}
     agent_verdicts, agent_section = agent_items(game, summary.agents, finals)
-    verdicts = [*agent_verdicts, *_verdict(outcomes, cards, matrix, generations)]
+    verdicts = [*agent_verdicts, *hardened_verdicts(summary.hardened), *_verdict(outcomes, cards, matrix,
+                                                                                 generations)]
     report.section("Verdict", *map(Verdict, verdicts))
     report.section("Run", _run_summary(summary))
     if agent_section:

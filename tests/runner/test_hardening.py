@@ -125,6 +125,8 @@ def test_the_report_shows_the_hardened_agents(finished_run) -> None:
     section = text.split("## Hardened agents", 1)[1].split("\n## ", 1)[0]
     assert "Hardened pursuer" in section and "H-pursuer-round1 won" in section
     assert (finished_run / "report" / "tables" / "agent_pursuer_hardened.csv").is_file()
+    verdict = text.split("## Verdict", 1)[1].split("\n## ", 1)[0]
+    assert "Hardened pursuer" in verdict and "hardening rounds" in verdict
 
 
 def test_a_run_with_hardening_rounds_ends_with_hardened_agents(tmp_path) -> None:

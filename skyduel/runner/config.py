@@ -304,7 +304,8 @@ def load_run_config(path: str | Path) -> RunConfig:
 
 
 def quick_default(method: str = "amspbh", seed: int = 0) -> RunConfig:
-    """Return the embedded quick default: small nets, two generations, 17-19 minutes on 2 idle CPU cores.
+    """Return the embedded quick default: small nets, two generations and a hardened pursuer agent, about
+    26 minutes on 2 idle CPU cores (17-19 for the generations, ~8 for the hardening).
 
     Budgets: the ``cpu`` PPO preset ([128, 128] nets) on 512 games x 24 steps per rollout for the pursuer
     and 256 games for the evader (``oracles.evader_num_envs``: twice the updates per frame); generation 0
@@ -317,8 +318,10 @@ def quick_default(method: str = "amspbh", seed: int = 0) -> RunConfig:
     each and are compared on both scorings), and its PPO update is compiled (``compile_update``). The two
     roles of a generation train at the same time in two worker processes (``skyduel run --workers``). 128
     episodes per matchup before each generation and 256 in the final evaluation, which also plays the
-    held-out pool (``skyduel.oracles.heldout``: never trained against). Why these choices, and the
-    three-seed results they give, are in papers/amspbh/README.md.
+    held-out pool (``skyduel.oracles.heldout``: never trained against). The pursuer agent is then hardened
+    in two rounds: each trains a fresh 4M-frame evader against its current mixture and re-solves the
+    mixture over the same pursuers (``[evaluation] hardening_rounds``, ``RUN/agents/pursuer-hardened``).
+    Why these choices, and the results they give, are in papers/amspbh/README.md.
     """
     final_opponents = (*EvaluationConfig().final_opponents, *HELDOUT_OPPONENTS)
     return RunConfig(
@@ -332,8 +335,12 @@ def quick_default(method: str = "amspbh", seed: int = 0) -> RunConfig:
         pretrain=PretrainConfig(pursuer_opponents=("trajectories",), frames=5_000_000),
         oracles=OracleConfig(pursuer="imitation:frpn", evader_num_envs=256,
                              imitation=ImitationConfig(kickstart_steps=8, kickstart_members="first")),
+        # The pursuer agent is hardened against two fresh exploiters (skyduel.runner.hardening): the Nash of
+        # the final populations deploys the last pursuer alone and a fresh evader escapes it in 0.95-1.00
+        # of the games; hardened, 0.56-0.87 (papers/amspbh/README.md, "Hardening the pursuer agent").
         evaluation=EvaluationConfig(training_episodes=128, final_episodes=256, num_envs=4096,
-                                    final_opponents=final_opponents),
+                                    final_opponents=final_opponents, hardening_rounds=2,
+                                    hardening_roles=("pursuer",)),
         ppo_preset="cpu",
         ppo=dataclasses.replace(PPOConfig.cpu(), compile_update=True, selection_points=16,
                                 selection_games=256, selection_conditions=("training", "evaluation"),

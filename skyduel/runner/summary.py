@@ -24,8 +24,8 @@ from skyduel.reports.run import RunMember, RunSummary
 from skyduel.runner.agents import read_agents
 from skyduel.runner.members import read_member
 
-__all__ = ["load_evaluation_game", "load_exploits", "load_run_summary", "load_training_logs",
-           "write_run_report"]
+__all__ = ["hardened_records", "load_evaluation_game", "load_exploits", "load_run_summary",
+           "load_training_logs", "write_run_report"]
 
 _ROLES = ("pursuer", "evader")
 
@@ -126,7 +126,7 @@ def load_run_summary(root: str | Path, game: EmpiricalGame | None = None) -> Run
         rollouts=pd.read_parquet(rollouts_path) if rollouts_path.is_file() else pd.DataFrame(),
         rollouts_time=rollouts_path.stat().st_mtime if rollouts_path.is_file() else 0.0,
         agents={role.value: agent for role, agent in read_agents(root).items()},
-        hardened=_hardened_records(root))
+        hardened=hardened_records(root))
 
 
 def load_exploits(root: str | Path, labels: Sequence[str] | None = None) -> tuple[CachedExploit, ...]:
@@ -160,7 +160,7 @@ def write_run_report(root: str | Path, *, scorecard_episodes: int | None = None,
                         scorecard_episodes=scorecard_episodes, replays=replays, exploits=exploits)
 
 
-def _hardened_records(root: Path) -> dict[str, dict]:
+def hardened_records(root: Path) -> dict[str, dict]:
     """The hardened agents' records ``skyduel harden`` wrote, by role (none: empty)."""
     from skyduel.oracles.mixture_policy import AGENT_FILE
     from skyduel.runner.hardening import hardened_agent_folder

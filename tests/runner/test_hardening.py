@@ -167,3 +167,22 @@ def test_the_hardening_world_keeps_the_run_worlds_executor(finished_run) -> None
     assert rerooted.members_root == finished_run / "hardening" / str(FRAMES) / "members"
     assert rerooted.chunk_size == 2 and rerooted.shared_filesystem
     assert isinstance(hardening_world(None, config, finished_run, FRAMES), ToyWorld)
+
+
+def test_skyduel_run_with_hardening_names_the_hardened_agent(tmp_path, capsys) -> None:
+    """``skyduel run`` of a config with ``hardening_rounds = 1`` (pursuer only) closes with the hardened
+    pursuer agent's mixture, its round's exploitability and its folder; the evader is not hardened."""
+    import dataclasses
+
+    from skyduel.cli import main
+
+    base = build_toy_config("amspbh", generations=1)
+    config = dataclasses.replace(base, evaluation=dataclasses.replace(base.evaluation, hardening_rounds=1,
+                                                                      hardening_roles=("pursuer",)))
+    path = tmp_path / "hardened.toml"
+    path.write_text(config.to_toml())
+    assert main(["run", str(path), "--out", str(tmp_path / "run"), "--quiet", "--no-report"]) == 0
+    printed = capsys.readouterr().out
+    assert "hardened pursuer agent:" in printed and "pursuer-hardened" in printed
+    assert "hardened evader" not in printed
+    assert not hardened_agent_folder(tmp_path / "run", "evader").exists()

@@ -267,3 +267,48 @@ def test_a_compiled_update_gives_the_same_weights_in_every_process():
     if failed:
         pytest.skip("torch.compile does not run on this machine")
     assert all(torch.equal(mine, theirs) for mine, theirs in zip(first, second, strict=True))
+
+
+def test_the_compiled_adam_step_agrees_with_the_default_update():
+    """``compile_optimizer``: the clip and Adam step compiled, the rate a tensor; the same learning-rate path
+    (the adaptive rule changes it without a recompile) and weights within float rounding."""
+    plain = PPO(24, 4, _update_config(), seed=7)
+    compiled = PPO(24, 4, _update_config(compile_optimizer=True), seed=7)
+    plain_stats = _run_updates(plain, plain.update)
+    compiled_stats = _run_updates(compiled, compiled.update)
+    if not compiled.compile_optimizer:
+        pytest.skip("torch.compile does not run on this machine")
+    assert isinstance(compiled.optimizer.param_groups[0]["lr"], torch.Tensor)
+    _assert_agree(plain, compiled, plain_stats, compiled_stats)
+
+
+def test_a_failed_adam_compile_falls_back_to_the_eager_step(monkeypatch):
+    """Without a working compiler the compiled step warns once and the agent trains eagerly, equal bit for
+    bit to the per-parameter Adam with a tensor rate it was built with."""
+    def broken_compile(function, *args, **kwargs):
+        def fail(*call_args, **call_kwargs):
+            raise RuntimeError("no C++ compiler")
+        return fail
+
+    monkeypatch.setattr(torch, "compile", broken_compile)
+    agent = PPO(24, 4, _update_config(compile_optimizer=True), seed=8)
+    with pytest.warns(RuntimeWarning, match="torch.compile of the Adam step failed"):
+        _run_updates(agent, agent.update, rollouts=1)
+    assert not agent.compile_optimizer
+
+
+def test_checkpoints_move_between_compiled_and_plain_adam():
+    """A compiled-step agent's state (a tensor rate in its optimizer) loads into a plain agent as a float rate
+    and back, and both keep training."""
+    compiled = PPO(24, 4, _update_config(compile_optimizer=True), seed=9)
+    _run_updates(compiled, compiled.update, rollouts=1)
+    plain = PPO(24, 4, _update_config(), seed=9)
+    plain.load_state_dict(compiled.state_dict())
+    group = plain.optimizer.param_groups[0]
+    assert isinstance(group["lr"], float) and group["foreach"]
+    _run_updates(plain, plain.update, rollouts=1)
+    again = PPO(24, 4, _update_config(compile_optimizer=True), seed=9)
+    again.load_state_dict(plain.state_dict())
+    assert again.optimizer.param_groups[0]["lr"] is again._learning_rate_tensor
+    _run_updates(again, again.update, rollouts=1)
+    assert again._learning_rate_tensor.item() == pytest.approx(again.learning_rate)

@@ -304,8 +304,8 @@ def load_run_config(path: str | Path) -> RunConfig:
 
 
 def quick_default(method: str = "amspbh", seed: int = 0) -> RunConfig:
-    """Return the embedded quick default: small nets, two generations and a hardened pursuer agent, about
-    26 minutes on 2 idle CPU cores (17-19 for the generations, ~8 for the hardening).
+    """Return the embedded quick default: small nets, two generations and a hardened pursuer agent: 17-19
+    minutes on 2 idle CPU cores for the generations, then 8-14 on one core for the hardening.
 
     Budgets: the ``cpu`` PPO preset ([128, 128] nets) on 512 games x 24 steps per rollout for the pursuer
     and 256 games for the evader (``oracles.evader_num_envs``: twice the updates per frame); generation 0
@@ -336,8 +336,9 @@ def quick_default(method: str = "amspbh", seed: int = 0) -> RunConfig:
         oracles=OracleConfig(pursuer="imitation:frpn", evader_num_envs=256,
                              imitation=ImitationConfig(kickstart_steps=8, kickstart_members="first")),
         # The pursuer agent is hardened against two fresh exploiters (skyduel.runner.hardening): the Nash of
-        # the final populations deploys the last pursuer alone and a fresh evader escapes it in 0.95-1.00
-        # of the games; hardened, 0.56-0.87 (papers/amspbh/README.md, "Hardening the pursuer agent").
+        # the final populations deploys the last pursuer alone and a fresh evader escapes it in 0.90-1.00
+        # of the games; hardened, 0.56-0.89 over six seeds, mean 0.72, FRPN 0.83 (papers/amspbh/README.md,
+        # "Hardening the pursuer agent").
         evaluation=EvaluationConfig(training_episodes=128, final_episodes=256, num_envs=4096,
                                     final_opponents=final_opponents, hardening_rounds=2,
                                     hardening_roles=("pursuer",)),

@@ -4,8 +4,8 @@
   states the convention), the FLOP/s that gives, and its ratio to the FLOP/s of the update's own matmuls
   (``torch.addmm`` / ``torch.matmul`` at the mini-batch x width shapes) measured in the same process on
   one thread. Both are thread-CPU times, so the ratio holds on a loaded machine; wall times there are
-  lower bounds. ``--variants`` compares the update options (fused Adam, torch.compile of the loss and of
-  the Adam step, fewer mini-batches).
+  lower bounds. ``--variants`` compares the update options (fused Adam, torch.compile of the loss and of the Adam
+  step, fewer mini-batches).
 - Whole loop (rollout + update, ``Trainer.learn``, pursuer vs trajectories, ``cpu`` preset): frames/s of
   one learner process, then of two spawned learner processes at once (one torch thread each): what two
   workers give on two cores. Update and loop are measured eagerly and with the update compiled

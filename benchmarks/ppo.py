@@ -4,8 +4,7 @@
   states the convention), the FLOP/s that gives, and its ratio to the FLOP/s of the update's own matmuls
   (``torch.addmm`` / ``torch.matmul`` at the mini-batch x width shapes) measured in the same process on
   one thread. Both are thread-CPU times, so the ratio holds on a loaded machine; wall times there are
-  lower bounds. ``--variants`` compares the update options (fused Adam, torch.compile of the loss and of the Adam
-  step, fewer mini-batches).
+  lower bounds. ``--variants`` compares the update options (fused Adam, torch.compile, fewer mini-batches).
 - Whole loop (rollout + update, ``Trainer.learn``, pursuer vs trajectories, ``cpu`` preset): frames/s of
   one learner process, then of two spawned learner processes at once (one torch thread each): what two
   workers give on two cores. Update and loop are measured eagerly and with the update compiled
@@ -299,7 +298,6 @@ UPDATE_VARIANTS = {
     "fused": {"fused_optimizer": True, "compile_update": False},
     "compile": {"fused_optimizer": False, "compile_update": True},
     "both": {"fused_optimizer": True, "compile_update": True},
-    "compile + Adam step": {"fused_optimizer": False, "compile_update": True, "compile_optimizer": True},
 }
 
 
@@ -376,8 +374,6 @@ def main() -> None:
     compiled = dataclasses.replace(cpu, compile_update=True)
     update_report(cpu, "cpu")
     update_report(compiled, "compiled")
-    # ``compile_optimizer`` (default off) also compiles the gradient clip and the Adam step.
-    update_report(dataclasses.replace(compiled, compile_optimizer=True), "+Adam step")
     if args.variants:
         variants_report(cpu, args.rounds)
     loop_report(cpu, args.loop_iterations)

@@ -104,11 +104,6 @@ class PPOConfig(Checked):
     compile_update: bool = False
     """torch.compile the PPO loss forward and backward (about 20% faster update on a CPU; one compile per
     process and shape, 10 s to 2 min)."""
-    compile_optimizer: bool = False
-    """torch.compile the gradient-norm clip and the Adam step into one kernel per mini-batch, with the
-    learning rate as a tensor (the same maths; float rounding differs from the default Adam; ~2.5 s of
-    compile per agent; ``benchmarks/ppo.py --variants`` measures it). Default off: the recorded results
-    were trained without it."""
     selection_points: int = bounded(0, 0)
     """0: the best response is the agent after all frames (the paper). N > 0: train in N equal segments,
     score the deterministic actor after each by its win rate against the training mixture and keep the

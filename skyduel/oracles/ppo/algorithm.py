@@ -174,10 +174,7 @@ class PPO:
         self.model = model.to(self.device)
         self.learning_rate = float(config.learning_rate)
         self.fused_optimizer = bool(config.fused_optimizer)
-        self.compile_optimizer = bool(getattr(config, "compile_optimizer", False))
-        self._learning_rate_tensor = torch.tensor(self.learning_rate) if self.compile_optimizer else None
         self.optimizer = self._adam()
-        self._clip_and_step: Callable[[], Any] | None = None
         self.compile_update = bool(config.compile_update)
         self._losses = compiled_ppo_losses() if self.compile_update else ppo_losses
         self.generator = torch.Generator(device=self.device).manual_seed(int(seed) + 1)
@@ -200,45 +197,15 @@ class PPO:
 
     def _adam(self) -> torch.optim.Adam:
         """Adam over the model: the fused kernel, or the multi-tensor one (equal bit for bit to the
-        per-parameter loop that ``torch.optim.Adam`` picks by default on CPU, and faster); with
-        ``compile_optimizer``, the per-parameter loop with a tensor learning rate, for torch.compile to fuse
-        (a tensor rate changes without a recompile)."""
-        if self._learning_rate_tensor is not None:
-            return torch.optim.Adam(self.model.parameters(), lr=self._learning_rate_tensor, foreach=False)
+        per-parameter loop that ``torch.optim.Adam`` picks by default on CPU, and faster)."""
         implementation = {"fused": True} if self.fused_optimizer else {"foreach": True}
         return torch.optim.Adam(self.model.parameters(), lr=self.learning_rate, **implementation)
 
     def _set_learning_rate(self, learning_rate: float) -> None:
         """Apply a new learning rate to the optimizer."""
         self.learning_rate = float(learning_rate)
-        if self._learning_rate_tensor is not None:
-            self._learning_rate_tensor.fill_(self.learning_rate)
-            return
         for group in self.optimizer.param_groups:
             group["lr"] = self.learning_rate
-
-    def _step(self) -> None:
-        """Clip the gradient norm and take the Adam step: eagerly, or compiled once per agent
-        (``compile_optimizer``, falling back to eager for good with a warning if compilation fails)."""
-        if self.compile_optimizer and self._clip_and_step is None:
-            parameters, optimizer = list(self.model.parameters()), self.optimizer
-            limit = self.config.max_grad_norm
-
-            def clip_and_step() -> None:
-                nn.utils.clip_grad_norm_(parameters, limit, foreach=True)
-                optimizer.step()
-
-            self._clip_and_step = torch.compile(clip_and_step)
-        if self._clip_and_step is not None:
-            try:
-                self._clip_and_step()
-                return
-            except Exception as error:  # a compiler failure; the eager step below re-raises a real error
-                warnings.warn(f"torch.compile of the Adam step failed ({type(error).__name__}: {error}); "
-                              "it runs eagerly", RuntimeWarning, stacklevel=2)
-                self.compile_optimizer, self._clip_and_step = False, None
-        nn.utils.clip_grad_norm_(self.model.parameters(), self.config.max_grad_norm)
-        self.optimizer.step()
 
     def update(self, storage: RolloutStorage) -> dict[str, float]:
         """Run epochs x mini-batches of PPO on a filled storage (returns computed); return mean stats."""
@@ -283,7 +250,8 @@ class PPO:
                                                         config.min_learning_rate, config.max_learning_rate))
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
-        self._step()
+        nn.utils.clip_grad_norm_(self.model.parameters(), config.max_grad_norm)
+        self.optimizer.step()
         return stats.to(torch.float64)
 
     def state_dict(self) -> dict[str, Any]:
@@ -297,11 +265,7 @@ class PPO:
         if optimizer:
             self.optimizer.load_state_dict(state["optimizer"])
             for group in self.optimizer.param_groups:  # a checkpoint carries its writer's Adam kernel
-                if self._learning_rate_tensor is not None:
-                    group["lr"], group["fused"], group["foreach"] = self._learning_rate_tensor, None, False
-                else:
-                    group["lr"] = float(group["lr"])  # a compiled writer stored a tensor rate
-                    group["fused"], group["foreach"] = self.fused_optimizer, not self.fused_optimizer
+                group["fused"], group["foreach"] = self.fused_optimizer, not self.fused_optimizer
             self._set_learning_rate(float(state["learning_rate"]))
             # A generator state saved on another device type (CPU vs CUDA) does not fit; keep this
             # agent's seeded generator then. Exact resumption needs the same device.

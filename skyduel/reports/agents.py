@@ -119,17 +119,24 @@ def agent_items(game: EmpiricalGame, agents: Mapping[str, Any],
     return verdicts, items
 
 
+def _hardened(records: Mapping[str, Mapping[str, Any]]) -> list[tuple[str, Mapping[str, Any], DeployableAgent,
+                                                                     list[dict], str]]:
+    """Per hardened role: the role, its record, the agent, the record's rounds and the mixture's support."""
+    found = []
+    for role in ("pursuer", "evader"):
+        record = records.get(role)
+        if record is not None:
+            agent = DeployableAgent.from_dict(record)
+            support = ", ".join(f"{name} {p:.2f}" for name, p in agent.support(0.005).items())
+            found.append((role, record, agent, list(record.get("hardening", {}).get("rounds", [])), support))
+    return found
+
+
 def hardened_verdicts(records: Mapping[str, Mapping[str, Any]]) -> list[str]:
     """One sentence per hardened agent: its mixture and its exploitability by hardening round."""
     verdicts = []
-    for role in ("pursuer", "evader"):
-        record = records.get(role)
-        if record is None:
-            continue
-        agent = DeployableAgent.from_dict(record)
-        rounds = record.get("hardening", {}).get("rounds", [])
+    for role, _, _, rounds, support in _hardened(records):
         curve = " -> ".join(f"{entry['exploiter_win_rate']:.2f}" for entry in rounds)
-        support = ", ".join(f"{name} {p:.2f}" for name, p in agent.support(0.005).items())
         verdicts.append(f"Hardened {role} ({support}; `RUN/agents/{role}-hardened`): fresh exploiters won "
                         f"{curve} against the mixtures of its {len(rounds)} hardening rounds; measure the "
                         f"final mixture with `skyduel exploit RUN/agents/{role}-hardened`.")
@@ -141,17 +148,11 @@ def hardened_items(game: EmpiricalGame, records: Mapping[str, Mapping[str, Any]]
     its win rate against the mixture it trained on, then the hardened agent against every opponent of the
     final evaluation (the rounds' exploiters are not in that game, so they have no row)."""
     items: list[Any] = []
-    for role in ("pursuer", "evader"):
-        record = records.get(role)
-        if record is None:
-            continue
-        agent = DeployableAgent.from_dict(record)
-        rounds = record.get("hardening", {}).get("rounds", [])
+    for role, record, agent, rounds, support in _hardened(records):
         curve = "; ".join(
             f"round {entry['round']}: {entry['exploiter']} won {entry['exploiter_win_rate']:.2f} against "
             + ", ".join(f"{name} {p:.2f}" for name, p in entry["trained_against"].items())
             for entry in rounds)
-        support = ", ".join(f"{name} {p:.2f}" for name, p in agent.support(0.005).items())
         items.append(f"Hardened {role} (`RUN/agents/{role}-hardened`, {len(rounds)} rounds of "
                      f"{record.get('hardening', {}).get('frames', '?')}-frame exploiters): {support}; worst "
                      f"case {agent.value:.2f} against {agent.worst_opponent}. Each round's exploiter against "

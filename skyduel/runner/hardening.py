@@ -43,9 +43,16 @@ from skyduel.policy import ROLES, Role, opposite
 from skyduel.runner.agents import AGENTS_FOLDER, read_agents
 from skyduel.runner.config import RunConfig, load_run_config
 from skyduel.runner.exploit import GAMES_SEED
-from skyduel.runner.exploiters import TrainedExploiters, copy_member, read_checked_csv, world_evaluator
-from skyduel.runner.members import Member, read_member, write_member_json
-from skyduel.runner.world import TrainRequest, World, make_world, train_all
+from skyduel.runner.exploiters import (
+    TrainedExploiters,
+    complete_exploiter,
+    copy_member,
+    fresh_request,
+    read_checked_csv,
+    world_evaluator,
+)
+from skyduel.runner.members import Member, read_member
+from skyduel.runner.world import World, make_world, train_all
 
 __all__ = ["HARDENED_SUFFIX", "HARDENING_FOLDER", "HardeningRequest", "exploiter_name", "harden_run",
            "hardened_agent_folder", "hardening_world", "read_hardened_agents", "read_hardening"]
@@ -262,14 +269,13 @@ def harden_run(root: str | Path, request: HardeningRequest, world: World | None 
         for role in pending:
             mixture = states[role].mixture()
             support = training_support(mixture)
-            requests.append(TrainRequest(opposite(role), tuple(members[role][i] for i in support),
-                                         mixture[support] / mixture[support].sum(), int(request.frames), None,
-                                         seed(role, number), folder(role, number), oracle=oracles[role]))
+            requests.append(fresh_request(opposite(role), [members[role][i] for i in support],
+                                          mixture[support] / mixture[support].sum(), request.frames,
+                                          seed(role, number), folder(role, number), oracles[role]))
         if requests:
             train_all(world, requests)
             for role in pending:
-                write_member_json(folder(role, number), Member(opposite(role), exploiter_name(role, number),
-                                                               "learned", 0), {"exploiter": True})
+                complete_exploiter(folder(role, number), opposite(role))
         for role in roles:
             states[role] = _play_round(states[role], members[role], number, world, rounds, request,
                                        seed=lambda k, r=role: seed(r, k),

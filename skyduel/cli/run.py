@@ -123,7 +123,7 @@ def _print_summary(directory: Any, seconds: float) -> None:
     print(f"finished in {seconds / 60:.1f} min (this session): {directory.root}")
     for row in scores.itertuples(index=False):
         print(f"  {row.role:8s} vs {row.opponent:14s} win rate {row.win_rate:.2f} ({row.episodes} episodes)")
-    from skyduel.runner.summary import hardened_records
+    from skyduel.runner.hardening import hardened_records
 
     for role, record in hardened_records(directory.root).items():
         mixture = ", ".join(f"{name} {p:.2f}" for name, p in zip(record["members"], record["probabilities"],

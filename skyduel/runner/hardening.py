@@ -55,7 +55,8 @@ from skyduel.runner.members import Member, read_member
 from skyduel.runner.world import World, make_world, train_all
 
 __all__ = ["HARDENED_SUFFIX", "HARDENING_FOLDER", "HardeningRequest", "exploiter_name", "harden_run",
-           "hardened_agent_folder", "hardening_world", "read_hardened_agents", "read_hardening"]
+           "hardened_agent_folder", "hardened_records", "hardening_world", "read_hardened_agents",
+           "read_hardening"]
 
 HARDENING_FOLDER = "hardening"
 """A run's hardening cache: ``RUN/hardening/<frames>/``."""
@@ -305,16 +306,30 @@ def read_hardening(root: str | Path, frames: int) -> dict[Role, Hardening]:
     return states
 
 
-def read_hardened_agents(root: str | Path) -> dict[Role, DeployableAgent]:
-    """The hardened agents ``skyduel harden`` wrote for the run ``root`` (only the roles it hardened); a
-    damaged record is a ``ConfigError`` naming it."""
-    agents = {}
+def hardened_records(root: str | Path) -> dict[str, dict]:
+    """The ``agent.json`` records ``skyduel harden`` wrote for the run ``root``, by role name (only the roles
+    it hardened); an unreadable one is a ``ConfigError`` naming it."""
+    records = {}
     for role in ROLES:
         path = hardened_agent_folder(root, role) / AGENT_FILE
         if path.is_file():
             try:
-                agents[role] = DeployableAgent.from_dict(json.loads(path.read_text(encoding="utf-8")))
-            except (ValueError, KeyError, EmpiricalGameError) as error:
+                records[role.value] = json.loads(path.read_text(encoding="utf-8"))
+            except ValueError as error:
                 raise ConfigError(f"{path} is damaged ({error}); delete it and run `skyduel harden` again"
                                   ) from None
+    return records
+
+
+def read_hardened_agents(root: str | Path) -> dict[Role, DeployableAgent]:
+    """The hardened agents ``skyduel harden`` wrote for the run ``root`` (only the roles it hardened); a
+    damaged record is a ``ConfigError`` naming it."""
+    agents = {}
+    for role, record in hardened_records(root).items():
+        try:
+            agents[Role(role)] = DeployableAgent.from_dict(record)
+        except (KeyError, EmpiricalGameError) as error:
+            path = hardened_agent_folder(root, role) / AGENT_FILE
+            raise ConfigError(f"{path} is damaged ({error}); delete it and run `skyduel harden` again"
+                              ) from None
     return agents

@@ -24,8 +24,8 @@ from skyduel.reports.run import RunMember, RunSummary
 from skyduel.runner.agents import read_agents
 from skyduel.runner.members import read_member
 
-__all__ = ["hardened_records", "load_evaluation_game", "load_exploits", "load_run_summary",
-           "load_training_logs", "write_run_report"]
+__all__ = ["load_evaluation_game", "load_exploits", "load_run_summary", "load_training_logs",
+           "write_run_report"]
 
 _ROLES = ("pursuer", "evader")
 
@@ -111,6 +111,8 @@ def load_run_summary(root: str | Path, game: EmpiricalGame | None = None) -> Run
     times = {str(step): float(seconds) for step, seconds in progress.get("times", {}).items()}
     mixtures_path = root / "mixtures.parquet"
     rollouts_path = root / "report" / "tables" / "rollouts.parquet"
+    from skyduel.runner.hardening import hardened_records  # late: hardening reads this module's game
+
     return RunSummary(
         name=str(root), method=str(method.get("name", "?")), seed=int(config.get("seed", 0)),
         generations=int(config.get("generations", 0)), members=_members(root, game),
@@ -158,20 +160,3 @@ def write_run_report(root: str | Path, *, scorecard_episodes: int | None = None,
     game = load_evaluation_game(root)
     return build_report(game, load_run_summary(root, game), root / "report",
                         scorecard_episodes=scorecard_episodes, replays=replays, exploits=exploits)
-
-
-def hardened_records(root: Path) -> dict[str, dict]:
-    """The hardened agents' records ``skyduel harden`` wrote, by role (none: empty)."""
-    from skyduel.oracles.mixture_policy import AGENT_FILE
-    from skyduel.runner.hardening import hardened_agent_folder
-
-    records = {}
-    for role in ("pursuer", "evader"):
-        path = hardened_agent_folder(root, role) / AGENT_FILE
-        if path.is_file():
-            try:
-                records[role] = json.loads(path.read_text(encoding="utf-8"))
-            except ValueError as error:
-                raise ConfigError(f"{path} is damaged ({error}); delete it and run `skyduel harden` again"
-                                  ) from None
-    return records

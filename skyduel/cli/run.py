@@ -19,12 +19,14 @@ def add_parser(subparsers: Any) -> None:
         description="Train a pursuer population and an evader population against each other with PSRO and\n"
                     "write a run directory (config, outcome tables, members, mixtures) with a report in\n"
                     "DIR/report/report.md and report.html. Without CONFIG it runs the embedded quick\n"
-                    "default (AMSPBH with small networks, 17-19 minutes on 2 idle CPU cores; the README\n"
-                    "has the measured times). A stopped run continues with --resume DIR; an existing run\n"
-                    "directory is never overwritten.",
+                    "default (AMSPBH with small networks: 17-19 minutes on 2 idle CPU cores for the\n"
+                    "generations, then 8-14 for hardening the pursuer agent; the README has the measured\n"
+                    "times); --minutes M sizes its frames to M minutes on this machine instead. A stopped run\n"
+                    "continues with --resume DIR; an existing run directory is never overwritten.",
         epilog="examples:\n"
                "  skyduel run --out runs/quick\n"
                "  skyduel run --resume runs/quick\n"
+               "  skyduel run --minutes 60 --out runs/hour\n"
                "  skyduel run papers/amspbh/configs/full/amspbh.toml --seed 1 --device cuda",
         formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("config", nargs="?", help="run config TOML (see papers/amspbh/configs)")
@@ -38,6 +40,11 @@ def add_parser(subparsers: Any) -> None:
     parser.add_argument("--device", help="torch device (overrides CONFIG), e.g. cuda")
     parser.add_argument("--no-report", action="store_true", help="skip building the report at the end")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
+    parser.add_argument("--minutes", type=float, default=None,
+                        help="size the frames per generation and of the pretraining so the run plans to take "
+                             "about this many minutes on this machine, from a short throughput probe "
+                             "(skyduel.runner.budget); machine-dependent: the frames it picks are in the "
+                             "run's config.toml")
     from skyduel.distributed.cli_options import add_executor_arguments
 
     add_executor_arguments(parser, auto_workers=True)
@@ -80,15 +87,18 @@ def run(args: argparse.Namespace) -> int:
     if args.resume and not (Path(args.resume) / "config.toml").is_file():
         raise ConfigError(f"{args.resume} is not a run directory (no config.toml)")
     config = _config_from_args(args)
+    start = time.perf_counter()
+    out = Path(args.resume) if args.resume else (Path(args.out) if args.out else default_run_name(config))
+    executor = executor_name(args)  # contradictory --executor/--ray-address fail before anything is written
+    plan = _size_to_minutes(args, config, out, 1 if executor == "local" else worker_count(args))
+    if plan is not None:
+        config = plan[0]
     world_name = (config or load_run_config(Path(args.resume) / "config.toml")).world
     if world_name == "quadrotor":
         import torch
 
         torch.set_num_threads(1)  # one thread per process: two spinning threads on 2 cores collapse 4x
-    start = time.perf_counter()
     log = None if args.quiet else (lambda line: print(line, flush=True))
-    out = Path(args.resume) if args.resume else (Path(args.out) if args.out else default_run_name(config))
-    executor = executor_name(args)  # contradictory --executor/--ray-address fail before anything is written
     workers = f" x {worker_count(args)} workers" if executor == "process" else ""
     if not args.resume:
         print(f"skyduel run: {config.method.name} seed {config.seed} -> {out} (executor {executor}{workers})",
@@ -105,8 +115,35 @@ def run(args: argparse.Namespace) -> int:
     finally:
         if world is not None:
             close_executor(world.executor)
-    _print_summary(directory, time.perf_counter() - start)
+    seconds = time.perf_counter() - start
+    if plan is not None:
+        import json
+
+        from skyduel.io import atomic_write_text
+
+        record = plan[1].record(seconds)
+        atomic_write_text(directory.root / "minutes_plan.json", json.dumps(record, indent=2))
+        print(f"--minutes {record['minutes']:g}: planned {record['planned_minutes']:.1f} min, took "
+              f"{seconds / 60:.1f} (the plan: {directory.root / 'minutes_plan.json'})")
+    _print_summary(directory, seconds)
     return 0
+
+
+def _size_to_minutes(args: argparse.Namespace, config: Any, out: Path,
+                     workers: int) -> tuple[Any, Any] | None:
+    """With ``--minutes``: the config sized to it and its plan (``skyduel.runner.budget``), else None."""
+    if args.minutes is None:
+        return None
+    if args.resume:
+        raise ConfigError("--minutes sizes a new run; a resumed run keeps the frames it started with")
+    if out.exists() and any(out.iterdir()):
+        raise ConfigError(f"{out} exists and is not empty; refusing to overwrite it")  # before the probe
+    from skyduel.runner.budget import size_to_minutes
+
+    print(f"skyduel run: probing this machine for --minutes {args.minutes:g} ...", flush=True)
+    sized, plan = size_to_minutes(config, args.minutes, workers)
+    print(f"skyduel run: {plan.describe()}", flush=True)
+    return sized, plan
 
 
 def _print_summary(directory: Any, seconds: float) -> None:

@@ -302,43 +302,17 @@ class EmpiricalGame:
         return self._frame(low, self._roles[0]), self._frame(high, self._roles[0])
 
     def intervals(self, level: float = 0.95, method: str = "wilson") -> pd.DataFrame:
-        """Return one row per evaluated matchup and quantity: rate with its binomial interval.
+        """Return one row per evaluated matchup and quantity: rate with its binomial interval
+        (``skyduel.egta.intervals.matchup_intervals``)."""
+        from skyduel.egta.intervals import matchup_intervals
 
-        Columns: the two role names, ``episodes``, ``quantity`` (``win_rate.<role>`` for each role with
-        wins, then each outcome name), ``count``, ``rate``, ``low``, ``high``, ``level``, ``method``.
-        """
-        from skyduel.egta.intervals import binomial_interval, check_level
-
-        check_level(level)
-        row_role, col_role = self._roles
-        rows, cols = self._order[row_role], self._order[col_role]
-        quantities: list[tuple[str, np.ndarray]] = []
-        for role in self._roles:
-            wins = self._scheme.wins_for(role)
-            if wins:
-                quantities.append((f"win_rate.{role}", sum(self._sums(name)[0] for name in wins)))
-        quantities += [(name, self._sums(name)[0]) for name in self._scheme.outcomes]
-        if not quantities:
-            raise EmpiricalGameError("this game counts no outcomes (payoff-only scheme): no intervals")
-        episodes = self._sums(None)[1]
-        evaluated = np.argwhere(episodes > 0)
-        frames = []
-        for quantity, counts in quantities:
-            k, n = counts[evaluated[:, 0], evaluated[:, 1]], episodes[evaluated[:, 0], evaluated[:, 1]]
-            low, high = binomial_interval(k, n, level, method)
-            frames.append(pd.DataFrame({
-                row_role: [rows[i] for i in evaluated[:, 0]], col_role: [cols[j] for j in evaluated[:, 1]],
-                "episodes": n.astype(np.int64), "quantity": quantity, "count": k.astype(np.int64),
-                "rate": k / n, "low": low, "high": high}))
-        frame = pd.concat(frames, ignore_index=True)
-        return frame.assign(level=float(level), method=method)
+        return matchup_intervals(self, level, method)
 
     def _frame(self, array: np.ndarray, role: str) -> pd.DataFrame:
         """Label an array oriented for ``role`` (its members as rows)."""
         other = self.other(role)
-        frame = pd.DataFrame(array, index=pd.Index(self._order[role], name=role),
-                             columns=pd.Index(self._order[other], name=other))
-        return frame
+        return pd.DataFrame(array, index=pd.Index(self._order[role], name=role),
+                            columns=pd.Index(self._order[other], name=other))
 
     def episode_counts(self) -> pd.DataFrame:
         """Return the number of episodes per matchup (row role rows), 0 where never evaluated."""

@@ -9,14 +9,19 @@ binomial proportion", Statistical Science 16(2). Where ``n = 0`` both bounds are
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+import pandas as pd
 from scipy import stats
 
 from skyduel.egta.members import EmpiricalGameError
 
-__all__ = ["INTERVAL_METHODS", "binomial_interval", "check_level", "jeffreys_interval", "wilson_interval"]
+if TYPE_CHECKING:
+    from skyduel.egta.empirical_game import EmpiricalGame
+
+__all__ = ["INTERVAL_METHODS", "binomial_interval", "check_level", "jeffreys_interval", "matchup_intervals",
+           "wilson_interval"]
 
 INTERVAL_METHODS = ("wilson", "jeffreys")
 
@@ -76,3 +81,37 @@ def binomial_interval(successes: Any, trials: Any, level: float = 0.95,
     if method == "jeffreys":
         return jeffreys_interval(successes, trials, level)
     raise EmpiricalGameError(f"unknown interval method {method!r}; known: {', '.join(INTERVAL_METHODS)}")
+
+
+def matchup_intervals(game: EmpiricalGame, level: float = 0.95, method: str = "wilson") -> pd.DataFrame:
+    """One row per evaluated matchup of ``game`` and quantity: the rate with its binomial interval.
+
+    Columns: the two role names, ``episodes``, ``quantity`` (``win_rate.<role>`` for each role with wins,
+    then each outcome name), ``count``, ``rate``, ``low``, ``high``, ``level``, ``method``.
+    """
+    check_level(level)
+    row_role, col_role = game.roles
+    rows, cols = game.names(row_role), game.names(col_role)
+    quantities: list[tuple[str, np.ndarray]] = []
+    episodes = None
+    for role in game.roles:
+        if game.scheme.wins_for(role):
+            wins, episodes = game.win_count_array(role)
+            quantities.append((f"win_rate.{role}", wins if role == row_role else wins.T))
+            episodes = episodes if role == row_role else episodes.T
+    if game.scheme.outcomes:
+        counts, episodes = game.outcome_count_array()
+        quantities += [(name, counts[..., k]) for k, name in enumerate(game.scheme.outcomes)]
+    if episodes is None:
+        raise EmpiricalGameError("this game counts no outcomes (payoff-only scheme): no intervals")
+    evaluated = np.argwhere(episodes > 0)
+    frames = []
+    for quantity, counts in quantities:
+        k, n = counts[evaluated[:, 0], evaluated[:, 1]], episodes[evaluated[:, 0], evaluated[:, 1]]
+        low, high = binomial_interval(k, n, level, method)
+        frames.append(pd.DataFrame({
+            row_role: [rows[i] for i in evaluated[:, 0]], col_role: [cols[j] for j in evaluated[:, 1]],
+            "episodes": n.astype(np.int64), "quantity": quantity, "count": k.astype(np.int64),
+            "rate": k / n, "low": low, "high": high}))
+    frame = pd.concat(frames, ignore_index=True)
+    return frame.assign(level=float(level), method=method)

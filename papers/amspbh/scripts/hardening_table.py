@@ -1,6 +1,6 @@
-"""The hardening table over seeds: per run, the pursuer agent before and after ``skyduel harden``, each
-round's exploiter against the mixture it trained on, and fresh exploiters against the run's agent and the
-hardened one, beside FRPN's exploit with the same budget.
+"""The hardening table over seeds: per run, a role's agent (the pursuer's by default) before and after
+``skyduel harden``, each round's exploiter against the mixture it trained on, and fresh exploiters against
+the run's agent and the hardened one, beside FRPN's exploit with the same budget (for a pursuer).
 
     python papers/amspbh/scripts/hardening_table.py OUT [--seeds 0 1 2 3 4 5] [--role pursuer]
         [--frames 4000000]
@@ -9,7 +9,8 @@ Reads only what is cached (``OUT/quick-s<seed>/hardening/<frames>/``, ``.../expl
 and ``<role>-hardened-<frames>``; ``OUT/exploit-frpn-<frames>`` for the reference, where ``goal_table.py``
 caches it); a missing piece reads "n/a". Every rate is over the evaluation protocol's games (256 per
 exploiter unless the cache says otherwise); "fresh" exploiters are ``skyduel exploit`` seeds, never one of
-the hardening rounds'. Seeds 3-5 are confirmation seeds. Writes ``OUT/hardening_table.md``.
+the hardening rounds'. Seeds 3-5 are confirmation seeds. Writes ``OUT/hardening_table.md`` (the evader's:
+``OUT/hardening_table_evader.md``).
 """
 
 from __future__ import annotations
@@ -80,10 +81,13 @@ def main() -> int:
         rows[label] = seed_row(out / f"quick-s{seed}", args.role, args.frames)
     table = pd.DataFrame(rows).T.fillna("n/a")
     reference = {"pursuer": "frpn", "evader": "apf"}[args.role]
-    table[f"fresh exploiter vs {reference}"] = _fresh(out / f"exploit-{reference}-{args.frames}")
+    cached = _fresh(out / f"exploit-{reference}-{args.frames}")
+    if cached != "n/a" or args.role == "pursuer":  # the evader's yardstick, APF, is rarely cached
+        table[f"fresh exploiter vs {reference}"] = cached
     with pd.option_context("display.max_colwidth", None, "display.width", 250):
         print(table.to_string())
-    write_machine_table(table, out / "hardening_table.md")
+    write_machine_table(table, out / ("hardening_table.md" if args.role == "pursuer"
+                                      else f"hardening_table_{args.role}.md"))
     return 0
 
 

@@ -78,6 +78,6 @@ def run(args: argparse.Namespace) -> int:
         print(f"{role.value}: exploiter win rate against the agent it trained on: {curve}")
         print(f"  hardened agent {hardened_agent_folder(root, role)}: {support}; worst case {value:.2f} "
               f"against {worst}")
-    print(f"measure it with a fresh exploiter: skyduel exploit {hardened_agent_folder(root, 'pursuer')} "
-          f"--frames {frames} --seeds 0", file=sys.stderr)
+        print(f"  measure it with a fresh exploiter: skyduel exploit {hardened_agent_folder(root, role)} "
+              f"--frames {frames} --seeds 0", file=sys.stderr)
     return 0

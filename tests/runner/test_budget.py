@@ -83,17 +83,17 @@ def test_the_run_verb_sizes_saves_and_refuses(tmp_path, monkeypatch, capsys) -> 
     config = tmp_path / "toy.toml"
     config.write_text(build_toy_config().to_toml())
     calls = []
-    monkeypatch.setattr(budget, "probe_rates", lambda c: calls.append(c) or REFERENCE)
+    monkeypatch.setattr(budget, "probe_rates", lambda c: calls.append(c) or _rates(10.0))  # a fast machine
     run = tmp_path / "run"
-    assert main(["run", str(config), "--out", str(run), "--quiet", "--no-report", "--minutes", "30"]) == 0
+    assert main(["run", str(config), "--out", str(run), "--quiet", "--no-report", "--minutes", "1.5"]) == 0
     printed = capsys.readouterr().out
-    assert "planned 30.0 min on this machine" in printed and "took" in printed
+    assert "planned 1.5 min on this machine" in printed and "took" in printed
     plan = json.loads((run / "minutes_plan.json").read_text())
-    assert plan["minutes"] == 30 and plan["taken_minutes"] > 0
+    assert plan["minutes"] == 1.5 and plan["taken_minutes"] > 0
     saved = (run / "config.toml").read_text()
     assert f"frames_per_oracle = {plan['frames_per_oracle']}" in saved  # the run repeats from its config
     probed = len(calls)
-    assert main(["run", str(config), "--out", str(run), "--quiet", "--minutes", "30"]) == 2
+    assert main(["run", str(config), "--out", str(run), "--quiet", "--minutes", "1.5"]) == 2
     assert "refusing to overwrite" in capsys.readouterr().err and len(calls) == probed  # before the probe
-    assert main(["run", "--resume", str(run), "--quiet", "--minutes", "30"]) == 2
+    assert main(["run", "--resume", str(run), "--quiet", "--minutes", "1.5"]) == 2
     assert "keeps the frames it started with" in capsys.readouterr().err

@@ -23,8 +23,10 @@ The cost model (``plan_seconds``) takes each best response's seconds on the refe
 - A generation's two roles train at once with two workers (the longer one counts), one after the other
   with one; the final evaluation and the report, and each hardening round, come on top.
 
-The constants were measured on the quick default (seed 5 run of 2026-12-23, nearly alone on the reference
-machine, 17.2 minutes for the generations); for other selection settings the fixed part is an estimate.
+The in-run rates and fixed seconds were measured on the quick default (the run of seed 5, 2026-12-23, nearly
+alone on the reference machine at speed line ~0.87-0.89, 17.2 minutes for the generations; its hardening
+exploiters' rates from the same runs' ``RUN/hardening``), the probe's reference rates idle on 2026-12-24
+(speed line 0.90); for other selection settings the fixed part is an estimate.
 ``skyduel run --minutes`` prints the plan before and the minutes taken after.
 """
 
@@ -46,8 +48,9 @@ __all__ = ["REFERENCE_FIXED_SECONDS", "REFERENCE_IN_RUN_RATE", "REFERENCE_PROBE_
 
 PRETRAIN, GENERATION, EXPLOITER = "pretrain", "generation", "exploiter"
 
-REFERENCE_PROBE_RATE: Mapping[str, float] = {"pursuer": 20_500.0, "evader": 17_500.0}
-"""``probe_rates`` of the quick default on the reference machine (learner frames per second)."""
+REFERENCE_PROBE_RATE: Mapping[str, float] = {"pursuer": 21_950.0, "evader": 18_900.0}
+"""``probe_rates`` of the quick default on the reference machine, idle (learner frames per second; the
+median of three probes on 2026-12-24 at speed line 0.90: pursuer 21,573-23,768, evader 18,215-19,719)."""
 REFERENCE_IN_RUN_RATE: Mapping[tuple[str, str], float] = {
     ("pursuer", PRETRAIN): 14_460.0, ("pursuer", GENERATION): 20_040.0, ("pursuer", EXPLOITER): 15_000.0,
     ("evader", PRETRAIN): 14_210.0, ("evader", GENERATION): 17_510.0, ("evader", EXPLOITER): 14_900.0}

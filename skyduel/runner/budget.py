@@ -16,17 +16,17 @@ The cost model (``plan_seconds``) takes each best response's seconds on the refe
 - The probe trains one PPO learner per role with the run's shapes (games per rollout, networks, compiled
   update) against the role's pretraining opponents, for a few rollouts after a warm-up (``probe_rates``).
   Larger networks or more games per rollout slow the probe, and the plan with it.
-- ``REFERENCE_IN_RUN_RATE``: a run's learner frames per second over its rollouts and updates, by role and
-  step kind (the pretraining with its kickstart, a generation, a hardening exploiter).
-- ``REFERENCE_FIXED_SECONDS``: a best response's seconds outside its rollouts and updates (checkpoint
-  selection, the DAgger clone, start-up, the evaluation between generations).
+- ``REFERENCE_IN_RUN_RATE`` and ``REFERENCE_FIXED_SECONDS``: per role and step kind (the pretraining with
+  its clone and kickstart, a generation, a hardening exploiter), a line through a step's measured seconds at
+  two frame budgets. What grows with the frames (rollouts, updates, checkpoints to score) sits in the rate;
+  what does not (start-up, compiles, the clone) in the fixed seconds.
 - A generation's two roles train at once with two workers (the longer one counts), one after the other
   with one; the final evaluation and the report, and each hardening round, come on top.
 
-The in-run rates and fixed seconds were measured on the quick default (the run of seed 5, 2026-12-23, nearly
-alone on the reference machine at speed line ~0.87-0.89, 17.2 minutes for the generations; its hardening
-exploiters' rates from the same runs' ``RUN/hardening``), the probe's reference rates idle on 2026-12-24
-(speed line 0.90); for other selection settings the fixed part is an estimate.
+The lines were fitted to two quick-default runs on the reference machine (module constants): 17.2 minutes
+for the generations at 4-5M frames per best response, and 8.1 minutes in all at 0.82-1.03M (a
+``--minutes 12`` run with the first constants, which planned 12.0: the reason for the second point). For
+other selection settings the fixed part is an estimate.
 ``skyduel run --minutes`` prints the plan before and the minutes taken after.
 """
 
@@ -48,19 +48,25 @@ __all__ = ["REFERENCE_FIXED_SECONDS", "REFERENCE_IN_RUN_RATE", "REFERENCE_PROBE_
 
 PRETRAIN, GENERATION, EXPLOITER = "pretrain", "generation", "exploiter"
 
-REFERENCE_PROBE_RATE: Mapping[str, float] = {"pursuer": 21_950.0, "evader": 18_900.0}
-"""``probe_rates`` of the quick default on the reference machine, idle (learner frames per second; the
-median of three probes on 2026-12-24 at speed line 0.90: pursuer 21,573-23,768, evader 18,215-19,719)."""
+REFERENCE_PROBE_RATE: Mapping[str, float] = {"pursuer": 20_800.0, "evader": 17_350.0}
+"""``probe_rates`` of the quick default on the reference machine, idle, as ``--minutes`` meets it (the first
+probe in a fresh process; the mean of two on 2026-12-24 at speed line 0.90: pursuer 21,573 and 19,992,
+evader 18,215 and 16,488 learner frames per second)."""
+# Each (role, kind) below is a line through two quick-default runs on the reference machine: its train steps'
+# seconds (progress.json) at 4-5M frames (the run of seed 5, 2026-12-23, nearly alone) and at 0.82-1.03M
+# frames (skyduel run --minutes 12, seed 0, 2026-12-24, idle): seconds = fixed + frames / in-run rate.
 REFERENCE_IN_RUN_RATE: Mapping[tuple[str, str], float] = {
-    ("pursuer", PRETRAIN): 14_460.0, ("pursuer", GENERATION): 20_040.0, ("pursuer", EXPLOITER): 15_000.0,
-    ("evader", PRETRAIN): 14_210.0, ("evader", GENERATION): 17_510.0, ("evader", EXPLOITER): 14_900.0}
-"""A run's learner frames per second over its rollouts and updates on the reference machine."""
+    ("pursuer", PRETRAIN): 12_620.0, ("pursuer", GENERATION): 17_030.0, ("pursuer", EXPLOITER): 13_600.0,
+    ("evader", PRETRAIN): 12_530.0, ("evader", GENERATION): 16_080.0, ("evader", EXPLOITER): 13_150.0}
+"""A best response's frames per second over the whole step, past its fixed seconds (reference machine). The
+pursuer exploiter (an evader's hardening, with its DAgger clone) has one point: 657-709 s for two 4M
+rounds."""
 REFERENCE_FIXED_SECONDS: Mapping[tuple[str, str], float] = {
-    ("pursuer", PRETRAIN): 94.0, ("pursuer", GENERATION): 55.0, ("pursuer", EXPLOITER): 60.0,
-    ("evader", PRETRAIN): 49.0, ("evader", GENERATION): 45.0, ("evader", EXPLOITER): 60.0}
-"""Seconds of a best response outside its rollouts and updates on the reference machine, by role and kind."""
-REFERENCE_FINAL_SECONDS = 40.0
-"""The final evaluation, the agents and the report on the reference machine."""
+    ("pursuer", PRETRAIN): 43.0, ("pursuer", GENERATION): 20.0, ("pursuer", EXPLOITER): 45.0,
+    ("evader", PRETRAIN): 2.0, ("evader", GENERATION): 25.0, ("evader", EXPLOITER): 10.0}
+"""A best response's seconds that do not grow with its frames (reference machine), by role and kind."""
+REFERENCE_FINAL_SECONDS = 38.0
+"""The final evaluation, the agents and the report on the reference machine (33-43 s in the two runs)."""
 PROBE_WARMUP_ROLLOUTS = 3
 """Rollouts the probe trains before it times (the compiled update's first calls compile)."""
 PROBE_ROLLOUTS = 8

@@ -21,8 +21,8 @@ def add_parser(subparsers: Any) -> None:
                     "DIR/report/report.md and report.html. Without CONFIG it runs the embedded quick\n"
                     "default (AMSPBH with small networks: 17-19 minutes on 2 idle CPU cores for the\n"
                     "generations, then 8-14 for hardening the pursuer agent; the README has the measured\n"
-                    "times); --minutes M sizes its frames to M minutes on this machine instead. A stopped run\n"
-                    "continues with --resume DIR; an existing run directory is never overwritten.",
+                    "times); --minutes M sizes its frames to M minutes on this machine instead. A stopped\n"
+                    "run continues with --resume DIR; an existing run directory is never overwritten.",
         epilog="examples:\n"
                "  skyduel run --out runs/quick\n"
                "  skyduel run --resume runs/quick\n"

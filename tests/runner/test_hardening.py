@@ -100,7 +100,8 @@ def test_the_harden_verb_then_exploit_on_the_hardened_agent(finished_run, capsys
     assert main(["harden", str(finished_run), "--role", "evader", "--rounds", "1", "--frames", str(FRAMES),
                  "--games", "32", "--workers", "1"]) == 0
     hint = capsys.readouterr().err  # the hint names the role's own hardened agent
-    assert f"skyduel exploit {hardened_agent_folder(finished_run, 'evader')}" in hint and "pursuer" not in hint
+    assert f"skyduel exploit {hardened_agent_folder(finished_run, 'evader')}" in hint
+    assert "pursuer" not in hint
     assert main(["exploit", str(hardened_agent_folder(finished_run, "pursuer")), "--frames", str(FRAMES),
                  "--seeds", "0", "--games", "32", "--no-reference", "--workers", "1", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["target"]["target"] == "pursuer-hardened"

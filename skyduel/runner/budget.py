@@ -122,7 +122,7 @@ def plan_seconds(config: RunConfig, rates: Rates, workers: int, scale: float = 1
     for role in ROLES:
         if rates.get(role.value, 0.0) <= 0.0:
             raise ConfigError(f"plan: no positive probed rate for the {role.value}, got {dict(rates)}")
-    speed = sum(REFERENCE_PROBE_RATE[r.value] / float(rates[r.value]) for r in ROLES) / len(ROLES)
+    slowdown = sum(REFERENCE_PROBE_RATE[r.value] / float(rates[r.value]) for r in ROLES) / len(ROLES)
     steps = {role.value: _role_steps(config, role.value, scale) for role in ROLES}
     total = 0.0
     for index in range(config.generations + 1):
@@ -134,7 +134,7 @@ def plan_seconds(config: RunConfig, rates: Rates, workers: int, scale: float = 1
         per_round = [_step_seconds(role, EXPLOITER, config.frames_per_oracle * scale, rates)
                      for role in exploiters]
         total += evaluation.hardening_rounds * (max(per_round) if workers >= 2 else sum(per_round))
-    return total + REFERENCE_FINAL_SECONDS * speed
+    return total + REFERENCE_FINAL_SECONDS * slowdown
 
 
 def _smallest_scale(config: RunConfig) -> float:

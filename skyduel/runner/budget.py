@@ -137,13 +137,18 @@ def plan_seconds(config: RunConfig, rates: Rates, workers: int, scale: float = 1
     return total + REFERENCE_FINAL_SECONDS * slowdown
 
 
-def _smallest_scale(config: RunConfig) -> float:
-    """The scale below which a best response would have fewer rollouts than its checkpoints to score."""
+def _role_ppo(config: RunConfig, role: Role) -> Any:
+    """The PPO settings ``role``'s learner trains with in a run of ``config`` (its own game count)."""
     from skyduel.runner.quadrotor import QuadrotorWorld
 
+    return QuadrotorWorld(config, _NO_FOLDER).oracle_context(role).ppo
+
+
+def _smallest_scale(config: RunConfig) -> float:
+    """The scale below which a best response would have fewer rollouts than its checkpoints to score."""
     smallest = 0.0
     for role in ROLES:
-        ppo = QuadrotorWorld(config, _NO_FOLDER).oracle_context(role).ppo
+        ppo = _role_ppo(config, role)
         rollouts = max(ppo.selection_points, 1) * ppo.frames_per_rollout
         smallest = max(smallest, rollouts / min(config.pretrain_frames, config.frames_per_oracle))
     return smallest
@@ -159,15 +164,13 @@ def probe_rates(config: RunConfig, rollouts: int = PROBE_ROLLOUTS,
 
     from skyduel.oracles import make_policy
     from skyduel.oracles.ppo import PPOOracle
-    from skyduel.runner.quadrotor import QuadrotorWorld
 
     if config.world != "quadrotor":
         raise ConfigError(f"--minutes sizes PPO learners: the {config.world} world has none")
     torch.set_num_threads(1)
     rates = {}
     for role in ROLES:
-        context = QuadrotorWorld(config, _NO_FOLDER).oracle_context(role)
-        ppo = dataclasses.replace(context.ppo, selection_points=0)
+        ppo = dataclasses.replace(_role_ppo(config, role), selection_points=0)
         names = getattr(config.pretrain, f"{role.value}_opponents")
         opponents = [make_policy(name, ppo.num_envs, config.game, config.seed + index)
                      for index, name in enumerate(names)]
@@ -210,8 +213,7 @@ def size_to_minutes(config: RunConfig, minutes: float, workers: int,
     for _ in range(60):  # plan_seconds grows with the scale: bisect
         middle = 0.5 * (low + high)
         low, high = (middle, high) if plan_seconds(config, rates, workers, middle) < target else (low, middle)
-    unit = math.lcm(*(config.oracles.num_envs(role.value, config.num_envs) * config.ppo.rollout_steps
-                      for role in ROLES))
+    unit = math.lcm(*(_role_ppo(config, role).frames_per_rollout for role in ROLES))
     frames = _round_frames(config.frames_per_oracle * low, unit)
     pretrain = _round_frames(config.pretrain_frames * low, unit)
     sized = config.with_changes(frames_per_oracle=frames,

@@ -136,9 +136,10 @@ def _size_to_minutes(args: argparse.Namespace, config: Any, out: Path,
         return None
     if args.resume:
         raise ConfigError("--minutes sizes a new run; a resumed run keeps the frames it started with")
-    if out.exists() and any(out.iterdir()):
-        raise ConfigError(f"{out} exists and is not empty; refusing to overwrite it")  # before the probe
     from skyduel.runner.budget import size_to_minutes
+    from skyduel.runner.rundir import refuse_existing
+
+    refuse_existing(out, config)  # before the probe, which takes seconds
 
     print(f"skyduel run: probing this machine for --minutes {args.minutes:g} ...", flush=True)
     sized, plan = size_to_minutes(config, args.minutes, workers)

@@ -51,6 +51,25 @@ def _is_lock_file(path: Path) -> bool:
     return path.name.startswith(LOCK_NAME)
 
 
+def refuse_existing(root: str | Path, config: RunConfig) -> None:
+    """Raise ``ConfigError`` unless ``root`` may hold a new run of ``config``: absent, or a folder with
+    nothing but a writer's lock file; the message says what is there and what to do instead."""
+    root = Path(root)
+    if not root.exists() or (root.is_dir() and all(_is_lock_file(path) for path in root.iterdir())):
+        return
+    if not root.is_dir():
+        raise ConfigError(f"{root} is a file, not a folder; refusing to overwrite it (choose another --out)")
+    if (root / "config.toml").is_file():
+        stored = load_run_config(root / "config.toml")
+        differences = config_differences(stored, config)
+        if differences:
+            raise ConfigError(f"{root} holds a run of another config ({'; '.join(differences)}); "
+                              "refusing to overwrite it (choose another --out)")
+        raise ConfigError(f"{root} already holds a run of this config; continue it with "
+                          f"`skyduel run --resume {root}` or choose another --out")
+    raise ConfigError(f"{root} exists and is not empty; refusing to overwrite it (choose another --out)")
+
+
 class RunDirectory:
     """Paths and persistent state of one run."""
 
@@ -66,16 +85,7 @@ class RunDirectory:
     def create(cls, root: str | Path, config: RunConfig) -> RunDirectory:
         """Start a new run in ``root`` (which must be absent or empty) and write the resolved config."""
         root = Path(root)
-        if root.exists() and (not root.is_dir() or any(not _is_lock_file(path) for path in root.iterdir())):
-            if (root / "config.toml").is_file():
-                stored = load_run_config(root / "config.toml")
-                differences = config_differences(stored, config)
-                if differences:
-                    raise ConfigError(f"{root} holds a run of another config ({'; '.join(differences)}); "
-                                      "choose another --out")
-                raise ConfigError(f"{root} already holds a run of this config; continue it with "
-                                  f"`skyduel run --resume {root}` or choose another --out")
-            raise ConfigError(f"{root} exists and is not empty; refusing to overwrite it")
+        refuse_existing(root, config)
         for folder in ("game", "members/pursuer", "members/evader", "report"):
             (root / folder).mkdir(parents=True, exist_ok=True)
         atomic_write_text(root / "config.toml", config.to_toml())

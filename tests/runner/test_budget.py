@@ -95,5 +95,8 @@ def test_the_run_verb_sizes_saves_and_refuses(tmp_path, monkeypatch, capsys) -> 
     probed = len(calls)
     assert main(["run", str(config), "--out", str(run), "--quiet", "--minutes", "1.5"]) == 2
     assert "refusing to overwrite" in capsys.readouterr().err and len(calls) == probed  # before the probe
+    (tmp_path / "a-file").write_text("mine")
+    assert main(["run", str(config), "--out", str(tmp_path / "a-file"), "--quiet", "--minutes", "1.5"]) == 2
+    assert "is a file, not a folder" in capsys.readouterr().err and len(calls) == probed
     assert main(["run", "--resume", str(run), "--quiet", "--minutes", "1.5"]) == 2
     assert "keeps the frames it started with" in capsys.readouterr().err

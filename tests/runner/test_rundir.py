@@ -9,7 +9,9 @@ import pytest
 
 from skyduel.errors import ConfigError
 from skyduel.runner import RunDirectory, config_differences
+from skyduel.runner.lock import LOCK_NAME
 from skyduel.runner.progress import Progress
+from skyduel.runner.rundir import refuse_existing
 from tests.runner.conftest import build_toy_config
 
 
@@ -31,6 +33,18 @@ def test_an_existing_run_is_never_overwritten(tmp_path, toy_config) -> None:
     (tmp_path / "busy" / "notes.txt").write_text("mine")
     with pytest.raises(ConfigError, match="not empty"):
         RunDirectory.create(tmp_path / "busy", toy_config)
+    assert (tmp_path / "busy" / "notes.txt").read_text() == "mine"
+    (tmp_path / "a-file").write_text("mine")
+    with pytest.raises(ConfigError, match="is a file, not a folder"):
+        RunDirectory.create(tmp_path / "a-file", toy_config)
+    assert (tmp_path / "a-file").read_text() == "mine"
+
+
+def test_a_folder_holding_only_the_writers_lock_takes_a_new_run(tmp_path, toy_config) -> None:
+    (tmp_path / "run").mkdir()
+    (tmp_path / "run" / LOCK_NAME).write_text("")
+    refuse_existing(tmp_path / "run", toy_config)  # the lock a writer takes before creating the run
+    assert RunDirectory.create(tmp_path / "run", toy_config).config == toy_config
 
 
 def test_open_refuses_another_config_naming_the_difference(tmp_path, toy_config) -> None:

@@ -27,6 +27,7 @@ def add_parser(subparsers: Any) -> None:
                "  skyduel run --out runs/quick\n"
                "  skyduel run --resume runs/quick\n"
                "  skyduel run --minutes 60 --out runs/hour\n"
+               "  skyduel run --method amspb --fork runs/quick --out runs/quick-amspb\n"
                "  skyduel run papers/amspbh/configs/full/amspbh.toml --seed 1 --device cuda",
         formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("config", nargs="?", help="run config TOML (see papers/amspbh/configs)")
@@ -45,6 +46,12 @@ def add_parser(subparsers: Any) -> None:
                              "about this many minutes on this machine, from a short throughput probe "
                              "(skyduel.runner.budget); machine-dependent: the frames it picks are in the "
                              "run's config.toml")
+    parser.add_argument("--fork", metavar="RUN",
+                        help="start from RUN's generations 0..--fork-generation instead of training them "
+                             "(skyduel.runner.fork): the result equals a fresh run of this config; at "
+                             "generation 0 only the method, later budgets and evaluation may differ")
+    parser.add_argument("--fork-generation", type=int, default=0, metavar="K",
+                        help="the last generation taken from --fork RUN (default 0, the pretraining)")
     from skyduel.distributed.cli_options import add_executor_arguments
 
     add_executor_arguments(parser, auto_workers=True)
@@ -86,6 +93,9 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError("give either --out (new run) or --resume DIR, not both")
     if args.resume and not (Path(args.resume) / "config.toml").is_file():
         raise ConfigError(f"{args.resume} is not a run directory (no config.toml)")
+    if args.fork and (args.resume or args.minutes is not None):
+        raise ConfigError("--fork starts a new run from another run's generations; it takes neither "
+                          "--resume nor --minutes (the copied generations keep their frames)")
     config = _config_from_args(args)
     start = time.perf_counter()
     out = Path(args.resume) if args.resume else (Path(args.out) if args.out else default_run_name(config))
@@ -106,8 +116,10 @@ def run(args: argparse.Namespace) -> int:
     # A new run's directory does not exist yet: the world is given the config (it only needs the root).
     world = make_run_world(args, out, config)
     try:
-        if args.resume:
-            directory = resume_run(args.resume, config, report=not args.no_report, bar=not args.quiet,
+        if args.resume or args.fork:
+            if args.fork:
+                _fork(args, config, out)
+            directory = resume_run(out, config, report=not args.no_report, bar=not args.quiet,
                                    log=log, world=world)
         else:
             directory = start_run(config, out, report=not args.no_report, bar=not args.quiet, log=log,
@@ -127,6 +139,15 @@ def run(args: argparse.Namespace) -> int:
               f"{seconds / 60:.1f} (the plan: {directory.root / 'minutes_plan.json'})")
     _print_summary(directory, seconds)
     return 0
+
+
+def _fork(args: argparse.Namespace, config: Any, out: Path) -> None:
+    """With ``--fork RUN``: create ``out`` holding RUN's first generations (``skyduel.runner.fork``)."""
+    from skyduel.runner.fork import fork_run
+
+    fork_run(args.fork, config, out, args.fork_generation)
+    print(f"skyduel run: forked generation {args.fork_generation} of {Path(args.fork)} into {out}",
+          flush=True)
 
 
 def _size_to_minutes(args: argparse.Namespace, config: Any, out: Path,

@@ -4,7 +4,10 @@ A sweep file (TOML) has a ``[sweep]`` table (name, out, optional base config fil
 ``[grid]`` table of lists and an optional ``[base]`` table of run-config fields; see docs/distributed.md.
 Every grid point is one run directory ``<out>/<point name>``, started or resumed by ``run_point``, which
 is the body of one executor job (one Ray task per run on a cluster). Finished runs are skipped, so a
-sweep is resumable run by run.
+sweep is resumable run by run. With ``share_pretraining = true`` in ``[sweep]``, the points of one seed
+whose generation 0 would be the same (``skyduel.runner.fork``: the grid varies only the method, its Hedge
+parameters, later budgets or the evaluation) train it once: the first such point runs in full, and the
+others fork its generation 0 (``SweepPoint.fork_from``), so they run after it.
 """
 
 from __future__ import annotations
@@ -34,7 +37,7 @@ __all__ = ["HEDGE_ALIASES", "Sweep", "SweepPoint", "load_sweep", "point_status",
 
 HEDGE_ALIASES = {"gamma_h": "gamma", "eta_h": "eta"}
 """Grid keys for the Hedge meta-solver's parameters (eq. 2); they apply to Hedge methods only."""
-_SWEEP_KEYS = {"name", "out", "base", "report", "num_cpus", "num_gpus", "max_retries"}
+_SWEEP_KEYS = {"name", "out", "base", "report", "num_cpus", "num_gpus", "max_retries", "share_pretraining"}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -46,6 +49,8 @@ class SweepPoint:
     config: RunConfig
     out: Path
     report: bool = True
+    fork_from: Path | None = None
+    """The run directory whose generation 0 this run forks (``share_pretraining``), or None."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -147,11 +152,34 @@ def load_sweep(path: str | Path, out: str | Path | None = None) -> Sweep:
     max_retries = int(header.get("max_retries", 3))
     if num_cpus < 0 or num_gpus < 0 or max_retries < -1:
         raise ConfigError(f"{path}: sweep.num_cpus/num_gpus must be >= 0 and max_retries >= -1")
-    return Sweep(name, root, tuple(points.values()), num_cpus, num_gpus, max_retries)
+    found = list(points.values())
+    if header.get("share_pretraining", False):
+        found = share_pretraining(found)
+    return Sweep(name, root, tuple(found), num_cpus, num_gpus, max_retries)
+
+
+def share_pretraining(points: list[SweepPoint]) -> list[SweepPoint]:
+    """Give each point the first earlier point whose generation 0 it can fork (``fork_from``); the points
+    that train their own come first, in their order, then the forks."""
+    from skyduel.runner.fork import allowed_fork_differences
+
+    roots: list[SweepPoint] = []
+    forks: list[SweepPoint] = []
+    for point in points:
+        for root in roots:
+            try:
+                allowed_fork_differences(root.config, point.config, 0)
+            except ConfigError:
+                continue
+            forks.append(dataclasses.replace(point, fork_from=root.out))
+            break
+        else:
+            roots.append(point)
+    return roots + forks
 
 
 _HEADER_TYPES = {"name": str, "out": str, "base": str, "report": bool, "num_cpus": float, "num_gpus": float,
-                 "max_retries": int}
+                 "max_retries": int, "share_pretraining": bool}
 
 
 def _check_header(path: Path, header: dict[str, Any]) -> None:
@@ -201,6 +229,16 @@ def point_status(point: SweepPoint) -> tuple[int, int, str | None]:
     return len(completed), total_steps(point), completed[-1] if completed else None
 
 
+def _can_fork(point: SweepPoint) -> bool:
+    """True when the point shares another's pretraining and that run has finished generation 0."""
+    from skyduel.runner.progress import Progress
+
+    if point.fork_from is None or not (point.fork_from / "progress.json").is_file():
+        return False
+    progress = Progress(point.fork_from / "progress.json")
+    return all(progress.done(f"gen00/{role}/train") for role in ("pursuer", "evader"))
+
+
 def _only_empty_folders(root: Path) -> bool:
     """True when ``root`` holds no files (a run killed while creating its directory)."""
     return not any(path.is_file() for path in root.rglob("*"))
@@ -220,7 +258,13 @@ def run_point(point: SweepPoint, log: Callable[[str], None] | None = None) -> di
         else:
             if point.out.exists() and _only_empty_folders(point.out):
                 shutil.rmtree(point.out)
-            start_run(point.config, point.out, report=point.report, log=log)
+            if _can_fork(point):
+                from skyduel.runner.fork import fork_run
+
+                fork_run(point.fork_from, point.config, point.out, 0)
+                resume_run(point.out, point.config, report=point.report, log=log)
+            else:  # no source, or its generation 0 failed: the run trains its own
+                start_run(point.config, point.out, report=point.report, log=log)
     except Exception as error:  # one failed run must not stop the others; Ray retries worker deaths
         return {"name": point.name, "status": f"failed: {type(error).__name__}: {error}",
                 "steps": point_status(point)[0], "total": total, "seconds": time.perf_counter() - start}

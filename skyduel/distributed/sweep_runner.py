@@ -45,6 +45,13 @@ def _run_on_ray(sweep: Sweep, points: list[SweepPoint], executor: RayExecutor, e
     return results
 
 
+def _waves(points: list[SweepPoint]) -> list[list[SweepPoint]]:
+    """The runs that train their own pretraining, then those that fork another's (which wait for it)."""
+    waves = [[point for point in points if point.fork_from is None],
+             [point for point in points if point.fork_from is not None]]
+    return [wave for wave in waves if wave]
+
+
 def run_sweep(sweep: Sweep, executor: Executor | None = None, *, only: list[str] | None = None,
               echo: Callable[[str], None] = print, poll_seconds: float = 5.0) -> list[dict[str, Any]]:
     """Run every unfinished run of ``sweep`` (or the ``only`` names) and return one summary per run.
@@ -66,14 +73,15 @@ def run_sweep(sweep: Sweep, executor: Executor | None = None, *, only: list[str]
         points = [point for point in points if point.name in set(only)]
     start = time.perf_counter()
     if isinstance(executor, RayExecutor):
-        results = _run_on_ray(sweep, points, executor, echo, poll_seconds)
+        results = [result for wave in _waves(points)
+                   for result in _run_on_ray(sweep, wave, executor, echo, poll_seconds)]
     elif isinstance(executor, LocalExecutor):
         results = []
         for point in points:
             echo(f"{point.name}: {format_status(point).split(maxsplit=1)[1]}")
             results.append(run_point(point, log=lambda line, name=point.name: echo(f"[{name}] {line}")))
     else:
-        results = executor.map(run_point, points)
+        results = [result for wave in _waves(points) for result in executor.map(run_point, wave)]
     for result in results:
         echo(f"{result['name']:40s} {result['steps']:3d}/{result['total']:<3d} {result['status']} "
              f"({result['seconds']:.1f} s)")

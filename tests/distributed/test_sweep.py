@@ -116,3 +116,29 @@ def test_sweep_cli_lists_and_runs(tmp_path, capsys) -> None:
     assert f"{names[1]}" in capsys.readouterr().out
     assert main(["sweep", str(EXAMPLE_SWEEP), "--out", out, "--list"]) == 0
     assert re.search(rf"{names[1]}\s+14/14\s+finished", capsys.readouterr().out)
+
+
+def test_a_sweep_sharing_pretraining_forks_each_seeds_generation_zero(tmp_path) -> None:
+    text = EXAMPLE_SWEEP.read_text().replace("report = false", "report = false\nshare_pretraining = true")
+    shared_file = tmp_path / "shared.toml"
+    shared_file.write_text(text)
+    shared = load_sweep(shared_file, tmp_path / "shared")
+    sources = {point.name: point.fork_from and point.fork_from.name for point in shared.points}
+    assert sources == {"amspbh-g0.5-e2-seed0": None, "amspbh-g0.5-e2-seed1": None,  # one pretraining per seed
+                       "amspbh-g0.7-e2-seed0": "amspbh-g0.5-e2-seed0", "amspb-seed0": "amspbh-g0.5-e2-seed0",
+                       "amspbh-g0.7-e2-seed1": "amspbh-g0.5-e2-seed1", "amspb-seed1": "amspbh-g0.5-e2-seed1"}
+    assert [point.fork_from is None for point in shared.points] == [True, True, False, False, False, False]
+    names = ["amspbh-g0.5-e2-seed0", "amspb-seed0"]
+    results = run_sweep(shared, only=names, echo=lambda line: None)
+    assert [r["status"] for r in results] == ["finished", "finished"]
+    forked = tmp_path / "shared" / "amspb-seed0"
+    assert json.loads((forked / "fork.json").read_text())["source"].endswith("amspbh-g0.5-e2-seed0")
+    plain = run_sweep(load_sweep(EXAMPLE_SWEEP, tmp_path / "plain"), only=["amspb-seed0"],
+                      echo=lambda line: None)
+    assert plain[0]["status"] == "finished"
+    assert not (tmp_path / "plain" / "amspb-seed0" / "fork.json").exists()
+    columns = ["pursuer", "evader", "condition"]
+    pd.testing.assert_frame_equal(  # sharing the pretraining changes nothing the run measures
+        RunDirectory.open(forked).outcomes.frame.sort_values(columns).reset_index(drop=True),
+        RunDirectory.open(tmp_path / "plain" / "amspb-seed0").outcomes.frame.sort_values(columns)
+        .reset_index(drop=True))

@@ -114,10 +114,11 @@ def _generation_metric(role: Role, generation: int | None) -> str:
     return f"{_PREFIX[role]} new vs earlier, {'mean' if generation is None else f'gen {generation}'}"
 
 
-def _exploit_metric(role: Role, generation: int, kind: str, frames: int) -> str:
-    """``P exploited, gen 2 agent (4M frames)``: the exploiters' win rate against that target."""
+def _exploit_metric(role: Role, generation: int, kind: str, frames: int, seeds: str = "") -> str:
+    """``P exploited, gen 2 agent (4M frames)``: the exploiters' win rate against that target; ``seeds``
+    (``", seeds 2, 3, 4"``) when only some of the method's runs have the exploits cached."""
     budget = f"{frames / 1e6:g}M" if frames >= 1_000_000 else f"{frames:d}"
-    return f"{_PREFIX[role]} exploited, gen {generation} {kind} ({budget} frames)"
+    return f"{_PREFIX[role]} exploited, gen {generation} {kind} ({budget} frames{seeds})"
 
 
 def measure_claims(runs: Mapping[str, Sequence[RunData]], cross: CrossEvaluation | None = None, *,
@@ -157,10 +158,13 @@ def measure_claims(runs: Mapping[str, Sequence[RunData]], cross: CrossEvaluation
                 if item is not None:
                     by_key[method, metric] = item
                     differences.append(difference(item, 0.5))
-            exploit_keys = _exploit_keys(method_runs, role)
+            exploit_runs = _exploit_runs(method_runs, role)
+            exploit_keys = _exploit_keys(exploit_runs, role)
+            seeds = "" if len(exploit_runs) == len(method_runs) else \
+                f", seeds {', '.join(str(run.seed) for run in exploit_runs)}"
             for generation, kind, frames in exploit_keys:
-                metric = _exploit_metric(role, generation, kind, frames)
-                item = collect.add(method, metric, "i", method_runs,
+                metric = _exploit_metric(role, generation, kind, frames, seeds)
+                item = collect.add(method, metric, "i", exploit_runs,
                                    lambda run, a=(role, generation, kind, frames): _exploit_cells(run, *a),
                                    role, generation)
                 if item is not None:
@@ -169,8 +173,8 @@ def measure_claims(runs: Mapping[str, Sequence[RunData]], cross: CrossEvaluation
                 cached = [key for key in exploit_keys if key[2] == frames]
                 if len(cached) >= 2:
                     first, last = cached[0], cached[-1]
-                    a = by_key.get((method, _exploit_metric(role, *last)))
-                    b = by_key.get((method, _exploit_metric(role, *first)))
+                    a = by_key.get((method, _exploit_metric(role, *last, seeds)))
+                    b = by_key.get((method, _exploit_metric(role, *first, seeds)))
                     if a is not None and b is not None:
                         differences.append(dataclasses.replace(
                             difference(a, b, paired=True, metric=f"{_PREFIX[role]} exploited: gen {last[0]} "
@@ -230,17 +234,30 @@ def measure_claims(runs: Mapping[str, Sequence[RunData]], cross: CrossEvaluation
                   {m: tuple(sorted(run.seed for run in r)) for m, r in runs.items()}, level)
 
 
+def _exploit_runs(runs: Sequence[RunData], role: Role) -> list[RunData]:
+    """The runs whose cached exploits of ``role`` the claims read: all of them when every run caches every
+    exploit any of them has; else, when at least two do, those (the generations' exploits compared on one
+    set of seeds); else all of them (only the exploits every run caches are read)."""
+    sets = [_cached_keys(run, role) for run in runs]
+    every = set().union(*sets) if sets else set()
+    complete = [run for run, keys in zip(runs, sets, strict=True) if keys == every]
+    return complete if len(complete) >= 2 and every else list(runs)
+
+
+def _cached_keys(run: RunData, role: Role) -> set[tuple[int, str, int]]:
+    """(generation, kind, frames) of the exploits of ``role`` cached in ``run``."""
+    frame = run.exploits
+    if frame.empty:
+        return set()
+    rows = frame[frame["role"] == role.value]
+    return {(int(g), str(k), int(f)) for g, k, f in zip(rows["generation"], rows["kind"], rows["frames"],
+                                                         strict=True)}
+
+
 def _exploit_keys(runs: Sequence[RunData], role: Role) -> list[tuple[int, str, int]]:
     """(generation, kind, frames) of the exploits cached for ``role`` in every one of ``runs``, by
     generation (a member before the agent of the same generation)."""
-    sets = []
-    for run in runs:
-        frame = run.exploits
-        if frame.empty:
-            return []
-        rows = frame[frame["role"] == role.value]
-        sets.append({(int(g), str(k), int(f)) for g, k, f in zip(rows["generation"], rows["kind"],
-                                                                  rows["frames"], strict=True)})
+    sets = [_cached_keys(run, role) for run in runs]
     common = set.intersection(*sets) if sets else set()
     return sorted(common, key=lambda key: (key[2], key[0], key[1] != "member"))
 

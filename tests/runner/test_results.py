@@ -155,6 +155,27 @@ def test_exploits_are_read_per_generation_and_the_fall_is_judged(tmp_path: Path)
     assert len(fall) == 1 and fall[0].verdict == "resolved: amspbh gen 2 < amspbh gen 0"
 
 
+def test_exploits_cached_on_some_seeds_are_judged_on_those_seeds_named(tmp_path: Path) -> None:
+    for seed in range(5):
+        folder = make_run(tmp_path, "amspbh", seed)
+        make_exploit(folder, "pursuer-agent", "pursuer", 1000, [0.2, 0.25])
+        if seed >= 2:  # the generation-0 member's exploits only on seeds 2-4
+            make_exploit(folder, "P-gen00", "pursuer", 1000, [0.9, 0.95])
+    claims = measure_claims(read_runs(find_runs(tmp_path, ["amspbh"], list(range(5)))), draws=500)
+    rows = claims.estimates.set_index("metric")
+    named = "P exploited, gen {} ({} frames, seeds 2, 3, 4)"
+    assert rows.loc[named.format("0 member", 1000), "seeds"] == 3  # not dropped for seeds 0 and 1
+    assert rows.loc[named.format("2 agent", 1000), "mean"] == pytest.approx(0.225)
+    assert not any(metric.startswith("P exploited") and "seeds" not in metric for metric in rows.index)
+    fall = [d for d in claims.differences if d.metric.startswith("P exploited:")]
+    assert len(fall) == 1 and "seeds 2, 3, 4" in fall[0].metric  # paired on the same three seeds
+    folder = tmp_path / "amspbh-s1"
+    make_exploit(folder, "P-gen00", "pursuer", 1000, [0.9, 0.95])
+    rows = measure_claims(read_runs(find_runs(tmp_path, ["amspbh"], list(range(5)))),
+                          draws=500).estimates.set_index("metric")
+    assert rows.loc[named.format("0 member", 1000).replace("2, 3, 4", "1, 2, 3, 4"), "seeds"] == 4
+
+
 def test_exploits_are_read_with_the_exploit_cache_checks(tmp_path: Path) -> None:
     folder = make_run(tmp_path, "amspbh", 0)
     path = make_exploit(folder, "pursuer-agent", "pursuer", 1000, [0.2, 0.4],

@@ -33,7 +33,8 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover - Python 3.10 only
     import tomli as tomllib
 
-__all__ = ["HEDGE_ALIASES", "Sweep", "SweepPoint", "load_sweep", "point_status", "run_point", "total_steps"]
+__all__ = ["HEDGE_ALIASES", "Sweep", "SweepPoint", "load_sweep", "point_status", "run_point",
+           "share_pretraining", "total_steps"]
 
 HEDGE_ALIASES = {"gamma_h": "gamma", "eta_h": "eta"}
 """Grid keys for the Hedge meta-solver's parameters (eq. 2); they apply to Hedge methods only."""
@@ -231,12 +232,12 @@ def point_status(point: SweepPoint) -> tuple[int, int, str | None]:
 
 def _can_fork(point: SweepPoint) -> bool:
     """True when the point shares another's pretraining and that run has finished generation 0."""
+    from skyduel.runner.fork import finished_through
     from skyduel.runner.progress import Progress
 
     if point.fork_from is None or not (point.fork_from / "progress.json").is_file():
         return False
-    progress = Progress(point.fork_from / "progress.json")
-    return all(progress.done(f"gen00/{role}/train") for role in ("pursuer", "evader"))
+    return finished_through(Progress(point.fork_from / "progress.json"), 0)
 
 
 def _only_empty_folders(root: Path) -> bool:

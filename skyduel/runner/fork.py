@@ -33,9 +33,10 @@ from skyduel.runner.config import RunConfig
 from skyduel.runner.lock import RunLock
 from skyduel.runner.loop import TRAINING
 from skyduel.runner.preflight import check_run
+from skyduel.runner.progress import Progress
 from skyduel.runner.rundir import RunDirectory, config_differences, refuse_existing
 
-__all__ = ["FORK_FILE", "allowed_fork_differences", "fork_run"]
+__all__ = ["FORK_FILE", "allowed_fork_differences", "finished_through", "fork_run", "generation_steps"]
 
 FORK_FILE = "fork.json"
 
@@ -74,10 +75,20 @@ def allowed_fork_differences(source: RunConfig, config: RunConfig, generation: i
     return [differences[key] for key in allowed]
 
 
+def generation_steps(generation: int) -> list[str]:
+    """The journal steps of generations ``0..generation``: each role's mixture and training."""
+    return [f"gen{number:02d}/{role.value}/{kind}" for number in range(generation + 1) for role in ROLES
+            for kind in ("mixture", "train")]
+
+
+def finished_through(progress: Progress, generation: int) -> bool:
+    """True when the run of ``progress`` has recorded every step of generations ``0..generation``."""
+    return all(progress.done(step) for step in generation_steps(generation))
+
+
 def _copied_steps(source: RunDirectory, generation: int) -> list[str]:
     """The source's journal steps of generations ``0..generation`` (``ConfigError`` if one is missing)."""
-    wanted = [f"gen{number:02d}/{role.value}/{kind}" for number in range(generation + 1) for role in ROLES
-              for kind in ("mixture", "train")]
+    wanted = generation_steps(generation)
     missing = [step for step in wanted if not source.progress.done(step)]
     if missing:
         raise ConfigError(f"{source.root} has not finished generation {generation} (missing steps: "

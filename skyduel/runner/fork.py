@@ -127,8 +127,9 @@ def _copy_generations(origin: RunDirectory, directory: RunDirectory, generation:
     learned members and mixtures of those generations, and the training-condition outcomes among the
     handcrafted members and the learned ones before ``generation`` (what those steps measured; a later
     step measures the pairs of the newest members, and the fork plays them itself)."""
-    for role in ROLES:
-        for member in origin.learned_members(role):
+    members = {role: origin.learned_members(role) for role in ROLES}  # each member.json read once
+    for role, found in members.items():
+        for member in found:
             if member.generation <= generation:
                 shutil.copytree(origin.member_folder(role, member.name),
                                 directory.member_folder(role, member.name))
@@ -137,7 +138,7 @@ def _copy_generations(origin: RunDirectory, directory: RunDirectory, generation:
                                                                                        sort=True):
         directory.mixtures.set(int(number), str(role), list(rows["opponent"]), rows["probability"].to_numpy(),
                                rows["win_rate"].to_numpy(), rows["episodes"].to_numpy())
-    learned = {member.name: member.generation for role in ROLES for member in origin.learned_members(role)}
+    learned = {member.name: member.generation for found in members.values() for member in found}
     measured = {name for name, number in learned.items() if number < generation}
 
     def copied(name: str) -> bool:

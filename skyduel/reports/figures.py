@@ -181,7 +181,9 @@ def _colormap_for(count: int) -> list[Any]:
 def ablation_figure(ablation: pd.DataFrame) -> Figure:
     """Ablation grid over (gamma_h, eta_h): left, win-rate change vs AMSPB; right, win rate vs baselines.
 
-    ``ablation`` has columns ``gamma``, ``eta``, ``delta_vs_amspb`` and ``vs_baselines``.
+    ``ablation`` has columns ``gamma``, ``eta``, ``delta_vs_amspb`` and ``vs_baselines``; with ``low``,
+    ``high`` and ``seeds`` (``skyduel.reports.ablation.ablation_estimates``) each left cell also shows its
+    interval and number of seeds.
     """
     figure = Figure(figsize=(9.0, 3.6), layout="constrained")
     left, right = figure.subplots(1, 2)
@@ -199,12 +201,32 @@ def ablation_figure(ablation: pd.DataFrame) -> Figure:
         ax.set_xlabel(r"$\eta_h$")
         ax.set_ylabel(r"$\gamma_h$")
         ax.set_title(title)
+        labels = _ablation_labels(ablation, grid, column)
         for (row, col), value in np.ndenumerate(values):
             if not np.isnan(value):
-                ax.text(col, row, f"{value:+.2f}" if column == "delta_vs_amspb" else f"{value:.2f}",
-                        ha="center", va="center", fontsize=8)
+                ax.text(col, row, labels[row][col], ha="center", va="center", fontsize=7)
         figure.colorbar(image, ax=ax)
     return figure
+
+
+def _ablation_labels(ablation: pd.DataFrame, grid: pd.DataFrame, column: str) -> list[list[str]]:
+    """Each cell's text: the value, and for the head-to-head its interval and seeds where given."""
+    labels = []
+    for gamma in grid.index:
+        row = []
+        for eta in grid.columns:
+            value = grid.loc[gamma, eta]
+            if column != "delta_vs_amspb":
+                row.append(f"{value:.2f}")
+                continue
+            text = f"{value:+.2f}"
+            point = ablation[(ablation["gamma"] == gamma) & (ablation["eta"] == eta)]
+            if {"low", "high", "seeds"} <= set(ablation.columns) and len(point) == 1:
+                low, high, seeds = point[["low", "high", "seeds"]].iloc[0]
+                text += f"\n[{low:+.2f}, {high:+.2f}]\n{int(seeds)} seed{'s' if seeds != 1 else ''}"
+            row.append(text)
+        labels.append(row)
+    return labels
 
 
 def generation_claim_figure(estimates: pd.DataFrame) -> Figure:

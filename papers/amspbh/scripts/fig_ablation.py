@@ -5,8 +5,10 @@
 
 Every run is evaluated with ``skyduel compare`` (final members vs each other and the baselines). Left
 panel: the mean over seeds of 1/2 (P_run vs E_AMSPB + E_run vs P_AMSPB) - 1/2, i.e. how much more than
-even a grid point wins head-to-head against the AMSPB runs' final policies. Right panel: the mean of
-P vs traj., P vs APF and E vs FRPN.
+even a grid point wins head-to-head against the AMSPB runs' final policies (every AMSPB run given), with
+its 95% interval over seeds and games and its verdict (``skyduel.reports.ablation``). Right panel: the
+mean of P vs traj., P vs APF and E vs FRPN. Writes ``ablation.csv`` (one row per grid point) and
+``ablation.png`` into ``--out``.
 """
 
 from __future__ import annotations
@@ -19,25 +21,9 @@ import pandas as pd
 from _common import parser, save
 
 from skyduel.reports import ablation_figure
+from skyduel.reports.ablation import ablation_estimates
 from skyduel.runner import RunDirectory
 from skyduel.runner.cross_method import compare_runs
-
-
-def ablation_table(result_outcomes: pd.DataFrame, scores: pd.DataFrame, runs: pd.DataFrame) -> pd.DataFrame:
-    """Per grid run: gamma, eta, delta_vs_amspb, vs_baselines; averaged over seeds per grid point."""
-    rates = result_outcomes.assign(
-        win_rate=(result_outcomes["capture"] + result_outcomes["evader_oob"]) / result_outcomes["episodes"]
-    ).pivot_table(index="pursuer", columns="evader", values="win_rate")
-    baseline = runs[runs["method"] == "amspb"]
-    rows = []
-    for run in runs[runs["method"] != "amspb"].itertuples(index=False):
-        pursuer = float(np.nanmean(rates.loc[run.pursuer, list(baseline["evader"])]))
-        evader = float(np.nanmean(1.0 - rates.loc[list(baseline["pursuer"]), run.evader]))
-        handcrafted = scores["metric"].isin(["P vs traj.", "P vs APF", "E vs FRPN"])
-        own = scores[(scores["run"] == run.run) & handcrafted]
-        rows.append({"gamma": run.gamma, "eta": run.eta, "delta_vs_amspb": 0.5 * (pursuer + evader) - 0.5,
-                     "vs_baselines": float(own["value"].mean())})
-    return pd.DataFrame(rows).groupby(["gamma", "eta"], as_index=False).mean()
 
 
 def main() -> None:
@@ -54,7 +40,7 @@ def main() -> None:
     runs["gamma"] = [getattr(solver, "gamma", np.nan) for solver in solvers]
     runs["eta"] = [getattr(solver, "eta", np.nan) for solver in solvers]
     runs["method"] = ["amspb" if solver.name == "uniform" else "hedge" for solver in solvers]
-    table = ablation_table(result.outcomes, result.scores, runs)
+    table = ablation_estimates(result.outcomes, runs, result.scores)
     print(table.round(3).to_string(index=False))
     table.to_csv(Path(options.out) / "ablation.csv", index=False)
     save(ablation_figure(table), Path(options.out) / "ablation.png")

@@ -7,7 +7,8 @@ Every run is evaluated with ``skyduel compare`` (final members vs each other and
 panel: the mean over seeds of 1/2 (P_run vs E_AMSPB + E_run vs P_AMSPB) - 1/2, i.e. how much more than
 even a grid point wins head-to-head against the AMSPB runs' final policies (every AMSPB run given), with
 its 95% interval over seeds and games and its verdict (``skyduel.reports.ablation``). Right panel: the
-mean of P vs traj., P vs APF and E vs FRPN. Writes ``ablation.csv`` (one row per grid point) and
+mean of P vs traj., P vs APF and E vs FRPN. Writes ``ablation.csv`` (one row per grid point, with the
+means over its seeds of P vs APF, E vs FRPN, P vs learned and E vs learned beside) and
 ``ablation.png`` into ``--out``.
 """
 
@@ -41,6 +42,11 @@ def main() -> None:
     runs["eta"] = [getattr(solver, "eta", np.nan) for solver in solvers]
     runs["method"] = ["amspb" if solver.name == "uniform" else "hedge" for solver in solvers]
     table = ablation_estimates(result.outcomes, runs, result.scores)
+    per_run = result.scores.pivot_table(index="run", columns="metric", values="value")
+    shown = [metric for metric in ("P vs APF", "E vs FRPN", "P vs learned", "E vs learned")
+             if metric in per_run.columns]
+    means = runs.join(per_run[shown], on="run").groupby(["gamma", "eta"], as_index=False)[shown].mean()
+    table = table.merge(means, on=["gamma", "eta"], how="left")
     print(table.round(3).to_string(index=False))
     table.to_csv(Path(options.out) / "ablation.csv", index=False)
     save(ablation_figure(table), Path(options.out) / "ablation.png")

@@ -5,7 +5,9 @@ win head-to-head against the reference method's final members (AMSPB, the unifor
 
     delta = 1/2 (P_point vs E_reference + E_point vs P_reference) - 1/2,
 
-each side the mean win rate over the reference runs' final members of the other role. One run of the grid
+each side the mean win rate over the reference runs' final members of the other role (``paired``: the
+reference runs of the same seed only, the matched design when every grid run forked that seed's reference
+run's pretraining, ``skyduel run --fork``). One run of the grid
 point per seed gives one value per seed; the mean over seeds carries the hierarchical bootstrap interval of
 ``skyduel.reports.claims_statistics`` (seeds resampled, then each seed's games from their Jeffreys
 posterior), and its verdict against 0 ("resolved", or "not resolved at this scale" with the seeds that
@@ -59,14 +61,15 @@ def head_to_head_cells(outcomes: pd.DataFrame, run: pd.Series,
 
 
 def ablation_estimates(outcomes: pd.DataFrame, runs: pd.DataFrame, scores: pd.DataFrame | None = None, *,
-                       reference: str = "amspb", draws: int = DRAWS, level: float = 0.95,
-                       seed: int = 0) -> pd.DataFrame:
+                       reference: str = "amspb", paired: bool = False, draws: int = DRAWS,
+                       level: float = 0.95, seed: int = 0) -> pd.DataFrame:
     """Per grid point (gamma, eta): seeds, mean ``delta`` over seeds with its interval and verdict against 0,
     and ``vs_baselines`` (the mean of the runs' ``P vs traj.``, ``P vs APF`` and ``E vs FRPN`` scores).
 
     ``outcomes``: a cross evaluation's counts (``skyduel compare``); ``runs``: one row per run with columns
     run, method, seed, pursuer, evader, gamma, eta (the reference runs' method is ``reference``); ``scores``:
-    ``cross_method_scores``' long frame (run, metric, value), or None for no ``vs_baselines``.
+    ``cross_method_scores``' long frame (run, metric, value), or None for no ``vs_baselines``; ``paired``:
+    each grid run against the reference runs of its own seed (a seed without one is an error).
     """
     missing = [column for column in _REQUIRED_RUN_COLUMNS if column not in runs.columns]
     if missing:
@@ -84,7 +87,10 @@ def ablation_estimates(outcomes: pd.DataFrame, runs: pd.DataFrame, scores: pd.Da
         cells, statistics = {}, {}
         for _, run in point.iterrows():
             run_seed = int(run["seed"])
-            cells[run_seed], statistics[run_seed] = head_to_head_cells(outcomes, run, baseline)
+            against = baseline[baseline["seed"] == run_seed] if paired else baseline
+            if against.empty:
+                raise ConfigError(f"paired: no {reference!r} run of seed {run_seed} for {run['run']}")
+            cells[run_seed], statistics[run_seed] = head_to_head_cells(outcomes, run, against)
         label = f"hedge-g{gamma:g}-e{eta:g}"
         estimated = estimate(label, "delta vs " + reference, cells, statistics, draws=draws, level=level,
                              seed=seed)

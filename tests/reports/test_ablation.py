@@ -90,3 +90,20 @@ def test_bad_input_names_the_problem() -> None:
     outcomes = _outcomes(partial, wins, wins)
     with pytest.raises(ConfigError, match="no games of"):
         ablation_estimates(outcomes[outcomes["evader"] != "amspb-0.E"], partial)
+
+
+def test_paired_compares_each_seed_with_its_own_reference_run() -> None:
+    runs = _runs({(0.5, 2.0): [0, 1]}, [0, 1])
+    wins = {"g0.5-e2.0-0": 0.75, "g0.5-e2.0-1": 0.75}
+    outcomes = _outcomes(runs, wins, wins)
+    # the seed-0 grid pursuer never catches seed 0's reference evader and catches seed 1's in 0.75
+    never = (outcomes["evader"] == "amspb-0.E") & (outcomes["pursuer"] == "g0.5-e2.0-0.P")
+    outcomes.loc[never, ["capture", "evader_oob", "escape", "pursuer_oob"]] = [0, 0, GAMES, 0]
+    pooled = ablation_estimates(outcomes, runs).iloc[0]
+    paired = ablation_estimates(outcomes, runs, paired=True).iloc[0]
+    # paired: seed 0 1/2 (0.00 + 0.75) - 1/2, seed 1 1/2 (0.75 + 0.75) - 1/2; pooled: seed 0's P is 0.375
+    assert paired["delta_vs_amspb"] == pytest.approx(0.5 * (-0.125 + 0.25), abs=2e-3)
+    assert pooled["delta_vs_amspb"] == pytest.approx(0.5 * (0.0625 + 0.25), abs=2e-3)
+    seed_one_only = runs[~((runs["method"] == "amspb") & (runs["seed"] == 0))]
+    with pytest.raises(ConfigError, match="no 'amspb' run of seed 0"):
+        ablation_estimates(outcomes, seed_one_only, paired=True)

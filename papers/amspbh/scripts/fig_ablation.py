@@ -5,11 +5,12 @@
 
 Every run is evaluated with ``skyduel compare`` (final members vs each other and the baselines). Left
 panel: the mean over seeds of 1/2 (P_run vs E_AMSPB + E_run vs P_AMSPB) - 1/2, i.e. how much more than
-even a grid point wins head-to-head against the AMSPB runs' final policies (every AMSPB run given), with
+even a grid point wins head-to-head against the AMSPB runs' final policies (every AMSPB run given;
+``--paired``: the AMSPB run of the same seed only), with
 its 95% interval over seeds and games and its verdict (``skyduel.reports.ablation``). Right panel: the
 mean of P vs traj., P vs APF and E vs FRPN. Writes ``ablation.csv`` (one row per grid point, with the
 means over its seeds of P vs APF, E vs FRPN, P vs learned and E vs learned beside) and
-``ablation.png`` into ``--out``.
+``ablation.png`` into ``--out`` (``ablation_paired.*`` with ``--paired``).
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ from _common import parser, save
 from skyduel.reports import ablation_figure
 from skyduel.reports.ablation import ablation_estimates
 from skyduel.runner import RunDirectory
-from skyduel.runner.cross_method import compare_runs
+from skyduel.runner.cross_method import compare_runs, cross_method_scores
 
 
 def main() -> None:
@@ -34,22 +35,37 @@ def main() -> None:
     args.add_argument("--grid", nargs="+", required=True, help="Hedge runs with varied gamma, eta")
     args.add_argument("--out", default="figures/ablation")
     args.add_argument("--episodes", type=int, default=None)
+    args.add_argument("--paired", action="store_true",
+                      help="each grid run against the AMSPB run of its own seed (grid runs that forked it)")
+    args.add_argument("--reuse", action="store_true",
+                      help="read the games of an earlier call on the same runs from --out")
     options = args.parse_args()
-    result = compare_runs([*options.amspb, *options.grid], options.out, episodes=options.episodes, bar=True)
-    runs = pd.DataFrame(json.loads((Path(options.out) / "compare.json").read_text())["runs"])
+    folders = [*options.amspb, *options.grid]
+    if options.reuse:
+        runs = pd.DataFrame(json.loads((Path(options.out) / "compare.json").read_text())["runs"])
+        given = sorted(str(RunDirectory.open(folder).root) for folder in folders)
+        if sorted(runs["folder"]) != given:
+            raise SystemExit(f"--reuse: {options.out} compared other runs ({sorted(runs['folder'])})")
+        outcomes = pd.read_parquet(Path(options.out) / "outcomes.parquet")
+        scores = cross_method_scores(outcomes, runs)
+    else:
+        result = compare_runs(folders, options.out, episodes=options.episodes, bar=True)
+        outcomes, scores = result.outcomes, result.scores
+        runs = pd.DataFrame(json.loads((Path(options.out) / "compare.json").read_text())["runs"])
     solvers = [RunDirectory.open(folder).config.method.meta_solver for folder in runs["folder"]]
     runs["gamma"] = [getattr(solver, "gamma", np.nan) for solver in solvers]
     runs["eta"] = [getattr(solver, "eta", np.nan) for solver in solvers]
     runs["method"] = ["amspb" if solver.name == "uniform" else "hedge" for solver in solvers]
-    table = ablation_estimates(result.outcomes, runs, result.scores)
-    per_run = result.scores.pivot_table(index="run", columns="metric", values="value")
+    table = ablation_estimates(outcomes, runs, scores, paired=options.paired)
+    per_run = scores.pivot_table(index="run", columns="metric", values="value")
     shown = [metric for metric in ("P vs APF", "E vs FRPN", "P vs learned", "E vs learned")
              if metric in per_run.columns]
     means = runs.join(per_run[shown], on="run").groupby(["gamma", "eta"], as_index=False)[shown].mean()
     table = table.merge(means, on=["gamma", "eta"], how="left")
     print(table.round(3).to_string(index=False))
-    table.to_csv(Path(options.out) / "ablation.csv", index=False)
-    save(ablation_figure(table), Path(options.out) / "ablation.png")
+    name = "ablation_paired" if options.paired else "ablation"
+    table.to_csv(Path(options.out) / f"{name}.csv", index=False)
+    save(ablation_figure(table), Path(options.out) / f"{name}.png")
 
 
 if __name__ == "__main__":

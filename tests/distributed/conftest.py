@@ -1,12 +1,11 @@
-"""Fixtures of the distributed tests: tiny toy runs, a small local Ray instance, an example sweep file."""
+"""Fixtures of the distributed tests: tiny toy runs and an example sweep file (the shared Ray instance is
+in tests/conftest.py)."""
 
 from __future__ import annotations
 
-from collections.abc import Iterator
 from pathlib import Path
 
 import pandas as pd
-import pytest
 
 from skyduel.egta import EmpiricalGame
 from skyduel.egta import Member as GameMember
@@ -48,14 +47,3 @@ def as_empirical_game(rows: pd.DataFrame) -> EmpiricalGame:
     return game
 
 
-@pytest.fixture(scope="module")
-def ray_instance() -> Iterator[object]:
-    """A local Ray instance of 2 CPUs for the module's tests, always shut down afterwards."""
-    ray = pytest.importorskip("ray")
-    if ray.is_initialized():
-        ray.shutdown()
-    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
-    try:
-        yield ray
-    finally:
-        ray.shutdown()

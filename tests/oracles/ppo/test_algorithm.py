@@ -256,14 +256,19 @@ def _compiled_weights(seed: int) -> tuple[bool, list[torch.Tensor]]:
     return algorithm.compiled_ppo_losses().failed, [t.clone() for t in agent.model.state_dict().values()]
 
 
-def test_a_compiled_update_gives_the_same_weights_in_every_process():
-    """The quick default compiles its update: two worker processes, each compiling on its own, must train
-    the same seed to the same weights bit for bit (the two-worker run equals the one-worker run)."""
+def test_a_compiled_update_gives_the_same_weights_in_every_process(tmp_path, monkeypatch):
+    """The quick default compiles its update: a fresh worker process compiling on its own (an empty
+    inductor cache of its own) must train the same seed to the same weights bit for bit as this process
+    (the two-worker run equals the one-worker run). One fresh compile, not two at once: each costs ~25 s of
+    a core."""
     import concurrent.futures
     import multiprocessing
 
-    with concurrent.futures.ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn")) as pool:
-        (failed, first), (_, second) = pool.map(_compiled_weights, [7, 7])
+    monkeypatch.setenv("TORCHINDUCTOR_CACHE_DIR", str(tmp_path / "inductor"))  # read by the child's torch
+    with concurrent.futures.ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")) as pool:
+        failed, theirs = pool.submit(_compiled_weights, 7).result()
     if failed:
         pytest.skip("torch.compile does not run on this machine")
-    assert all(torch.equal(mine, theirs) for mine, theirs in zip(first, second, strict=True))
+    mine = _compiled_weights(7)[1]
+    assert any((tmp_path / "inductor").iterdir()), "the worker did not compile into its own cache"
+    assert all(torch.equal(a, b) for a, b in zip(mine, theirs, strict=True))

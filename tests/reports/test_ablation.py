@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+import io
+
 import numpy as np
 import pandas as pd
 import pytest
 
 from skyduel.errors import ConfigError
 from skyduel.reports import ablation_figure
-from skyduel.reports.ablation import ABLATION_COLUMNS, ablation_estimates
+from skyduel.reports.ablation import ABLATION_COLUMNS, ablation_estimates, paired_seed_counts
 
 GAMES = 256
 
@@ -107,3 +109,31 @@ def test_paired_compares_each_seed_with_its_own_reference_run() -> None:
     seed_one_only = runs[~((runs["method"] == "amspb") & (runs["seed"] == 0))]
     with pytest.raises(ConfigError, match="no 'amspb' run of seed 0"):
         ablation_estimates(outcomes, seed_one_only, paired=True)
+
+
+def test_seeds_from_another_sitting_join_the_paired_estimate_as_if_played_together() -> None:
+    """Seeds 0-1 evaluated in one sitting and seed 2 in another (only its counts kept) give the paired
+    estimate of all three played together; the counts round-trip through CSV; misuse names the problem."""
+    runs = _runs({(0.5, 4.0): [0, 1, 2]}, [0, 1, 2])
+    wins = {"g0.5-e4.0-0": 0.80, "g0.5-e4.0-1": 0.55, "g0.5-e4.0-2": 0.95}
+    outcomes = _outcomes(runs, wins, wins, oob=True)
+    together = ablation_estimates(outcomes, runs, paired=True).iloc[0]
+    later = runs[runs["seed"] != 2]
+    counts = paired_seed_counts(outcomes, runs[runs["seed"] == 2])
+    games = counts[["capture", "escape", "pursuer_oob", "evader_oob"]].sum(axis=1)
+    assert sorted(counts["side"]) == ["evader", "pursuer"] and (games == GAMES).all()
+    apart = ablation_estimates(outcomes, later, paired=True,
+                               earlier=pd.read_csv(io.StringIO(counts.to_csv(index=False)))).iloc[0]
+    assert apart["seeds"] == together["seeds"] == 3
+    for column in ("delta_vs_amspb", "low", "high", "verdict"):
+        assert apart[column] == together[column], column
+    without = ablation_estimates(outcomes, later, paired=True).iloc[0]
+    assert without["seeds"] == 2 and without["delta_vs_amspb"] != together["delta_vs_amspb"]
+    with pytest.raises(ConfigError, match="seed 2 is both in the runs and in the earlier"):
+        ablation_estimates(outcomes, runs, paired=True, earlier=counts)
+    with pytest.raises(ConfigError, match="paired estimate only"):
+        ablation_estimates(outcomes, later, earlier=counts)
+    with pytest.raises(ConfigError, match="lack the columns"):
+        ablation_estimates(outcomes, later, paired=True, earlier=counts.drop(columns=["side"]))
+    with pytest.raises(ConfigError, match="unknown side"):
+        ablation_estimates(outcomes, later, paired=True, earlier=counts.replace({"side": {"evader": "both"}}))

@@ -11,6 +11,11 @@ its 95% interval over seeds and games and its verdict (``skyduel.reports.ablatio
 mean of P vs traj., P vs APF and E vs FRPN. Writes ``ablation.csv`` (one row per grid point, with the
 means over its seeds of P vs APF, E vs FRPN, P vs learned and E vs learned beside) and
 ``ablation.png`` into ``--out`` (``ablation_paired.*`` with ``--paired``).
+
+``--paired`` also writes ``ablation_paired_seeds.csv``: each grid run's two sides' outcome counts against
+its seed's AMSPB run (``skyduel.reports.ablation.paired_seed_counts``). ``--earlier-seeds FILE ...``
+adds such files' seeds, evaluated in another sitting, to the paired estimates (a seed in both is an
+error); the means against the baselines and the learned members stay those of the runs given here.
 """
 
 from __future__ import annotations
@@ -23,7 +28,7 @@ import pandas as pd
 from _common import parser, save
 
 from skyduel.reports import ablation_figure
-from skyduel.reports.ablation import ablation_estimates
+from skyduel.reports.ablation import ablation_estimates, paired_seed_counts
 from skyduel.runner import RunDirectory
 from skyduel.runner.cross_method import compare_runs, cross_method_scores
 
@@ -39,7 +44,11 @@ def main() -> None:
                       help="each grid run against the AMSPB run of its own seed (grid runs that forked it)")
     args.add_argument("--reuse", action="store_true",
                       help="read the games of an earlier call on the same runs from --out")
+    args.add_argument("--earlier-seeds", nargs="+", default=[], metavar="CSV",
+                      help="ablation_paired_seeds.csv files of other sittings to add (with --paired)")
     options = args.parse_args()
+    if options.earlier_seeds and not options.paired:
+        raise SystemExit("--earlier-seeds joins the paired estimate: add --paired")
     folders = [*options.amspb, *options.grid]
     if options.reuse:
         runs = pd.DataFrame(json.loads((Path(options.out) / "compare.json").read_text())["runs"])
@@ -56,7 +65,12 @@ def main() -> None:
     runs["gamma"] = [getattr(solver, "gamma", np.nan) for solver in solvers]
     runs["eta"] = [getattr(solver, "eta", np.nan) for solver in solvers]
     runs["method"] = ["amspb" if solver.name == "uniform" else "hedge" for solver in solvers]
-    table = ablation_estimates(outcomes, runs, scores, paired=options.paired)
+    earlier = pd.concat([pd.read_csv(path) for path in options.earlier_seeds]) if options.earlier_seeds \
+        else None
+    table = ablation_estimates(outcomes, runs, scores, paired=options.paired, earlier=earlier)
+    if options.paired:
+        seeds_file = Path(options.out) / "ablation_paired_seeds.csv"
+        paired_seed_counts(outcomes, runs).to_csv(seeds_file, index=False)
     per_run = scores.pivot_table(index="run", columns="metric", values="value")
     shown = [metric for metric in ("P vs APF", "E vs FRPN", "P vs learned", "E vs learned")
              if metric in per_run.columns]

@@ -62,12 +62,22 @@ class EstimatorConfig(Checked):
 
 
 
+_IDENTITY3 = np.eye(3)
+
+
+def _per_axis(scalar: np.ndarray) -> np.ndarray:
+    """``np.kron(scalar, I3)``: the same (n, m) model on each of three axes, as a (3n, 3m) matrix.
+
+    One broadcast product (the same multiplications as ``np.kron``, bit for bit); ``np.kron`` and
+    ``np.block`` spent most of the estimator's time on these 9 x 9 matrices at 100 Hz per drone.
+    """
+    rows, columns = scalar.shape
+    return (scalar[:, None, :, None] * _IDENTITY3[None, :, None, :]).reshape(3 * rows, 3 * columns)
+
+
 def _transition(dt: float) -> np.ndarray:
     """(9, 9) constant-acceleration transition for three axes laid out [x(3), x'(3), x''(3)]."""
-    identity = np.eye(3)
-    return np.block([[identity, dt * identity, 0.5 * dt * dt * identity],
-                     [np.zeros((3, 3)), identity, dt * identity],
-                     [np.zeros((3, 3)), np.zeros((3, 3)), identity]])
+    return _per_axis(np.array([[1.0, dt, 0.5 * dt * dt], [0.0, 1.0, dt], [0.0, 0.0, 1.0]]))
 
 
 def _jerk_noise(dt: float, density: float) -> np.ndarray:
@@ -75,7 +85,7 @@ def _jerk_noise(dt: float, density: float) -> np.ndarray:
     block = np.array([[dt**5 / 20, dt**4 / 8, dt**3 / 6],
                       [dt**4 / 8, dt**3 / 3, dt**2 / 2],
                       [dt**3 / 6, dt**2 / 2, dt]]) * density
-    return np.kron(block, np.eye(3))
+    return _per_axis(block)
 
 
 def _new_filter(measurement_std: float) -> KalmanFilter:
@@ -160,10 +170,9 @@ def _rate_model(dt: float, motor_time_constant: float, loop_time_constant: float
     ``loop_time_constant``), discretized exactly for a command held over ``dt``. Unaided: ``omega`` is a
     random walk.
     """
-    identity = np.eye(3)
     if not aided:
         scalar = np.array([[1.0, dt, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
-        return np.kron(scalar, identity), np.zeros((9, 3))
+        return _per_axis(scalar), np.zeros((9, 3))
     tm, tc = motor_time_constant, loop_time_constant
     if abs(tm - tc) < 1e-6:
         tc = tm * (1.0 + 1e-3)  # the closed form below needs distinct time constants
@@ -175,7 +184,7 @@ def _rate_model(dt: float, motor_time_constant: float, loop_time_constant: float
                        [0.0, c, g],
                        [0.0, 0.0, a]])
     inputs = np.array([[dt - tc * (1.0 - c) - h], [1.0 - c - g], [1.0 - a]])
-    return np.kron(scalar, identity), np.kron(inputs, identity)
+    return _per_axis(scalar), _per_axis(inputs)
 
 
 class AttitudeFilter:

@@ -178,18 +178,19 @@ def _colormap_for(count: int) -> list[Any]:
     return [palette(index % palette.N) for index in range(max(count, 1))]
 
 
-def ablation_figure(ablation: pd.DataFrame) -> Figure:
+def ablation_figure(ablation: pd.DataFrame, baselines_title: str = "win rate vs handcrafted") -> Figure:
     """Ablation grid over (gamma_h, eta_h): left, win-rate change vs AMSPB; right, win rate vs baselines.
 
     ``ablation`` has columns ``gamma``, ``eta``, ``delta_vs_amspb`` and ``vs_baselines``; with ``low``,
     ``high`` and ``seeds`` (``skyduel.reports.ablation.ablation_estimates``) each left cell also shows its
-    interval and number of seeds.
+    interval and number of seeds. ``baselines_title`` titles the right panel (say which runs it averages
+    when the left one also holds seeds from elsewhere).
     """
     figure = Figure(figsize=(9.0, 3.6), layout="constrained")
     left, right = figure.subplots(1, 2)
     for ax, column, title, cmap, limits in (
             (left, "delta_vs_amspb", "win-rate change vs AMSPB", "RdBu_r", None),
-            (right, "vs_baselines", "win rate vs handcrafted", "viridis", (0.0, 1.0))):
+            (right, "vs_baselines", baselines_title, "viridis", (0.0, 1.0))):
         grid = ablation.pivot_table(index="gamma", columns="eta", values=column, aggfunc="mean")
         values = grid.to_numpy(dtype=np.float64)
         if limits is None:

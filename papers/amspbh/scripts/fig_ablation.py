@@ -9,13 +9,15 @@ even a grid point wins head-to-head against the AMSPB runs' final policies (ever
 ``--paired``: the AMSPB run of the same seed only), with
 its 95% interval over seeds and games and its verdict (``skyduel.reports.ablation``). Right panel: the
 mean of P vs traj., P vs APF and E vs FRPN. Writes ``ablation.csv`` (one row per grid point, with the
-means over its seeds of P vs APF, E vs FRPN, P vs learned and E vs learned beside) and
+means over its runs of P vs APF, E vs FRPN, P vs learned and E vs learned beside, and their number
+``runs_here``) and
 ``ablation.png`` into ``--out`` (``ablation_paired.*`` with ``--paired``).
 
 ``--paired`` also writes ``ablation_paired_seeds.csv``: each grid run's two sides' outcome counts against
 its seed's AMSPB run (``skyduel.reports.ablation.paired_seed_counts``). ``--earlier-seeds FILE ...``
 adds such files' seeds, evaluated in another sitting, to the paired estimates (a seed in both is an
-error); the means against the baselines and the learned members stay those of the runs given here.
+error); the means against the baselines and the learned members stay those of the runs given here
+(``runs_here`` counts them, and the right panel's title says so).
 """
 
 from __future__ import annotations
@@ -74,12 +76,15 @@ def main() -> None:
     per_run = scores.pivot_table(index="run", columns="metric", values="value")
     shown = [metric for metric in ("P vs APF", "E vs FRPN", "P vs learned", "E vs learned")
              if metric in per_run.columns]
-    means = runs.join(per_run[shown], on="run").groupby(["gamma", "eta"], as_index=False)[shown].mean()
+    grouped = runs.join(per_run[shown], on="run").groupby(["gamma", "eta"], as_index=False)
+    counts = grouped.size().rename(columns={"size": "runs_here"})
+    means = grouped[shown].mean().merge(counts, on=["gamma", "eta"])
     table = table.merge(means, on=["gamma", "eta"], how="left")
     print(table.round(3).to_string(index=False))
     name = "ablation_paired" if options.paired else "ablation"
     table.to_csv(Path(options.out) / f"{name}.csv", index=False)
-    save(ablation_figure(table), Path(options.out) / f"{name}.png")
+    title = "win rate vs handcrafted" + (" (this call's runs)" if earlier is not None else "")
+    save(ablation_figure(table, title), Path(options.out) / f"{name}.png")
 
 
 if __name__ == "__main__":

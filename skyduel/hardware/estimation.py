@@ -61,7 +61,6 @@ class EstimatorConfig(Checked):
     not the measurements, that was wrong)."""
 
 
-
 _IDENTITY3 = np.eye(3)
 
 

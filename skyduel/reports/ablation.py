@@ -78,16 +78,21 @@ def _sides(first: Sequence[np.ndarray], second: Sequence[np.ndarray]) -> tuple[n
     return np.vstack([*first, *second]), statistic
 
 
+def _same_seed_references(baseline: pd.DataFrame, run: pd.Series, reference: str) -> pd.DataFrame:
+    """The reference runs of ``run``'s seed (the paired design); none is an error that names the run."""
+    against = baseline[baseline["seed"] == int(run["seed"])]
+    if against.empty:
+        raise ConfigError(f"paired: no {reference!r} run of seed {int(run['seed'])} for {run['run']}")
+    return against
+
+
 def paired_seed_counts(outcomes: pd.DataFrame, runs: pd.DataFrame, reference: str = "amspb") -> pd.DataFrame:
     """The paired head-to-head's cells of every grid run (``SEED_COUNT_COLUMNS``): what a later sitting
     needs to add these seeds to its own (``ablation_estimates(..., earlier=...)``)."""
     baseline = runs[runs["method"] == reference]
     rows = []
     for _, run in runs[runs["method"] != reference].iterrows():
-        against = baseline[baseline["seed"] == run["seed"]]
-        if against.empty:
-            raise ConfigError(f"paired: no {reference!r} run of seed {run['seed']} for {run['run']}")
-        for _, other in against.iterrows():
+        for _, other in _same_seed_references(baseline, run, reference).iterrows():
             for side, pursuer, evader in (("pursuer", run["pursuer"], other["evader"]),
                                           ("evader", other["pursuer"], run["evader"])):
                 counts = dict(zip(OUTCOMES, _counts(outcomes, pursuer, evader).tolist(), strict=True))
@@ -148,9 +153,7 @@ def ablation_estimates(outcomes: pd.DataFrame, runs: pd.DataFrame, scores: pd.Da
         cells, statistics = {}, {}
         for _, run in point.iterrows():
             run_seed = int(run["seed"])
-            against = baseline[baseline["seed"] == run_seed] if paired else baseline
-            if against.empty:
-                raise ConfigError(f"paired: no {reference!r} run of seed {run_seed} for {run['run']}")
+            against = _same_seed_references(baseline, run, reference) if paired else baseline
             cells[run_seed], statistics[run_seed] = head_to_head_cells(outcomes, run, against)
         for run_seed, (counts, statistic) in (_earlier_cells(earlier, gamma, eta) if earlier is not None
                                               else {}).items():

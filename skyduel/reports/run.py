@@ -76,6 +76,9 @@ class RunSummary:
     hardened: Mapping[str, Any] = dataclasses.field(default_factory=dict)
     """Each role's hardened agent record (``RUN/agents/<role>-hardened/agent.json``), where ``skyduel
     harden`` wrote one."""
+    selections: Mapping[str, Mapping[str, Any]] = dataclasses.field(default_factory=dict)
+    """Each learned member's checkpoint-selection record by name (``policy.pt`` metadata ``selection``:
+    the kept checkpoint's ``frames`` and every scored checkpoint's ``candidates``); empty if none."""
 
     @property
     def learned_generations(self) -> dict[str, int]:

@@ -28,6 +28,7 @@ from skyduel.reports.agents import agent_items, hardened_items, hardened_verdict
 from skyduel.reports.convergence import nash_conv_items
 from skyduel.reports.exploit import CachedExploit, exploit_items
 from skyduel.reports.run import RunSummary
+from skyduel.reports.selection import selection_items
 
 __all__ = ["Media", "Report", "Verdict", "build_report", "markdown_table", "write_report"]
 
@@ -226,6 +227,9 @@ def build_report(game: EmpiricalGame, summary: RunSummary, folder: str | Path, *
     if value is not None:
         report.section("Training curves", f"{value} during PPO training of each generation.",
                        ("training_curves", figures.training_curves_figure(logs, value)))
+    selection = selection_items(summary.selections, summary.members)
+    if selection:
+        report.section("Checkpoint selection", *selection)
     rollouts = summary.rollouts
     if not rollouts.empty:
         items = ["Top view inside the arena box (dashed); blue pursuer, red evader; lighter is earlier; "

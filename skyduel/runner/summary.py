@@ -24,8 +24,8 @@ from skyduel.reports.run import RunMember, RunSummary
 from skyduel.runner.agents import read_agents
 from skyduel.runner.members import read_member
 
-__all__ = ["load_evaluation_game", "load_exploits", "load_run_summary", "load_training_logs",
-           "write_run_report"]
+__all__ = ["load_evaluation_game", "load_exploits", "load_run_summary", "load_selection_records",
+           "load_training_logs", "write_run_report"]
 
 _ROLES = ("pursuer", "evader")
 
@@ -66,6 +66,20 @@ def _members(root: Path, game: EmpiricalGame | None) -> tuple[RunMember, ...]:
         members += [RunMember(member.name, role, member.generation, "handcrafted")
                     for role in _ROLES for member in game.members(role) if member.kind == "handcrafted"]
     return tuple(members)
+
+
+def load_selection_records(members: Sequence[RunMember]) -> dict[str, dict]:
+    """The checkpoint-selection record of each learned member whose ``policy.pt`` carries one."""
+    from skyduel.oracles.ppo.checkpoint import load_checkpoint
+
+    records = {}
+    for member in members:
+        if member.folder is None or not (member.folder / "policy.pt").is_file():
+            continue
+        selection = load_checkpoint(member.folder).get("metadata", {}).get("selection")
+        if selection:
+            records[member.name] = selection
+    return records
 
 
 def _game_config(root: Path) -> object | None:
@@ -113,9 +127,10 @@ def load_run_summary(root: str | Path, game: EmpiricalGame | None = None) -> Run
     rollouts_path = root / "report" / "tables" / "rollouts.parquet"
     from skyduel.runner.hardening import hardened_records  # late: hardening reads this module's game
 
+    members = _members(root, game)
     return RunSummary(
         name=str(root), method=str(method.get("name", "?")), seed=int(config.get("seed", 0)),
-        generations=int(config.get("generations", 0)), members=_members(root, game),
+        generations=int(config.get("generations", 0)), members=members,
         meta_solver=_solver_name(method.get("meta_solver")), meta_params=_solver_params(method),
         opponents=str(method.get("opponents")), frames_per_oracle=int(config.get("frames_per_oracle", 0)),
         num_envs=int(config.get("num_envs", 0)), role_num_envs=_role_num_envs(config),
@@ -128,7 +143,7 @@ def load_run_summary(root: str | Path, game: EmpiricalGame | None = None) -> Run
         rollouts=pd.read_parquet(rollouts_path) if rollouts_path.is_file() else pd.DataFrame(),
         rollouts_time=rollouts_path.stat().st_mtime if rollouts_path.is_file() else 0.0,
         agents={role.value: agent for role, agent in read_agents(root).items()},
-        hardened=hardened_records(root))
+        hardened=hardened_records(root), selections=load_selection_records(members))
 
 
 def load_exploits(root: str | Path, labels: Sequence[str] | None = None) -> tuple[CachedExploit, ...]:

@@ -106,11 +106,14 @@ def selection_items(records: Mapping[str, Mapping[str, Any]], members: Sequence[
     spread = selection_spread(frame)
     spread.attrs["name"] = "selection_spread"
     spread.attrs["caption"] = "Each member's checkpoints against each opponent of its mixture"
-    widest = (spread["max"] - spread["min"]).idxmax()
+    findings = ""
+    if spread["largest step"].notna().any():  # some member scored two checkpoints or more
+        step = spread["largest step"].idxmax()
+        findings = (f"Largest step between consecutive checkpoints: {step[0]} against {step[1]}, "
+                    f"{spread.loc[step, 'largest step']:.2f} (its checkpoints range over "
+                    f"{spread.loc[step, 'min']:.2f}-{spread.loc[step, 'max']:.2f}). ")
     loss = (spread["first"] - spread["kept"]).idxmax()
     lost = spread.loc[loss, "first"] - spread.loc[loss, "kept"]
-    findings = (f"Widest range: {widest[0]} against {widest[1]}, {spread.loc[widest, 'min']:.2f}-"
-                f"{spread.loc[widest, 'max']:.2f} over its checkpoints. ")
     findings += (f"Largest loss from the first checkpoint to the kept one: {loss[0]} against {loss[1]}, "
                  f"{spread.loc[loss, 'first']:.2f} -> {spread.loc[loss, 'kept']:.2f}." if lost > 0 else
                  "No member's kept checkpoint does worse against an opponent than its first did.")

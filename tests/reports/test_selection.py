@@ -55,7 +55,8 @@ def test_spread_gives_first_kept_range_and_largest_step() -> None:
 def test_items_name_the_widest_range_and_draw_one_panel_per_member() -> None:
     records = {**RECORDS, "P-gen01": _record(0, [{"trajectories": 1.0}, {"trajectories": 0.95}])}
     text, (name, figure), table = selection_items(records, MEMBERS)
-    assert "Widest range: E-gen01 against frpn, 0.20-0.90" in text
+    assert "consecutive checkpoints: E-gen01 against frpn, 0.60 (its checkpoints range over 0.20-0.90)" \
+        in text
     assert "first checkpoint to the kept one: E-gen01 against frpn, 0.90 -> 0.20" in text
     assert name == "checkpoint_selection" and isinstance(figure, Figure)
     assert len([ax for ax in figure.axes if ax.get_visible()]) == 2
@@ -65,6 +66,11 @@ def test_items_name_the_widest_range_and_draw_one_panel_per_member() -> None:
 def test_no_per_opponent_scores_means_no_section() -> None:
     assert selection_items({"P-gen01": RECORDS["P-gen01"]}, MEMBERS) == []
     assert selection_items({}, MEMBERS) == []
+
+
+def test_one_scored_checkpoint_gives_no_step() -> None:
+    text = selection_items({"E-gen01": _record(0, [{"frpn": 0.5}])}, MEMBERS)[0]
+    assert "Largest step" not in text and "No member's kept checkpoint does worse" in text
 
 
 def test_a_member_that_kept_every_opponent_is_said_to() -> None:

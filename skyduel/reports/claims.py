@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -137,94 +138,27 @@ def measure_claims(runs: Mapping[str, Sequence[RunData]], cross: CrossEvaluation
     collect = _Collector(draws, level, seed)
     by_key: dict[tuple[str, str], SeedEstimate] = {}
     differences: list[Difference] = []
-    heldout = {role: tuple(HELDOUT_POOL[role]) for role in (Role.PURSUER, Role.EVADER)}
     for method, method_runs in runs.items():
         generations = sorted({run.generations for run in method_runs})
         if len(generations) != 1:
             raise ConfigError(f"{method}: its runs have different generation counts {generations}")
-        count = generations[0]
         for role in (Role.PURSUER, Role.EVADER):
-            for g in range(1, count + 1):
-                metric = _generation_metric(role, g)
-                item = collect.add(method, metric, "i", method_runs,
-                                   lambda run, role=role, g=g: _generation_cells(run, role, [g]), role, g)
-                if item is not None:
-                    by_key[method, metric] = item
-            if count >= 1:
-                metric = _generation_metric(role, None)
-                item = collect.add(method, metric, "i", method_runs,
-                                   lambda run, role=role: _generation_cells(
-                                       run, role, range(1, run.generations + 1)), role)
-                if item is not None:
-                    by_key[method, metric] = item
-                    differences.append(difference(item, 0.5))
-            exploit_runs = _exploit_runs(method_runs, role)
-            exploit_keys = _exploit_keys(exploit_runs, role)
-            seeds = "" if len(exploit_runs) == len(method_runs) else \
-                f", seeds {', '.join(str(run.seed) for run in exploit_runs)}"
-            for generation, kind, frames in exploit_keys:
-                metric = _exploit_metric(role, generation, kind, frames, seeds)
-                item = collect.add(method, metric, "i", exploit_runs,
-                                   lambda run, a=(role, generation, kind, frames): _exploit_cells(run, *a),
-                                   role, generation)
-                if item is not None:
-                    by_key[method, metric] = item
-            for frames in sorted({key[2] for key in exploit_keys}):
-                cached = [key for key in exploit_keys if key[2] == frames]
-                if len(cached) >= 2:
-                    first, last = cached[0], cached[-1]
-                    a = by_key.get((method, _exploit_metric(role, *last, seeds)))
-                    b = by_key.get((method, _exploit_metric(role, *first, seeds)))
-                    if a is not None and b is not None:
-                        differences.append(dataclasses.replace(
-                            difference(a, b, paired=True, metric=f"{_PREFIX[role]} exploited: gen {last[0]} "
-                                       f"{last[1]} - gen {first[0]} {first[1]} ({a.metric.split('(')[-1]}"),
-                            first=f"{method} gen {last[0]}", second=f"{method} gen {first[0]}"))
+            differences += _generation_claims(collect, by_key, method, method_runs, role, generations[0])
         for role in (Role.PURSUER, Role.EVADER):
-            names = heldout[role]
-            for name in (("apf",) if role is Role.PURSUER else ()) + names:
-                metric = f"{_PREFIX[role]} vs {'APF' if name == 'apf' else name}"
-                item = collect.add(method, metric, "ii", method_runs,
-                                   lambda run, role=role, name=name: _opponent_cells(run, role, [name]), role)
-                if item is not None:
-                    by_key[method, metric] = item
-            metric = f"{_PREFIX[role]} vs held-out"
-            item = collect.add(method, metric, "ii", method_runs,
-                               lambda run, role=role, names=names: _opponent_cells(run, role, names), role)
-            if item is not None:
-                by_key[method, metric] = item
-            agent_pools = {"APF": ("apf",)} if role is Role.PURSUER else {}
-            agent_pools["held-out"] = names
-            for label, opponents in agent_pools.items():
-                metric = f"{_PREFIX[role]} agent vs {label}"
-                item = collect.add(method, metric, "ii", method_runs,
-                                   lambda run, role=role, o=opponents: _agent_cells(run, role, o), role)
-                if item is not None:
-                    by_key[method, metric] = item
+            _unseen_claims(collect, by_key, method, method_runs, role)
         if cross is not None:
             for metric in ("P vs learned", "E vs learned", "balanced"):
-                item = collect.add(method, metric, "ii", method_runs,
-                                   lambda run, metric=metric: _cross_cells(cross, run, metric))
-                if item is not None:
-                    by_key[method, metric] = item
+                _add(collect, by_key, method, metric, "ii", method_runs,
+                     lambda run, metric=metric: _cross_cells(cross, run, metric))
         for role in (Role.PURSUER, Role.EVADER):
-            metric = f"{_PREFIX[role]} distinct held-out profiles"
-            item = collect.add(method, metric, "iii", method_runs,
-                               lambda run, role=role: _profile_cells(run, role, heldout[role]), role)
-            if item is not None:
-                by_key[method, metric] = item
+            _add(collect, by_key, method, f"{_PREFIX[role]} distinct held-out profiles", "iii", method_runs,
+                 lambda run, role=role: _profile_cells(run, role, HELDOUT_POOL[role]), role)
     notes = collect.notes()
     if cross is None:
         notes.append("no cross-method evaluation (skyduel compare): P/E vs learned not measured")
     else:
         notes.extend(cross.notes)
-    for (method, metric), item in list(by_key.items()):
-        per_generation = "new vs earlier" in metric and not metric.endswith(", mean")
-        if method == reference or per_generation or (item.claim == "ii" and metric not in UNSEEN_HEADLINES):
-            continue
-        base = by_key.get((reference, metric))
-        if base is not None:
-            differences.append(difference(base, item))
+    differences += _reference_differences(by_key, reference)
     claims_order = {"i": 0, "ii": 1, "iii": 2}
     metric_order: dict[str, int] = {}
     for _, metric in by_key:
@@ -232,6 +166,83 @@ def measure_claims(runs: Mapping[str, Sequence[RunData]], cross: CrossEvaluation
     differences.sort(key=lambda d: (claims_order.get(d.claim, 3), metric_order.get(d.metric, len(by_key))))
     return Claims(estimates_frame(collect.estimates), tuple(differences), tuple(notes), methods,
                   {m: tuple(sorted(run.seed for run in r)) for m, r in runs.items()}, level)
+
+
+def _add(collect: _Collector, by_key: dict[tuple[str, str], SeedEstimate], method: str, metric: str,
+         claim: str, runs: Sequence[RunData], cells: Any, *context: Any) -> SeedEstimate | None:
+    """``collect.add`` that also files the estimate under (method, metric); returns it (None: no cells)."""
+    item = collect.add(method, metric, claim, runs, cells, *context)
+    if item is not None:
+        by_key[method, metric] = item
+    return item
+
+
+def _generation_claims(collect: _Collector, by_key: dict[tuple[str, str], SeedEstimate], method: str,
+                       runs: Sequence[RunData], role: Role, count: int) -> list[Difference]:
+    """Claim (i) for one method and role: each generation's new member against the earlier ones, their
+    mean against 0.5, the cached exploits and, per budget, the last cached exploit minus the first."""
+    differences = []
+    for g in range(1, count + 1):
+        _add(collect, by_key, method, _generation_metric(role, g), "i", runs,
+             lambda run, g=g: _generation_cells(run, role, [g]), role, g)
+    if count >= 1:
+        item = _add(collect, by_key, method, _generation_metric(role, None), "i", runs,
+                    lambda run: _generation_cells(run, role, range(1, run.generations + 1)), role)
+        if item is not None:
+            differences.append(difference(item, 0.5))
+    exploit_runs = _exploit_runs(runs, role)
+    exploit_keys = _exploit_keys(exploit_runs, role)
+    seeds = "" if len(exploit_runs) == len(runs) else \
+        f", seeds {', '.join(str(run.seed) for run in exploit_runs)}"
+    for generation, kind, frames in exploit_keys:
+        metric = _exploit_metric(role, generation, kind, frames, seeds)
+        _add(collect, by_key, method, metric, "i", exploit_runs,
+             lambda run, a=(role, generation, kind, frames): _exploit_cells(run, *a), role, generation)
+    for frames in sorted({key[2] for key in exploit_keys}):
+        cached = [key for key in exploit_keys if key[2] == frames]
+        if len(cached) < 2:
+            continue
+        first, last = cached[0], cached[-1]
+        a = by_key.get((method, _exploit_metric(role, *last, seeds)))
+        b = by_key.get((method, _exploit_metric(role, *first, seeds)))
+        if a is not None and b is not None:
+            differences.append(dataclasses.replace(
+                difference(a, b, paired=True, metric=f"{_PREFIX[role]} exploited: gen {last[0]} "
+                           f"{last[1]} - gen {first[0]} {first[1]} ({a.metric.split('(')[-1]}"),
+                first=f"{method} gen {last[0]}", second=f"{method} gen {first[0]}"))
+    return differences
+
+
+def _unseen_claims(collect: _Collector, by_key: dict[tuple[str, str], SeedEstimate], method: str,
+                   runs: Sequence[RunData], role: Role) -> None:
+    """Claim (ii) for one method and role: the final member against APF (pursuers) and each held-out
+    opponent, against the held-out pool, and the deployable agent against both."""
+    names = tuple(HELDOUT_POOL[role])
+    for name in (("apf",) if role is Role.PURSUER else ()) + names:
+        _add(collect, by_key, method, f"{_PREFIX[role]} vs {'APF' if name == 'apf' else name}", "ii", runs,
+             lambda run, name=name: _opponent_cells(run, role, [name]), role)
+    _add(collect, by_key, method, f"{_PREFIX[role]} vs held-out", "ii", runs,
+         lambda run: _opponent_cells(run, role, names), role)
+    agent_pools = {"APF": ("apf",)} if role is Role.PURSUER else {}
+    agent_pools["held-out"] = names
+    for label, opponents in agent_pools.items():
+        _add(collect, by_key, method, f"{_PREFIX[role]} agent vs {label}", "ii", runs,
+             lambda run, o=opponents: _agent_cells(run, role, o), role)
+
+
+def _reference_differences(by_key: Mapping[tuple[str, str], SeedEstimate],
+                           reference: str) -> list[Difference]:
+    """The reference method minus each other method, for every metric but the per-generation rows and the
+    claim (ii) rows outside ``UNSEEN_HEADLINES``."""
+    differences = []
+    for (method, metric), item in by_key.items():
+        per_generation = "new vs earlier" in metric and not metric.endswith(", mean")
+        if method == reference or per_generation or (item.claim == "ii" and metric not in UNSEEN_HEADLINES):
+            continue
+        base = by_key.get((reference, metric))
+        if base is not None:
+            differences.append(difference(base, item))
+    return differences
 
 
 def _exploit_runs(runs: Sequence[RunData], role: Role) -> list[RunData]:

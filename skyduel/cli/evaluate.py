@@ -29,13 +29,17 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
                     "(capture, escape, pursuer or evader out of bounds), both win rates and mean episode\n"
                     "statistics. Each side is a handcrafted policy name (pursuers: frpn, pure_pursuit,\n"
                     "mpc_pursuer; evaders: hover, circle, lemniscate, trajectories, apf, mpc_evader) or\n"
-                    "the path of a learned policy.pt or member folder.",
+                    "the path of a learned policy.pt or member folder, or a run's deployable agent folder.",
         epilog="examples:\n"
                "  skyduel evaluate --pursuer frpn --evader circle --episodes 256 --seed 0\n"
                "  skyduel evaluate --pursuer runs/p0/policy.pt --evader hover --json",
         formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--pursuer", required=True, help="policy name or path to a learned pursuer")
-    parser.add_argument("--evader", required=True, help="policy name or path to a learned evader")
+    parser.add_argument("--pursuer", required=True,
+                        help="policy name, path to a learned pursuer (policy.pt or member folder) or a run's "
+                             "deployable agent folder (RUN/agents/pursuer)")
+    parser.add_argument("--evader", required=True,
+                        help="policy name, path to a learned evader (policy.pt or member folder) or a run's "
+                             "deployable agent folder (RUN/agents/evader)")
     parser.add_argument("--episodes", type=int, default=256, help="number of episodes (default 256)")
     parser.add_argument("--seed", type=int, default=0, help="seed of spawns and policy randomness")
     parser.add_argument("--condition", choices=("evaluation", "training"), default="evaluation",

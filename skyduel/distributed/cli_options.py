@@ -43,9 +43,9 @@ def add_executor_arguments(parser: argparse.ArgumentParser, auto_workers: bool =
                        help="Ray cluster to join: 'auto' (the one `ray start` runs here) or HOST:PORT; "
                             "implies --executor ray; without it a local Ray instance is started")
     group.add_argument("--workers", type=int, default=None,
-                       help="process pool size (--executor process; default 2" +
-                            (", or min(2, available cores) by default; 1 runs everything in this process)"
-                             if auto_workers else ")"))
+                       help="process pool size (--executor process; default " +
+                            ("min(2, available cores); 1 runs everything in this process)"
+                             if auto_workers else "2)"))
     parser.set_defaults(auto_workers=auto_workers)
     group.add_argument("--task-cpus", type=float, default=None,
                        help="CPUs each Ray task reserves (default 1; sweeps: the file's sweep.num_cpus)")

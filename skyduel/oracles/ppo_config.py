@@ -102,8 +102,8 @@ class PPOConfig(Checked):
     """Adam as one fused kernel (float rounding differs from the default multi-tensor Adam, which equals
     torch's per-parameter loop bit for bit; about 5% of the update on a CPU)."""
     compile_update: bool = False
-    """torch.compile the PPO loss forward and backward (about 20% faster update on a CPU; one compile per
-    process and shape, 10 s to 2 min)."""
+    """torch.compile the PPO loss forward and backward (the update runs 1.37x as fast as eager on the
+    reference CPU, ``benchmarks/README.md``; one compile per process and shape, 10 s to 2 min)."""
     selection_points: int = bounded(0, 0)
     """0: the best response is the agent after all frames (the paper). N > 0: train in N equal segments,
     score the deterministic actor after each by its win rate against the training mixture and keep the

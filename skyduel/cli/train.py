@@ -29,7 +29,9 @@ def add_parser(subparsers: Any) -> None:
         description="Train one PPO pursuer or evader as a best response to a uniform mixture of named\n"
                     "handcrafted opponents, or to a saved policy. Writes DIR/policy.pt (the full agent,\n"
                     "for `skyduel evaluate` and warm starts), DIR/policy.onnx (for deployment),\n"
-                    "DIR/config.toml and DIR/train_log.csv.",
+                    "DIR/config.toml and DIR/train_log.csv. A --config whose [ppo] table sets\n"
+                    "selection_points > 0 scores that many checkpoints against the opponents and keeps one\n"
+                    "by its selection_rule, as a run's best responses do; the presets keep the last agent.",
         epilog="example:\n"
                "  skyduel train --role pursuer --against trajectories --preset cpu --frames"
                " 8000000 --seed 0 --out runs/p0",
@@ -137,9 +139,11 @@ def run(args: argparse.Namespace) -> int:
     atomic_write_text(args.out / "config.toml", tomli_w.dumps(document))
     oracle = PPOOracle(ppo_config, game_config, progress=not args.no_progress)
     start = time.perf_counter()
+    # With [ppo] selection_points > 0 the checkpoints are scored against the same opponents and one is kept,
+    # by the config's rule, as in a run's best responses (the presets score none: the last agent is kept).
     oracle.train(role, opponents, [1.0 / len(opponents)] * len(opponents),
-                         frames=ppo_config.frames, warm_start=args.warm_start, seed=args.seed,
-                         log_dir=args.out, name=args.out.name)
+                 frames=ppo_config.frames, warm_start=args.warm_start, seed=args.seed,
+                 log_dir=args.out, name=args.out.name, selection_opponents=opponents)
     elapsed = time.perf_counter() - start
     trainer = oracle.last_trainer
     last = trainer.history[-1] if trainer.history else {}

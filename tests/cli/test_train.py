@@ -50,6 +50,19 @@ def test_train_config_file_overrides_preset(tmp_path):
     assert load_toml(PPOConfig, tmp_path / "only_ppo.toml").num_envs == 8
 
 
+def test_train_scores_checkpoints_when_the_config_asks(tmp_path):
+    from skyduel.oracles.ppo.checkpoint import load_checkpoint
+
+    (tmp_path / "ppo.toml").write_text("[ppo]\nactor_hidden = [8]\ncritic_hidden = [8]\nnum_envs = 8\n"
+                                       "rollout_steps = 4\nselection_points = 2\nselection_games = 4\n"
+                                       "selection_finalists = 0\n")
+    out = tmp_path / "selected"
+    assert main(["train", "--role", "evader", "--against", "frpn", "--frames", "64", "--config",
+                 str(tmp_path / "ppo.toml"), "--out", str(out), "--no-progress"]) == 0
+    selection = load_checkpoint(out)["metadata"]["selection"]
+    assert len(selection["candidates"]) == 2 and selection["frames"] in (32, 64)
+
+
 @pytest.mark.parametrize(("arguments", "message"), [
     (["--against", "frpn"], "is a pursuer policy"),
     (["--against", "nonexistent"], "unknown policy"),

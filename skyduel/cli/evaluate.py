@@ -15,6 +15,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from skyduel.cli._help import policy_option_help
 from skyduel.errors import ConfigError, UnknownNameError
 from skyduel.policy import Policy, Role
 
@@ -34,12 +35,8 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
                "  skyduel evaluate --pursuer frpn --evader circle --episodes 256 --seed 0\n"
                "  skyduel evaluate --pursuer runs/p0/policy.pt --evader hover --json",
         formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--pursuer", required=True,
-                        help="policy name, path to a learned pursuer (policy.pt or member folder) or a run's "
-                             "deployable agent folder (RUN/agents/pursuer)")
-    parser.add_argument("--evader", required=True,
-                        help="policy name, path to a learned evader (policy.pt or member folder) or a run's "
-                             "deployable agent folder (RUN/agents/evader)")
+    parser.add_argument("--pursuer", required=True, help=policy_option_help("pursuer", "game"))
+    parser.add_argument("--evader", required=True, help=policy_option_help("evader", "game"))
     parser.add_argument("--episodes", type=int, default=256, help="number of episodes (default 256)")
     parser.add_argument("--seed", type=int, default=0, help="seed of spawns and policy randomness")
     parser.add_argument("--condition", choices=("evaluation", "training"), default="evaluation",

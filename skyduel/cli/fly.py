@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from skyduel.cli._help import policy_option_help
 from skyduel.errors import ConfigError
 
 CHECKLIST = """\
@@ -42,12 +43,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                "  skyduel fly --pursuer runs/p0/policy.pt --evader build/e0 --onboard --sim"
                " --out runs/onboard",
         formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--pursuer", required=True,
-                        help="policy name (frpn, ...), path to a policy.pt or member folder, or a run's "
-                             "deployable agent folder (RUN/agents/pursuer: one member drawn per trial)")
-    parser.add_argument("--evader", required=True,
-                        help="policy name (hover, circle, ...), path to a policy.pt or member folder, or a "
-                             "run's deployable agent folder (RUN/agents/evader)")
+    parser.add_argument("--pursuer", required=True, help=policy_option_help("pursuer", "trial"))
+    parser.add_argument("--evader", required=True, help=policy_option_help("evader", "trial"))
     target = parser.add_mutually_exclusive_group(required=True)
     target.add_argument("--sim", action="store_true", help="fly simulated Crazyflies (no hardware)")
     target.add_argument("--uri-pursuer", help="cflib URI of the pursuer, e.g. radio://0/80/2M/E7E7E7E701")

@@ -194,7 +194,9 @@ def test_a_run_directory_saved_before_the_typed_form_resumes(tmp_path) -> None:
 
 
 def test_every_toml_file_in_the_repository_loads() -> None:
-    """Run configs of papers/ (incl. saved results), benchmarks/, docs/ and tests/, and the sweep files."""
+    """Run configs of papers/ (incl. saved results), benchmarks/, docs/ and tests/, the sweep files, and the
+    ``skyduel train`` configs ([ppo] and [game] tables, with the command's [train] table once written)."""
+    from skyduel.config import from_dict, read_toml
     from skyduel.distributed.sweep import load_sweep
 
     paths = sorted(path for folder in ("papers", "benchmarks", "docs", "tests")
@@ -204,6 +206,11 @@ def test_every_toml_file_in_the_repository_loads() -> None:
         text = path.read_text()
         if "[grid]" in text:
             assert load_sweep(path, REPO / "runs" / "unused").points
+            continue
+        document = read_toml(path)
+        if "ppo" in document and set(document) <= {"train", "ppo", "game"}:  # a skyduel train config
+            from_dict(PPOConfig, document["ppo"], "ppo")
+            from_dict(GameConfig, document.get("game", {}), "game")
             continue
         config = load_run_config(path)
         if "full" in path.parts:

@@ -78,7 +78,8 @@ class RunSummary:
     harden`` wrote one."""
     selections: Mapping[str, Mapping[str, Any]] = dataclasses.field(default_factory=dict)
     """Each learned member's checkpoint-selection record by name (``policy.pt`` metadata ``selection``:
-    the kept checkpoint's ``frames`` and every scored checkpoint's ``candidates``); empty if none."""
+    the kept checkpoint's ``frames`` and every scored checkpoint's ``candidates``); empty if none.
+    ``skyduel.runner.summary.write_run_report`` fills it (``load_selection_records``)."""
 
     @property
     def learned_generations(self) -> dict[str, int]:

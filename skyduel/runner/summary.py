@@ -8,6 +8,7 @@ exploits cached under ``exploit/``); ``skyduel.reports`` gets plain objects and 
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from collections.abc import Sequence
 from pathlib import Path
@@ -69,7 +70,9 @@ def _members(root: Path, game: EmpiricalGame | None) -> tuple[RunMember, ...]:
 
 
 def load_selection_records(members: Sequence[RunMember]) -> dict[str, dict]:
-    """The checkpoint-selection record of each learned member whose ``policy.pt`` carries one."""
+    """The checkpoint-selection record of each learned member whose ``policy.pt`` carries one (what
+    ``write_run_report`` puts in ``RunSummary.selections``; ``load_run_summary`` leaves it empty, as reading
+    every member's full checkpoint is the report's need alone)."""
     from skyduel.oracles.ppo.checkpoint import load_checkpoint
 
     records = {}
@@ -127,10 +130,9 @@ def load_run_summary(root: str | Path, game: EmpiricalGame | None = None) -> Run
     rollouts_path = root / "report" / "tables" / "rollouts.parquet"
     from skyduel.runner.hardening import hardened_records  # late: hardening reads this module's game
 
-    members = _members(root, game)
     return RunSummary(
         name=str(root), method=str(method.get("name", "?")), seed=int(config.get("seed", 0)),
-        generations=int(config.get("generations", 0)), members=members,
+        generations=int(config.get("generations", 0)), members=_members(root, game),
         meta_solver=_solver_name(method.get("meta_solver")), meta_params=_solver_params(method),
         opponents=str(method.get("opponents")), frames_per_oracle=int(config.get("frames_per_oracle", 0)),
         num_envs=int(config.get("num_envs", 0)), role_num_envs=_role_num_envs(config),
@@ -143,7 +145,7 @@ def load_run_summary(root: str | Path, game: EmpiricalGame | None = None) -> Run
         rollouts=pd.read_parquet(rollouts_path) if rollouts_path.is_file() else pd.DataFrame(),
         rollouts_time=rollouts_path.stat().st_mtime if rollouts_path.is_file() else 0.0,
         agents={role.value: agent for role, agent in read_agents(root).items()},
-        hardened=hardened_records(root), selections=load_selection_records(members))
+        hardened=hardened_records(root))
 
 
 def load_exploits(root: str | Path, labels: Sequence[str] | None = None) -> tuple[CachedExploit, ...]:
@@ -173,5 +175,9 @@ def write_run_report(root: str | Path, *, scorecard_episodes: int | None = None,
         raise ConfigError(f"{root} is not a run directory (no config.toml)")
     exploits = load_exploits(root, exploit_labels) if exploit_labels is not None else None
     game = load_evaluation_game(root)
-    return build_report(game, load_run_summary(root, game), root / "report",
+    summary = load_run_summary(root, game)
+    # Only the report shows the selection records, and they live in the members' full checkpoints: read
+    # them here rather than in every load_run_summary (results.py reads every run's summary).
+    summary = dataclasses.replace(summary, selections=load_selection_records(summary.members))
+    return build_report(game, summary, root / "report",
                         scorecard_episodes=scorecard_episodes, replays=replays, exploits=exploits)

@@ -7,6 +7,9 @@
   against the mixture, the clone included; every later member is PPO from the previous one. Every PPO
   update is kickstarted by the teacher when ``imitation.kickstart_steps`` > 0 (Schmitt et al. 2018), in
   every member (``kickstart_members = "all"``) or in the clone's fine-tuning only (``"first"``).
+- With ``ppo.retention_coef`` > 0, a warm-started PPO best response of either oracle keeps its
+  predecessor's actions on the games against the opponents the predecessor trained against
+  (``skyduel.oracles.ppo.retention``; ``retained_opponents`` reads them from its ``member.json``).
 - ``frozen:<policy>``: the registered handcrafted ``policy`` itself, whatever the mixture (a fixed
   member; for baselines and for a population that should not learn).
 
@@ -49,7 +52,8 @@ class PPOBestResponse:
 
     def _train(self, role: Role, opponents: Sequence[Any], mixture: np.ndarray, budget: int | None,
                start: Any, seed: int, folder: Path | None, *, mode: str | None = None,
-               select_start: bool = False, kickstart: Any | None = None) -> Policy:
+               select_start: bool = False, kickstart: Any | None = None,
+               retain: Sequence[int] | None = ()) -> Policy:
         """One PPO run from ``start`` (a checkpoint path or dict, or None) against the mixture."""
         from skyduel.oracles.ppo import PPOOracle
 
@@ -64,7 +68,7 @@ class PPOBestResponse:
                                        warm_start=start, seed=seed, log_dir=folder,
                                        name=folder.name if folder is not None else None, warm_start_mode=mode,
                                        selection_opponents=judges, select_start=select_start,
-                                       kickstart=kickstart)
+                                       kickstart=kickstart, retain=retain)
         self.log = list(learner.last_trainer.history) if learner.last_trainer is not None else []
         return policy
 
@@ -72,10 +76,22 @@ class PPOBestResponse:
                       budget: int | None = None, warm_start: Any | None = None, seed: int = 0,
                       folder: Path | None = None, generation: int = 0) -> Policy:
         """Train a PPO best response; with ``folder``: policy.pt, policy.onnx and train_log.csv there."""
-        return self._train(Role(role), opponents, mixture, budget, ppo_warm_start(warm_start), seed, folder)
+        return self._train(Role(role), opponents, mixture, budget, ppo_warm_start(warm_start), seed, folder,
+                           retain=retained_opponents(warm_start, opponents))
 
 
 _checkpoint = ppo_warm_start  # the earlier private name
+
+
+def retained_opponents(warm_start: Any | None, opponents: Sequence[Any]) -> tuple[int, ...] | None:
+    """Indices of ``opponents`` the warm-start member trained against (``PPOConfig.retention_coef``):
+    from its record when it is a stored member, None (every opponent) when nothing records it."""
+    record = getattr(warm_start, "trained_against", None)
+    names = record() if callable(record) else None
+    if names is None:
+        return None
+    return tuple(index for index, opponent in enumerate(opponents)
+                 if getattr(opponent, "name", None) in names)
 
 
 class ImitationThenPPO(PPOBestResponse):
@@ -130,7 +146,7 @@ class ImitationThenPPO(PPOBestResponse):
                                select_start=True, kickstart=self._kickstart(seed))
         kickstart = self._kickstart(seed) if self.imitation.kickstart_members == "all" else None
         return self._train(role, opponents, mixture, budget, ppo_warm_start(warm_start), seed, folder,
-                           kickstart=kickstart)
+                           kickstart=kickstart, retain=retained_opponents(warm_start, opponents))
 
 
 class FrozenOracle:

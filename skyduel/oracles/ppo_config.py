@@ -65,6 +65,13 @@ class PPOConfig(Checked):
     10 on the quick default the evaders learned to lure FRPN out and the pursuers to resist that in
     training (seed 0's logs), yet on seeds 0-2 the pursuer agents still flew out against APF (0.00-0.27
     captured); only the evaders' held-out margin gained."""
+    retention_coef: float = non_negative(0.0)
+    """Weight of the retention term in a warm-started best response (``skyduel.oracles.ppo.retention``):
+    on the states of games against the opponents its predecessor already faced, the PPO loss adds this
+    times the KL divergence from the predecessor's mean action to the learner's, at the learner's own
+    action noise. 0 (default): the paper, nothing retained. In a run, "already faced" reads the warm-start
+    member's record (``member.json``: the opponents it trained against); ``skyduel train --warm-start``
+    retains every opponent."""
     geofence: GeofenceConfig | None = None
     """The smooth geofence filter on the actor's action (``skyduel.oracles.ppo.geofence``), applied while
     it trains and in the deployed actor; None (default): the paper's actor, no filter."""

@@ -96,3 +96,13 @@ class StoredMember:
         if self.folder is None or not (self.folder / "policy.pt").is_file():
             return None
         return self.folder / "policy.pt"
+
+    def trained_against(self) -> tuple[str, ...] | None:
+        """Names of the opponents this member trained against (its ``member.json``), None if unrecorded."""
+        record = self.folder / "member.json" if self.folder is not None else None
+        if record is None or not record.is_file():
+            return None
+        import json
+
+        opponents = json.loads(record.read_text(encoding="utf-8")).get("opponents")
+        return tuple(str(name) for name in opponents) if isinstance(opponents, list) else None

@@ -11,8 +11,9 @@ config on the same machine (the steps' seeds come from the run seed and the step
 What may differ from the source config (``allowed_fork_differences``):
 
 - at ``generation = 0``: the method (meta-solver, opponent mode, anchor weight), the frame budget of later
-  generations while the pretraining budget stays the same, the number of generations, and the evaluation
-  settings; nothing generation 0 trains with;
+  generations while the pretraining budget stays the same, the number of generations, the evaluation
+  settings and the retention of warm-started best responses (``ppo.retention_coef``); nothing generation 0
+  trains with;
 - at ``generation >= 1``: the number of generations and the final evaluation's settings only (the copied
   generations' mixtures and matchups depend on everything else).
 
@@ -42,7 +43,8 @@ FORK_FILE = "fork.json"
 
 # Settings a later generation or the final evaluation reads, never generation 0.
 _PRETRAINING_FREE_PREFIXES = ("method.", "evaluation.")
-_PRETRAINING_FREE_KEYS = ("generations", "frames_per_oracle")
+# ppo.retention_coef acts only in warm-started best responses, and generation 0 warm-starts none.
+_PRETRAINING_FREE_KEYS = ("generations", "frames_per_oracle", "ppo.retention_coef")
 # Settings only the final evaluation, the agents and the hardening read.
 _FINAL_ONLY_KEYS = ("generations", "evaluation.final_episodes", "evaluation.final_opponents",
                     "evaluation.agent_candidates", "evaluation.trajectory_plots",

@@ -79,6 +79,19 @@ def test_forks_that_change_what_the_copied_generations_depend_on_are_refused(sou
     assert (tmp_path / "busy" / "notes.txt").read_text() == "mine"
 
 
+def test_retention_may_differ_from_the_pretraining_on_but_not_from_a_later_generation() -> None:
+    import dataclasses
+
+    from skyduel.runner.config import quick_default
+    from skyduel.runner.fork import allowed_fork_differences
+
+    source = quick_default()
+    retaining = dataclasses.replace(source, ppo=dataclasses.replace(source.ppo, retention_coef=1.0))
+    assert allowed_fork_differences(source, retaining, 0) == ["ppo.retention_coef: 0.0 -> 1.0"]
+    with pytest.raises(ConfigError, match=re.escape("ppo.retention_coef")):
+        allowed_fork_differences(source, retaining, 1)
+
+
 def test_an_unfinished_generation_cannot_be_forked(source, tmp_path) -> None:
     partial = tmp_path / "partial"
     fork_run(source.root, source.config, partial, generation=1)

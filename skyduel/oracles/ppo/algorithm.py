@@ -23,6 +23,7 @@ from torch import nn
 
 from skyduel.oracles.ppo.config import PPOConfig
 from skyduel.oracles.ppo.networks import ActorCritic
+from skyduel.oracles.ppo.retention import RetentionBuffer, retention_loss
 from skyduel.oracles.ppo.storage import RolloutStorage
 
 __all__ = ["PPO", "adapt_learning_rate", "clipped_surrogate_loss", "gaussian_kl", "ppo_losses",
@@ -79,26 +80,33 @@ _ENTROPY_CONSTANT = 0.5 + 0.5 * math.log(2 * math.pi)
 
 def _pack_rollout(data: dict[str, torch.Tensor], advantages: torch.Tensor) -> torch.Tensor:
     """The per-frame training targets side by side in one (M, 3A + 4) tensor, so a mini-batch is one
-    gather: actions, old log-prob, old value, return, advantage, old action mean, old action std."""
+    gather: actions, old log-prob, old value, return, advantage, old action mean, old action std; with
+    retention (``skyduel.oracles.ppo.retention``) also the predecessor's mean action and the mask,
+    (M, 4A + 5)."""
     columns = (data["actions"], data["log_probs"].unsqueeze(1), data["values"].unsqueeze(1),
                data["returns"].unsqueeze(1), advantages.unsqueeze(1), data["action_means"],
                data["action_stds"])
+    if "teacher_means" in data:  # retention: the predecessor's mean action and the retained-game mask
+        columns = (*columns, data["teacher_means"], data["retained"].unsqueeze(1))
     return torch.cat(columns, dim=1)
 
 
 def ppo_losses(model: ActorCritic, obs: torch.Tensor, batch: torch.Tensor, clip: float,
-               value_clip: float | None, value_coef: float,
-               entropy_coef: float) -> tuple[torch.Tensor, torch.Tensor]:
-    """Total PPO loss of one mini-batch and its stats ``_STAT_NAMES`` (float32, detached).
+               value_clip: float | None, value_coef: float, entropy_coef: float,
+               retention_coef: float = 0.0) -> tuple[torch.Tensor, torch.Tensor]:
+    """Total PPO loss of one mini-batch and its stats ``_STAT_NAMES`` (float32, detached), with
+    ``loss/retention`` appended when ``retention_coef`` > 0.
 
     ``obs`` is already normalized; ``batch`` is ``_pack_rollout``'s layout. The Gaussian log-prob, entropy
     and KL are written out in one pass with exactly the operations of ``torch.distributions.Normal`` (no
     argument validation, no distribution objects), so the result matches that formulation bit for bit.
+    ``retention_coef`` > 0 adds ``retention_loss`` towards the predecessor (the batch then carries its
+    columns); at 0 the loss is the plain PPO loss, the same operations as before retention existed.
     """
     size = model.action_size
     actions, old_log_probs = batch[:, :size], batch[:, size]
     old_values, returns, advantages = batch[:, size + 1], batch[:, size + 2], batch[:, size + 3]
-    old_means, old_stds = batch[:, size + 4:2 * size + 4], batch[:, 2 * size + 4:]
+    old_means, old_stds = batch[:, size + 4:2 * size + 4], batch[:, 2 * size + 4:3 * size + 4]
     mean = model.actor(obs)
     std = model.action_std().expand_as(mean)
     log_probs = (-((actions - mean) ** 2) / (2 * std**2) - std.log() - _HALF_LOG_TWO_PI).sum(dim=-1)
@@ -108,10 +116,18 @@ def ppo_losses(model: ActorCritic, obs: torch.Tensor, batch: torch.Tensor, clip:
     surrogate = _surrogate_from_ratio(ratio, advantages, clip)
     critic_loss = value_loss(values, old_values, returns, value_clip)
     loss = surrogate + value_coef * critic_loss - entropy_coef * entropy
+    terms = [surrogate, critic_loss, entropy]
+    if retention_coef > 0.0:
+        teacher_means, retained = batch[:, 3 * size + 4:4 * size + 4], batch[:, 4 * size + 4]
+        retention = retention_loss(mean, std, teacher_means, retained)
+        loss = loss + retention_coef * retention
     with torch.no_grad():
         kl = gaussian_kl(old_means, old_stds, mean, std).mean()
         clip_fraction = ((ratio - 1.0).abs() > clip).float().mean()
-        stats = torch.stack([surrogate, critic_loss, entropy, kl, clip_fraction])
+        terms += [kl, clip_fraction]
+        if retention_coef > 0.0:
+            terms.append(retention)
+        stats = torch.stack(terms)
     return loss, stats
 
 
@@ -207,10 +223,18 @@ class PPO:
         for group in self.optimizer.param_groups:
             group["lr"] = self.learning_rate
 
-    def update(self, storage: RolloutStorage) -> dict[str, float]:
-        """Run epochs x mini-batches of PPO on a filled storage (returns computed); return mean stats."""
+    def update(self, storage: RolloutStorage, retention: RetentionBuffer | None = None) -> dict[str, float]:
+        """Run epochs x mini-batches of PPO on a filled storage (returns computed); return mean stats.
+        With ``retention`` (the rollout's predecessor actions), the loss carries the retention term."""
         config = self.config
         data = storage.flat()
+        retention_coef = 0.0
+        names = _STAT_NAMES
+        if retention is not None:
+            data["teacher_means"] = retention.means.flatten(0, 1)
+            data["retained"] = retention.mask.flatten(0, 1)
+            retention_coef = retention.retention.coefficient
+            names = (*_STAT_NAMES, "loss/retention")
         advantages = data["advantages"]
         if config.normalize_advantages:
             advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
@@ -223,27 +247,32 @@ class PPO:
         batch_size = total // config.num_mini_batches
         order = torch.randperm(config.num_mini_batches * batch_size, generator=self.generator,
                                device=self.device)
-        sums = torch.zeros(len(_STAT_NAMES), dtype=torch.float64, device=self.device)
+        sums = torch.zeros(len(names), dtype=torch.float64, device=self.device)
         count = 0
         for _ in range(config.num_epochs):
             for start in range(0, config.num_mini_batches * batch_size, batch_size):
                 index = order[start:start + batch_size]
-                sums += self._mini_batch_step(obs[index], rollout[index])
+                sums += self._mini_batch_step(obs[index], rollout[index], retention_coef)
                 count += 1
-        result = dict(zip(_STAT_NAMES, (sums / count).tolist(), strict=True))
+        result = dict(zip(names, (sums / count).tolist(), strict=True))
+        if retention is not None:
+            result["retention/share"] = retention.retained_share()
         result["policy/learning_rate"] = self.learning_rate
         result["policy/mean_std"] = float(self.model.action_std().detach().mean())
         result["value/explained_variance"] = explained_variance(data["values"], data["returns"])
         return result
 
-    def _mini_batch_step(self, obs: torch.Tensor, batch: torch.Tensor) -> torch.Tensor:
+    def _mini_batch_step(self, obs: torch.Tensor, batch: torch.Tensor,
+                         retention_coef: float = 0.0) -> torch.Tensor:
         """One gradient step on normalized ``obs`` and a packed batch; the learning rate adapts first on
         this mini-batch's KL (rsl_rl order). Returns the stats as a float64 tensor in ``_STAT_NAMES``
         order, so no value leaves the device except the KL the adaptive rule needs."""
         config = self.config
-        loss, stats = self._losses(self.model, obs, batch, config.clip,
-                                   config.clip if config.clip_value_loss else None, config.value_coef,
-                                   config.entropy_coef)
+        arguments = (self.model, obs, batch, config.clip, config.clip if config.clip_value_loss else None,
+                     config.value_coef, config.entropy_coef)
+        # The plain call without retention, so the compiled loss of a run without it keeps its signature.
+        loss, stats = self._losses(*arguments, retention_coef) if retention_coef > 0.0 else \
+            self._losses(*arguments)
         if config.schedule == "adaptive":
             kl = float(stats[_KL])
             self._set_learning_rate(adapt_learning_rate(self.learning_rate, kl, config.desired_kl,

@@ -25,6 +25,7 @@ from skyduel.oracles.ppo.config import PPOConfig, WarmStartMode
 from skyduel.oracles.ppo.kickstart import Kickstart
 from skyduel.oracles.ppo.networks import DeterministicActor
 from skyduel.oracles.ppo.policy import NeuralPolicy
+from skyduel.oracles.ppo.retention import Retention
 from skyduel.oracles.ppo.selection import Candidate, choose_candidate
 from skyduel.oracles.ppo.trainer import Trainer
 from skyduel.oracles.warm_start import ppo_warm_start
@@ -91,9 +92,14 @@ class PPOOracle(CheckpointScoring):
               frames: int | None = None, warm_start: WarmStart = None, seed: int = 0,
               log_dir: str | Path | None = None, *, warm_start_mode: WarmStartMode | None = None,
               name: str | None = None, selection_opponents: Sequence[Policy] | None = None,
-              select_start: bool = False, kickstart: Kickstart | None = None) -> NeuralPolicy:
+              select_start: bool = False, kickstart: Kickstart | None = None,
+              retain: Sequence[int] | None = None) -> NeuralPolicy:
         """Train ``role`` for ``frames`` learner frames against the mixture; return the frozen policy (the
         learner's own call, with its options; ``best_response`` is the ``Oracle`` one).
+
+        With ``config.retention_coef`` > 0 and a warm start, the loss keeps the warm start's actions on the
+        games against the opponents ``retain`` names (indices into ``opponents``; None: all of them; empty:
+        none, e.g. when the warm start is a clone that never played them), see ``ppo.retention``.
 
         ``warm_start`` (a ``policy.pt`` path or folder, a ``NeuralPolicy`` carrying its agent, or a checkpoint
         dict) is loaded per ``warm_start_mode`` (default ``config.warm_start_mode``): "full" agent (networks,
@@ -111,8 +117,13 @@ class PPOOracle(CheckpointScoring):
         agent = self._initial_agent(role, warm_start, mode, seed)
         env = self.make_env(role, opponents, probabilities, seed)
         log_path = Path(log_dir) if log_dir is not None else None
+        retention = None
+        if self.config.retention_coef > 0.0 and warm_start is not None and mode != "fresh":
+            indices = range(len(opponents)) if retain is None else retain
+            if len(indices) > 0:
+                retention = Retention.of(agent.model, indices, self.config.retention_coef, len(opponents))
         trainer = Trainer(env, agent, role, env_seed=seed, log_dir=log_path, progress=self.progress,
-                          tensorboard=self.tensorboard, kickstart=kickstart)
+                          tensorboard=self.tensorboard, kickstart=kickstart, retention=retention)
         self.last_trainer = trainer
         total = self.config.frames if frames is None else int(frames)
         metadata: dict[str, Any] = {}

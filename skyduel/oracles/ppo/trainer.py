@@ -23,6 +23,7 @@ from skyduel.game.outcome import wins as role_wins
 from skyduel.io import atomic_write_text
 from skyduel.oracles.ppo.algorithm import PPO
 from skyduel.oracles.ppo.kickstart import Kickstart, KickstartBuffer
+from skyduel.oracles.ppo.retention import Retention, RetentionBuffer
 from skyduel.oracles.ppo.storage import RolloutStorage
 from skyduel.policy import Role, opposite
 
@@ -45,9 +46,11 @@ class Trainer:
 
     def __init__(self, env: Any, agent: PPO, role: Role | str, *, env_seed: int | None = None,
                  log_dir: str | Path | None = None, progress: bool = True, tensorboard: bool = True,
-                 kickstart: Kickstart | None = None) -> None:
+                 kickstart: Kickstart | None = None, retention: Retention | None = None) -> None:
         """Wrap ``env`` and ``agent``; logs go to ``log_dir`` (CSV, plus TensorBoard if installed);
-        ``kickstart`` adds a teacher-distillation phase after each update (see ``ppo.kickstart``)."""
+        ``kickstart`` adds a teacher-distillation phase after each update (see ``ppo.kickstart``);
+        ``retention`` adds the predecessor term to the PPO loss (``ppo.retention``; the env must say which
+        opponent each game plays, ``OpponentMixtureEnv.assignment``)."""
         self.env = env
         self.agent = agent
         self.role = Role(role)
@@ -68,6 +71,11 @@ class Trainer:
         self.storage: RolloutStorage | None = None
         self.kickstart = kickstart
         self._kick: KickstartBuffer | None = None
+        if retention is not None and getattr(env, "assignment", None) is None:
+            raise TypeError(f"retention needs an env that names each game's opponent (an "
+                            f"OpponentMixtureEnv's assignment); {type(env).__name__} has none")
+        self.retention = retention
+        self._retained: RetentionBuffer | None = None
         self.planned_frames: int | None = None
         """Frames of the whole best response when ``learn`` is called per segment (checkpoint selection):
         one progress bar then spans every segment, open (so a log keeps hearing of it) while checkpoints
@@ -100,6 +108,9 @@ class Trainer:
         if self.kickstart is not None:
             self._kick = KickstartBuffer(self.kickstart, self.agent, self.config.rollout_steps, self.num_envs,
                                          self.env_seed or 0)
+        if self.retention is not None:
+            self._retained = RetentionBuffer(self.retention, self.config.rollout_steps, self.num_envs,
+                                             self.device)
 
     def _env_actions(self, actions: torch.Tensor, obs: torch.Tensor) -> Any:
         """Actions for the env: clamped to [-1, 1], through the model's geofence if it has one (the filter
@@ -165,7 +176,7 @@ class Trainer:
         outcomes = self._rollout()
         rollout_s = time.perf_counter() - tick
         tick = time.perf_counter()
-        stats = self.agent.update(self.storage)
+        stats = self.agent.update(self.storage, self._retained)
         if self._kick is not None:
             stats["loss/kickstart"] = self._kick.distill(self.storage.obs)
         self.agent.model.update_normalizer(self.storage.obs)
@@ -194,6 +205,8 @@ class Trainer:
         while not storage.full:
             if self._kick is not None:
                 self._kick.record(storage.step, obs)
+            if self._retained is not None:
+                self._retained.record(storage.step, obs, self.env.assignment)
             step = self.agent.act(obs)
             actions = self._env_actions(step["actions"], obs)
             next_obs, reward, terminated, truncated, info = self.env.step(actions)

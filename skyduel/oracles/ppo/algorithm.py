@@ -131,10 +131,20 @@ def ppo_losses(model: ActorCritic, obs: torch.Tensor, batch: torch.Tensor, clip:
     return loss, stats
 
 
+# Compiled shapes of the PPO loss one process may hold before dynamo falls back to eager (CompiledLosses).
+RECOMPILE_LIMIT = 64
+
+
 class CompiledLosses:
     """``ppo_losses`` through ``torch.compile`` (inductor, static shapes), falling back to eager for good,
     with a warning, if compilation fails here (e.g. no C++ compiler). Compiles once per mini-batch shape
-    per process; the network parameters are graph inputs, so a new agent of the same shapes reuses it."""
+    per process; the network parameters are graph inputs, so a new agent of the same shapes reuses it.
+
+    Dynamo keeps the compiled entries on ``ppo_losses``'s code object, and past
+    ``torch._dynamo.config.recompile_limit`` (8 in torch 2.13) a new shape silently runs eagerly, with
+    other roundings: a worker that had trained many network or batch shapes would then train a seed to
+    other weights than a fresh one. The first compile raises the process's limit to
+    ``RECOMPILE_LIMIT`` (never lowers it)."""
 
     def __init__(self) -> None:
         """Wrap ``ppo_losses``; nothing is compiled until the first call."""
@@ -146,6 +156,8 @@ class CompiledLosses:
         if not self.failed:
             try:
                 if self._compiled is None:
+                    dynamo_config = torch._dynamo.config
+                    dynamo_config.recompile_limit = max(dynamo_config.recompile_limit, RECOMPILE_LIMIT)
                     self._compiled = torch.compile(ppo_losses, dynamic=False)
                 return self._compiled(*args)
             except Exception as error:  # a compiler failure; a real error re-raises from eager below

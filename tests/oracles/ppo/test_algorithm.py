@@ -272,3 +272,33 @@ def test_a_compiled_update_gives_the_same_weights_in_every_process(tmp_path, mon
     mine = _compiled_weights(7)[1]
     assert any((tmp_path / "inductor").iterdir()), "the worker did not compile into its own cache"
     assert all(torch.equal(a, b) for a, b in zip(mine, theirs, strict=True))
+    from skyduel.oracles.ppo import algorithm
+    assert torch._dynamo.config.recompile_limit >= algorithm.RECOMPILE_LIMIT
+
+
+def _compiled_weights_after_other_shapes(seed: int) -> tuple[bool, list[torch.Tensor]]:
+    """In a fresh process: nine other networks' compiled updates first (past dynamo's default recompile
+    limit of 8), then ``_compiled_weights(seed)``."""
+    torch.set_num_threads(1)
+    for hidden in range(17, 26):
+        agent = PPO(24, 4, _update_config(compile_update=True, actor_hidden=(hidden, hidden),
+                                          critic_hidden=(hidden, hidden)), seed=1)
+        _run_updates(agent, agent.update, rollouts=1)
+    return _compiled_weights(seed)
+
+
+@pytest.mark.slow
+def test_a_worker_that_compiled_many_shapes_trains_a_seed_as_a_fresh_one_does():
+    """Past dynamo's recompile limit a new shape would run eagerly (other roundings): a long-lived worker
+    (many networks trained before) must still give the fresh process's weights bit for bit. ~10 compiles."""
+    import concurrent.futures
+    import multiprocessing
+
+    spawn = multiprocessing.get_context("spawn")
+    with concurrent.futures.ProcessPoolExecutor(1, mp_context=spawn) as pool:
+        failed, fresh = pool.submit(_compiled_weights, 7).result()
+    if failed:
+        pytest.skip("torch.compile does not run on this machine")
+    with concurrent.futures.ProcessPoolExecutor(1, mp_context=spawn) as pool:  # another fresh process
+        seasoned = pool.submit(_compiled_weights_after_other_shapes, 7).result()[1]
+    assert all(torch.equal(a, b) for a, b in zip(fresh, seasoned, strict=True))

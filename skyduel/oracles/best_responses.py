@@ -7,9 +7,11 @@
   against the mixture, the clone included; every later member is PPO from the previous one. Every PPO
   update is kickstarted by the teacher when ``imitation.kickstart_steps`` > 0 (Schmitt et al. 2018), in
   every member (``kickstart_members = "all"``) or in the clone's fine-tuning only (``"first"``).
-- With ``ppo.retention_coef`` > 0, a warm-started PPO best response of either oracle keeps its
-  predecessor's actions on the games against the opponents the predecessor trained against
-  (``skyduel.oracles.ppo.retention``; ``retained_opponents`` reads them from its ``member.json``).
+- With ``ppo.retention_coef`` > 0, a warm-started PPO best response of either oracle is pulled toward
+  its predecessor's actions on the games against the opponents the predecessor trained against with a
+  positive weight (``skyduel.oracles.ppo.retention``; ``retained_opponents`` reads them from its
+  ``member.json``); where none of those is in the new mixture (AMSDRL's latest-opponent mode), nothing is
+  retained.
 - ``frozen:<policy>``: the registered handcrafted ``policy`` itself, whatever the mixture (a fixed
   member; for baselines and for a population that should not learn).
 

@@ -98,11 +98,18 @@ class StoredMember:
         return self.folder / "policy.pt"
 
     def trained_against(self) -> tuple[str, ...] | None:
-        """Names of the opponents this member trained against (its ``member.json``), None if unrecorded."""
+        """Names of the opponents this member trained against (its ``member.json``: those of its mixture
+        with a positive probability, every listed one when no probabilities are recorded), None if
+        unrecorded."""
         record = self.folder / "member.json" if self.folder is not None else None
         if record is None or not record.is_file():
             return None
         import json
 
-        opponents = json.loads(record.read_text(encoding="utf-8")).get("opponents")
-        return tuple(str(name) for name in opponents) if isinstance(opponents, list) else None
+        fields = json.loads(record.read_text(encoding="utf-8"))
+        opponents, probabilities = fields.get("opponents"), fields.get("probabilities")
+        if not isinstance(opponents, list):
+            return None
+        if isinstance(probabilities, list) and len(probabilities) == len(opponents):
+            return tuple(str(name) for name, p in zip(opponents, probabilities, strict=True) if float(p) > 0)
+        return tuple(str(name) for name in opponents)

@@ -278,7 +278,8 @@ class PPO:
                          retention_coef: float = 0.0) -> torch.Tensor:
         """One gradient step on normalized ``obs`` and a packed batch; the learning rate adapts first on
         this mini-batch's KL (rsl_rl order). Returns the stats as a float64 tensor in ``_STAT_NAMES``
-        order, so no value leaves the device except the KL the adaptive rule needs."""
+        order (then ``loss/retention`` with a retention term), so no value leaves the device except the
+        KL the adaptive rule needs."""
         config = self.config
         arguments = (self.model, obs, batch, config.clip, config.clip if config.clip_value_loss else None,
                      config.value_coef, config.entropy_coef)

@@ -83,10 +83,13 @@ class PPOOracle(CheckpointScoring):
         """The ``skyduel.egta.Oracle`` call: ``train`` for ``budget`` frames (None: ``config.frames``) from
         ``warm_start`` (a member, a policy with its agent, a ``policy.pt``), into ``folder`` (policy.pt,
         policy.onnx, train_log.csv; the policy is named ``folder.name``)."""
+        from skyduel.oracles.best_responses import retained_opponents
+
         policies = [as_policy(member, self.config.num_envs, seed + index)
                     for index, member in enumerate(opponents)]
         return self.train(role, policies, [float(p) for p in mixture], budget, ppo_warm_start(warm_start),
-                          seed, folder, name=folder.name if folder is not None else None)
+                          seed, folder, name=folder.name if folder is not None else None,
+                          retain=retained_opponents(warm_start, opponents))
 
     def train(self, role: Role | str, opponents: Sequence[Policy], probabilities: Sequence[float],
               frames: int | None = None, warm_start: WarmStart = None, seed: int = 0,

@@ -152,3 +152,30 @@ def test_a_members_retained_opponents_come_from_its_record(tmp_path):
     assert retained_opponents(StoredMember("E-gen00", Role.EVADER, "learned", tmp_path / "none"),
                               opponents) is None
     assert retained_opponents(None, opponents) is None
+
+
+def test_an_opponent_of_zero_weight_in_the_predecessors_mixture_is_not_retained(tmp_path):
+    """A Nash or PRD mixture gives some opponents probability 0: the predecessor never played them."""
+    folder = tmp_path / "E-gen01"
+    folder.mkdir()
+    (folder / "member.json").write_text(json.dumps(
+        {"name": "E-gen01", "opponents": ["frpn", "P-gen00"], "probabilities": [0.0, 1.0]}))
+    predecessor = StoredMember("E-gen01", Role.EVADER, "learned", folder)
+    opponents = [StoredMember(name, Role.PURSUER, kind, None) for name, kind in
+                 (("frpn", "handcrafted"), ("P-gen00", "learned"), ("P-gen01", "learned"))]
+    assert retained_opponents(predecessor, opponents) == (1,)
+
+
+def test_the_oracle_call_retains_only_what_a_stored_predecessor_met(tmp_path, toy_env_factory, tiny_config):
+    """``PPOOracle.best_response`` (the egta Oracle call) reads a stored warm start's record, as the
+    runner's best responses do: the newest opponent is not retained."""
+    config = dataclasses.replace(tiny_config, frames=tiny_config.frames_per_rollout, retention_coef=1.0)
+    oracle = _RetentionOracle(config, toy_env_factory)
+    older, newest = _Idle(), _Idle()
+    older.name, newest.name = "idle-old", "idle-new"
+    oracle.train("pursuer", [older], [1.0], seed=0, log_dir=tmp_path / "P-gen00")
+    (tmp_path / "P-gen00" / "member.json").write_text(json.dumps(
+        {"name": "P-gen00", "opponents": ["idle-old"], "probabilities": [1.0]}))
+    predecessor = StoredMember("P-gen00", Role.PURSUER, "learned", tmp_path / "P-gen00")
+    oracle.best_response("pursuer", [older, newest], np.array([0.5, 0.5]), warm_start=predecessor, seed=1)
+    assert oracle.last_trainer.retention.opponents == (0,)

@@ -12,6 +12,9 @@ BASE). Per run it reads the final evaluation (evaluation spawn, 256 games per ma
 - the newest-opponent rate: the last generation's members against the opponent each was newest against
   (pursuer ``P-gen<G>`` vs ``E-gen<G-1>``, evader ``E-gen<G>`` vs ``P-gen<G-1>``), mean over the two
   roles: does retention keep a new member from learning its new opponent?
+- the mixture gain (no rule): the last generation's member against its own training mixture minus its
+  predecessor's rate against the same mixture, both on the final evaluation's games. The newest opponent
+  differs between arms (it trained under the same arm's setting), the mixture gain compares like with like.
 
 Then the rule of ``papers/amspbh/results/retention-screen/plan.md`` (written before any run), arm by arm:
 forgetting-margin minimum up by >= 0.05 with its mean not lower; E vs FRPN minimum and mean >= the
@@ -22,6 +25,7 @@ mean >= the baseline's - 0.05.
 from __future__ import annotations
 
 import argparse
+import json
 from pathlib import Path
 
 import pandas as pd
@@ -48,7 +52,25 @@ def run_row(folder: Path) -> dict[str, float]:
     evader_newest = 1.0 - float(rates.loc[f"P-gen{last - 1:02d}", f"E-gen{last:02d}"])
     row["P newest"], row["E newest"] = pursuer_newest, evader_newest
     row["newest-opponent mean"] = (pursuer_newest + evader_newest) / 2.0
+    for role, prefix in (("pursuer", "P"), ("evader", "E")):
+        row[f"{prefix} mixture gain"] = mixture_gain(folder, rates, role, last)
     return row
+
+
+def mixture_gain(folder: Path, rates: pd.DataFrame, role: str, generation: int) -> float:
+    """How much better the generation's member answers its own training mixture than its predecessor
+    does, on the final evaluation's games (the mixture and weights of its ``member.json``)."""
+    prefix = "P" if role == "pursuer" else "E"
+    member = f"{prefix}-gen{generation:02d}"
+    record = json.loads((folder / "members" / role / member / "member.json").read_text(encoding="utf-8"))
+    weights = dict(zip(record["opponents"], record["probabilities"], strict=True))
+
+    def answer(name: str) -> float:
+        if role == "pursuer":
+            return sum(p * float(rates.loc[name, opponent]) for opponent, p in weights.items())
+        return sum(p * (1.0 - float(rates.loc[opponent, name])) for opponent, p in weights.items())
+
+    return answer(member) - answer(f"{prefix}-gen{generation - 1:02d}")
 
 
 def arm_table(folder: Path, seeds: list[int]) -> pd.DataFrame:

@@ -15,6 +15,7 @@ from skyduel.oracles.ppo import PPO, PPOOracle, Trainer
 from skyduel.oracles.ppo.retention import Retention, retention_loss
 from skyduel.oracles.stored import StoredMember
 from skyduel.policy import Role
+from tests.oracles.ppo.idle import IdleEvader
 
 
 class _FleeEnv:
@@ -114,30 +115,20 @@ class _RetentionOracle(PPOOracle):
         return _FleeEnv(self.env_class(self.config.num_envs, seed=seed))
 
 
-class _Idle:
-    name, role = "idle", Role.EVADER
-
-    def act(self, obs, index=None):
-        return np.zeros((len(obs), 4), dtype=np.float32)
-
-    def reset(self, mask=None, rng=None):
-        pass
-
-
 def test_the_oracle_retains_only_with_a_coefficient_and_a_warm_start(toy_env_factory, tiny_config, tmp_path):
     config = dataclasses.replace(tiny_config, frames=tiny_config.frames_per_rollout, retention_coef=2.0)
     oracle = _RetentionOracle(config, toy_env_factory)
-    first = oracle.train("pursuer", [_Idle(), _Idle()], [0.5, 0.5], seed=0, log_dir=tmp_path / "g0")
+    first = oracle.train("pursuer", [IdleEvader(), IdleEvader()], [0.5, 0.5], seed=0, log_dir=tmp_path / "g0")
     assert oracle.last_trainer.retention is None  # no predecessor
-    oracle.train("pursuer", [_Idle(), _Idle()], [0.5, 0.5], warm_start=first, seed=1, retain=[0])
+    oracle.train("pursuer", [IdleEvader(), IdleEvader()], [0.5, 0.5], warm_start=first, seed=1, retain=[0])
     assert oracle.last_trainer.retention.opponents == (0,)
     assert oracle.last_trainer.history[-1]["retention/share"] == pytest.approx(0.5)
-    oracle.train("pursuer", [_Idle(), _Idle()], [0.5, 0.5], warm_start=first, seed=1)
+    oracle.train("pursuer", [IdleEvader(), IdleEvader()], [0.5, 0.5], warm_start=first, seed=1)
     assert oracle.last_trainer.retention.opponents == (0, 1)  # unrecorded: every opponent
-    oracle.train("pursuer", [_Idle(), _Idle()], [0.5, 0.5], warm_start=first, seed=1, retain=())
+    oracle.train("pursuer", [IdleEvader(), IdleEvader()], [0.5, 0.5], warm_start=first, seed=1, retain=())
     assert oracle.last_trainer.retention is None
     plain = _RetentionOracle(dataclasses.replace(config, retention_coef=0.0), toy_env_factory)
-    plain.train("pursuer", [_Idle(), _Idle()], [0.5, 0.5], warm_start=first, seed=1)
+    plain.train("pursuer", [IdleEvader(), IdleEvader()], [0.5, 0.5], warm_start=first, seed=1)
     assert plain.last_trainer.retention is None and "retention/share" not in plain.last_trainer.history[-1]
 
 
@@ -171,7 +162,7 @@ def test_the_oracle_call_retains_only_what_a_stored_predecessor_met(tmp_path, to
     runner's best responses do: the newest opponent is not retained."""
     config = dataclasses.replace(tiny_config, frames=tiny_config.frames_per_rollout, retention_coef=1.0)
     oracle = _RetentionOracle(config, toy_env_factory)
-    older, newest = _Idle(), _Idle()
+    older, newest = IdleEvader(), IdleEvader()
     older.name, newest.name = "idle-old", "idle-new"
     oracle.train("pursuer", [older], [1.0], seed=0, log_dir=tmp_path / "P-gen00")
     (tmp_path / "P-gen00" / "member.json").write_text(json.dumps(

@@ -11,6 +11,7 @@ import torch
 
 from skyduel.oracles.ppo import PPO, DeterministicActor, NeuralPolicy, PPOOracle, Trainer, load_policy
 from skyduel.policy import Role
+from tests.oracles.ppo.idle import IdleEvader
 
 
 class _RecordingEnv:
@@ -98,20 +99,10 @@ class ToyOracle(PPOOracle):
         return self.env_class(self.config.num_envs, seed=seed)
 
 
-class _Idle:
-    name, role = "idle", Role.EVADER
-
-    def act(self, obs, index=None):
-        return np.zeros((len(obs), 4), dtype=np.float32)
-
-    def reset(self, mask=None, rng=None):
-        pass
-
-
 def test_oracle_writes_outputs_and_warm_starts(toy_env_factory, tiny_config, tmp_path):
     config = dataclasses.replace(tiny_config, frames=tiny_config.frames_per_rollout * 2)
     oracle = ToyOracle(config, toy_env_factory)
-    first = oracle.train("pursuer", [_Idle()], [1.0], seed=0, log_dir=tmp_path / "g0")
+    first = oracle.train("pursuer", [IdleEvader()], [1.0], seed=0, log_dir=tmp_path / "g0")
     assert isinstance(first, NeuralPolicy) and first.role is Role.PURSUER
     for name in ("policy.pt", "policy.onnx", "train_log.csv"):
         assert (tmp_path / "g0" / name).is_file()
@@ -120,27 +111,27 @@ def test_oracle_writes_outputs_and_warm_starts(toy_env_factory, tiny_config, tmp
     np.testing.assert_allclose(loaded.act(obs), first.act(obs), atol=1e-6)
     learning_rate = first.agent_state["agent"]["learning_rate"]
 
-    oracle.train("pursuer", [_Idle()], [1.0], frames=0, warm_start=tmp_path / "g0", seed=1)
+    oracle.train("pursuer", [IdleEvader()], [1.0], frames=0, warm_start=tmp_path / "g0", seed=1)
     full = oracle.last_trainer.agent
     assert full.learning_rate == learning_rate and full.optimizer.state_dict()["state"]
     np.testing.assert_array_equal(NeuralPolicy(DeterministicActor(full.model), "pursuer").act(obs),
                                   first.act(obs))
 
-    oracle.train("pursuer", [_Idle()], [1.0], frames=0, warm_start=first, seed=1,
+    oracle.train("pursuer", [IdleEvader()], [1.0], frames=0, warm_start=first, seed=1,
                          warm_start_mode="policy")
     policy_only = oracle.last_trainer.agent
     assert policy_only.learning_rate == config.learning_rate
     assert not policy_only.optimizer.state_dict()["state"]
     assert torch.equal(policy_only.model.actor[0].weight, full.model.actor[0].weight)
 
-    oracle.train("pursuer", [_Idle()], [1.0], frames=0, warm_start=first, seed=1,
+    oracle.train("pursuer", [IdleEvader()], [1.0], frames=0, warm_start=first, seed=1,
                          warm_start_mode="fresh")
     assert not torch.equal(oracle.last_trainer.agent.model.actor[0].weight, full.model.actor[0].weight)
 
     with pytest.raises(ValueError, match="pursuer policy, training a evader"):
-        oracle.train("evader", [_Idle()], [1.0], frames=0, warm_start=first)
+        oracle.train("evader", [IdleEvader()], [1.0], frames=0, warm_start=first)
     with pytest.raises(ValueError, match="one probability per opponent"):
-        oracle.train("pursuer", [_Idle()], [0.5, 0.5])
+        oracle.train("pursuer", [IdleEvader()], [0.5, 0.5])
 
 
 @pytest.mark.parametrize("role", [Role.PURSUER, Role.EVADER])

@@ -9,7 +9,7 @@
   every member (``kickstart_members = "all"``) or in the clone's fine-tuning only (``"first"``).
 - With ``ppo.retention_coef`` > 0, a warm-started PPO best response of either oracle is pulled toward
   its predecessor's actions on the games against the opponents the predecessor trained against with a
-  positive weight (``skyduel.oracles.ppo.retention``; ``retained_opponents`` reads them from its
+  positive weight (``skyduel.oracles.ppo.retention``; ``stored.retained_opponents`` reads them from its
   ``member.json``); where none of those is in the new mixture (AMSDRL's latest-opponent mode), nothing is
   retained.
 - ``frozen:<policy>``: the registered handcrafted ``policy`` itself, whatever the mixture (a fixed
@@ -29,7 +29,7 @@ import numpy as np
 
 from skyduel.errors import ConfigError
 from skyduel.oracles.registry import OracleContext, make_policy, policy_entry, register_oracle
-from skyduel.oracles.stored import write_handcrafted
+from skyduel.oracles.stored import retained_opponents, write_handcrafted
 from skyduel.oracles.warm_start import ppo_warm_start
 from skyduel.policy import Policy, Role, as_policy
 
@@ -83,17 +83,6 @@ class PPOBestResponse:
 
 
 _checkpoint = ppo_warm_start  # the earlier private name
-
-
-def retained_opponents(warm_start: Any | None, opponents: Sequence[Any]) -> tuple[int, ...] | None:
-    """Indices of ``opponents`` the warm-start member trained against (``PPOConfig.retention_coef``):
-    from its record when it is a stored member, None (every opponent) when nothing records it."""
-    record = getattr(warm_start, "trained_against", None)
-    names = record() if callable(record) else None
-    if names is None:
-        return None
-    return tuple(index for index, opponent in enumerate(opponents)
-                 if getattr(opponent, "name", None) in names)
 
 
 class ImitationThenPPO(PPOBestResponse):

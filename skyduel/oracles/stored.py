@@ -18,6 +18,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import pickle
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -25,7 +26,8 @@ from skyduel.errors import ConfigError
 from skyduel.io import atomic_write_text, atomic_write_with
 from skyduel.policy import Policy, Role, as_policy
 
-__all__ = ["POLICY_FILES", "StoredMember", "as_policy", "load_member_policy", "save_member_policy"]
+__all__ = ["POLICY_FILES", "StoredMember", "as_policy", "load_member_policy", "retained_opponents",
+           "save_member_policy"]
 
 POLICY_FILES = ("policy.pt", "handcrafted.json", "policy.pkl")
 """The files that make a member folder loadable, in the order they are looked for."""
@@ -104,8 +106,6 @@ class StoredMember:
         record = self.folder / "member.json" if self.folder is not None else None
         if record is None or not record.is_file():
             return None
-        import json
-
         fields = json.loads(record.read_text(encoding="utf-8"))
         opponents, probabilities = fields.get("opponents"), fields.get("probabilities")
         if not isinstance(opponents, list):
@@ -113,3 +113,14 @@ class StoredMember:
         if isinstance(probabilities, list) and len(probabilities) == len(opponents):
             return tuple(str(name) for name, p in zip(opponents, probabilities, strict=True) if float(p) > 0)
         return tuple(str(name) for name in opponents)
+
+
+def retained_opponents(warm_start: Any | None, opponents: Sequence[Any]) -> tuple[int, ...] | None:
+    """Indices of ``opponents`` the warm-start member trained against (``PPOConfig.retention_coef``):
+    from its record when it is a stored member, None (every opponent) when nothing records it."""
+    record = getattr(warm_start, "trained_against", None)
+    names = record() if callable(record) else None
+    if names is None:
+        return None
+    return tuple(index for index, opponent in enumerate(opponents)
+                 if getattr(opponent, "name", None) in names)

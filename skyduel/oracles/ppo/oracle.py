@@ -28,6 +28,7 @@ from skyduel.oracles.ppo.policy import NeuralPolicy
 from skyduel.oracles.ppo.retention import Retention
 from skyduel.oracles.ppo.selection import Candidate, choose_candidate
 from skyduel.oracles.ppo.trainer import Trainer
+from skyduel.oracles.stored import retained_opponents
 from skyduel.oracles.warm_start import ppo_warm_start
 from skyduel.policy import Policy, Role, as_policy
 
@@ -83,8 +84,6 @@ class PPOOracle(CheckpointScoring):
         """The ``skyduel.egta.Oracle`` call: ``train`` for ``budget`` frames (None: ``config.frames``) from
         ``warm_start`` (a member, a policy with its agent, a ``policy.pt``), into ``folder`` (policy.pt,
         policy.onnx, train_log.csv; the policy is named ``folder.name``)."""
-        from skyduel.oracles.best_responses import retained_opponents
-
         policies = [as_policy(member, self.config.num_envs, seed + index)
                     for index, member in enumerate(opponents)]
         return self.train(role, policies, [float(p) for p in mixture], budget, ppo_warm_start(warm_start),

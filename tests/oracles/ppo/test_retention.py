@@ -10,10 +10,9 @@ import pytest
 import torch
 
 from skyduel.errors import ConfigError
-from skyduel.oracles.best_responses import retained_opponents
 from skyduel.oracles.ppo import PPO, PPOOracle, Trainer
 from skyduel.oracles.ppo.retention import Retention, retention_loss
-from skyduel.oracles.stored import StoredMember
+from skyduel.oracles.stored import StoredMember, retained_opponents
 from skyduel.policy import Role
 from tests.oracles.ppo.idle import IdleEvader
 

@@ -22,7 +22,7 @@ import torch
 from torch import nn
 
 from skyduel.oracles.ppo.config import PPOConfig
-from skyduel.oracles.ppo.networks import ActorCritic
+from skyduel.oracles.ppo.networks import ActorCritic, mlp_forward
 from skyduel.oracles.ppo.retention import RetentionBuffer, retention_loss
 from skyduel.oracles.ppo.storage import RolloutStorage
 
@@ -93,7 +93,8 @@ def _pack_rollout(data: dict[str, torch.Tensor], advantages: torch.Tensor) -> to
 
 def ppo_losses(model: ActorCritic, obs: torch.Tensor, batch: torch.Tensor, clip: float,
                value_clip: float | None, value_coef: float, entropy_coef: float,
-               retention_coef: float = 0.0) -> tuple[torch.Tensor, torch.Tensor]:
+               retention_coef: float = 0.0,
+               hidden_bfloat16: bool = False) -> tuple[torch.Tensor, torch.Tensor]:
     """Total PPO loss of one mini-batch and its stats ``_STAT_NAMES`` (float32, detached), with
     ``loss/retention`` appended when ``retention_coef`` > 0.
 
@@ -107,11 +108,12 @@ def ppo_losses(model: ActorCritic, obs: torch.Tensor, batch: torch.Tensor, clip:
     actions, old_log_probs = batch[:, :size], batch[:, size]
     old_values, returns, advantages = batch[:, size + 1], batch[:, size + 2], batch[:, size + 3]
     old_means, old_stds = batch[:, size + 4:2 * size + 4], batch[:, 2 * size + 4:3 * size + 4]
-    mean = model.actor(obs)
+    hidden_dtype = torch.bfloat16 if hidden_bfloat16 else None
+    mean = mlp_forward(model.actor, obs, hidden_dtype)
     std = model.action_std().expand_as(mean)
     log_probs = (-((actions - mean) ** 2) / (2 * std**2) - std.log() - _HALF_LOG_TWO_PI).sum(dim=-1)
     entropy = (_ENTROPY_CONSTANT + torch.log(std)).sum(dim=-1).mean()
-    values = model.critic(obs).squeeze(-1)
+    values = mlp_forward(model.critic, obs, hidden_dtype).squeeze(-1)
     ratio = torch.exp(log_probs - old_log_probs)
     surrogate = _surrogate_from_ratio(ratio, advantages, clip)
     critic_loss = value_loss(values, old_values, returns, value_clip)
@@ -151,20 +153,20 @@ class CompiledLosses:
         self._compiled: Callable[..., tuple[torch.Tensor, torch.Tensor]] | None = None
         self.failed = False
 
-    def __call__(self, *args: Any) -> tuple[torch.Tensor, torch.Tensor]:
-        """``ppo_losses(*args)``, compiled when possible."""
+    def __call__(self, *args: Any, **options: Any) -> tuple[torch.Tensor, torch.Tensor]:
+        """``ppo_losses(*args, **options)``, compiled when possible."""
         if not self.failed:
             try:
                 if self._compiled is None:
                     dynamo_config = torch._dynamo.config
                     dynamo_config.recompile_limit = max(dynamo_config.recompile_limit, RECOMPILE_LIMIT)
                     self._compiled = torch.compile(ppo_losses, dynamic=False)
-                return self._compiled(*args)
+                return self._compiled(*args, **options)
             except Exception as error:  # a compiler failure; a real error re-raises from eager below
                 warnings.warn(f"torch.compile of the PPO loss failed ({type(error).__name__}: {error}); "
                               "the update runs eagerly", RuntimeWarning, stacklevel=2)
                 self.failed = True
-        return ppo_losses(*args)
+        return ppo_losses(*args, **options)
 
 
 _COMPILED_LOSSES: CompiledLosses | None = None
@@ -205,6 +207,7 @@ class PPO:
         self.optimizer = self._adam()
         self.compile_update = bool(config.compile_update)
         self._losses = compiled_ppo_losses() if self.compile_update else ppo_losses
+        self.hidden_bfloat16 = config.update_precision == "bfloat16"
         self.generator = torch.Generator(device=self.device).manual_seed(int(seed) + 1)
 
     @torch.no_grad()
@@ -283,9 +286,11 @@ class PPO:
         config = self.config
         arguments = (self.model, obs, batch, config.clip, config.clip if config.clip_value_loss else None,
                      config.value_coef, config.entropy_coef)
-        # The plain call without retention, so the compiled loss of a run without it keeps its signature.
-        loss, stats = self._losses(*arguments, retention_coef) if retention_coef > 0.0 else \
-            self._losses(*arguments)
+        # The plain call without retention or bfloat16, so the compiled loss of a run without them keeps
+        # its signature.
+        options: dict[str, Any] = {"hidden_bfloat16": True} if self.hidden_bfloat16 else {}
+        loss, stats = self._losses(*arguments, retention_coef, **options) if retention_coef > 0.0 else \
+            self._losses(*arguments, **options)
         if config.schedule == "adaptive":
             kl = float(stats[_KL])
             self._set_learning_rate(adapt_learning_rate(self.learning_rate, kl, config.desired_kl,

@@ -6,10 +6,11 @@ from __future__ import annotations
 
 import torch
 from torch import nn
+from torch.nn import functional
 
 from skyduel.oracles.geofence_config import GeofenceConfig
 
-__all__ = ["ActorCritic", "DeterministicActor", "EmpiricalNormalizer", "mlp"]
+__all__ = ["ActorCritic", "DeterministicActor", "EmpiricalNormalizer", "mlp", "mlp_forward"]
 
 
 class EmpiricalNormalizer(nn.Module):
@@ -66,6 +67,25 @@ def mlp(input_size: int, hidden: tuple[int, ...], output_size: int) -> nn.Sequen
         width = int(size)
     layers.append(nn.Linear(width, output_size))
     return nn.Sequential(*layers)
+
+
+def mlp_forward(network: nn.Sequential, x: torch.Tensor,
+                hidden_dtype: torch.dtype | None = None) -> torch.Tensor:
+    """``network(x)``, or with ``hidden_dtype`` its hidden layers in that dtype: the input, weights, biases
+    and activations of every layer but the last are cast to it (the matmuls accumulate in float32 on
+    oneDNN's bfloat16 kernels), and the output layer runs in ``x``'s dtype on the cast-back activations, so
+    the outputs (action mean, value) keep float32 rounding. Gradients reach the float32 parameters
+    through the casts (mixed precision with float32 master weights)."""
+    if hidden_dtype is None:
+        return network(x)
+    layers = list(network)
+    hidden = x.to(hidden_dtype)
+    for layer in layers[:-1]:
+        if isinstance(layer, nn.Linear):
+            hidden = functional.linear(hidden, layer.weight.to(hidden_dtype), layer.bias.to(hidden_dtype))
+        else:
+            hidden = layer(hidden)
+    return layers[-1](hidden.to(x.dtype))
 
 
 class ActorCritic(nn.Module):

@@ -302,3 +302,37 @@ def test_a_worker_that_compiled_many_shapes_trains_a_seed_as_a_fresh_one_does():
     with concurrent.futures.ProcessPoolExecutor(1, mp_context=spawn) as pool:  # another fresh process
         seasoned = pool.submit(_compiled_weights_after_other_shapes, 7).result()[1]
     assert all(torch.equal(a, b) for a, b in zip(fresh, seasoned, strict=True))
+
+
+def test_bfloat16_hidden_layers_keep_float32_outputs_and_gradients():
+    from skyduel.oracles.ppo.networks import mlp, mlp_forward
+
+    torch.manual_seed(0)
+    network = mlp(24, (64, 64), 4)
+    x = torch.randn(256, 24)
+    exact = network(x)
+    mixed = mlp_forward(network, x, torch.bfloat16)
+    assert mixed.dtype == torch.float32 and mlp_forward(network, x) is not None
+    assert torch.equal(mlp_forward(network, x), exact)  # no dtype: the plain float32 network
+    # bfloat16 keeps 8 significant bits: the outputs agree to about a percent of their spread, not exactly
+    error = (mixed - exact).abs().max() / exact.std()
+    assert 0.0 < error < 0.05
+    mixed.square().sum().backward()
+    assert all(parameter.grad is not None and parameter.grad.dtype == torch.float32
+               and parameter.grad.abs().sum() > 0 for parameter in network.parameters())
+
+
+def test_a_bfloat16_update_moves_the_weights_as_the_float32_one_does():
+    exact = PPO(24, 4, _update_config(), seed=7)
+    mixed = PPO(24, 4, _update_config(update_precision="bfloat16"), seed=7)
+    start = [parameter.detach().clone() for parameter in exact.model.parameters()]
+    _run_updates(exact, exact.update, rollouts=1)
+    _run_updates(mixed, mixed.update, rollouts=1)
+    exact_step = torch.cat([(new.detach() - old).flatten() for old, new in
+                            zip(start, exact.model.parameters(), strict=True)])
+    mixed_step = torch.cat([(new.detach() - old).flatten() for old, new in
+                            zip(start, mixed.model.parameters(), strict=True)])
+    assert not torch.equal(exact_step, mixed_step)  # the option does change the arithmetic
+    cosine = torch.nn.functional.cosine_similarity(exact_step, mixed_step, dim=0)
+    assert cosine > 0.98
+    assert mixed_step.norm() == pytest.approx(float(exact_step.norm()), rel=0.05)

@@ -4,7 +4,9 @@
   states the convention), the FLOP/s that gives, and its ratio to the FLOP/s of the update's own matmuls
   (``torch.addmm`` / ``torch.matmul`` at the mini-batch x width shapes) measured in the same process on
   one thread. Both are thread-CPU times, so the ratio holds on a loaded machine; wall times there are
-  lower bounds. ``--variants`` compares the update options (fused Adam, torch.compile, fewer mini-batches).
+  lower bounds. The ``bfloat16`` row (``update_precision = "bfloat16"``, compiled) is also given as a
+  ratio to the same matmuls in bfloat16. ``--variants`` compares the update options (fused Adam,
+  torch.compile, bfloat16 hidden layers, fewer mini-batches).
 - Whole loop (rollout + update, ``Trainer.learn``, pursuer vs trajectories, ``cpu`` preset): frames/s of
   one learner process, then of two spawned learner processes at once (one torch thread each): what two
   workers give on two cores. Update and loop are measured eagerly and with the update compiled
@@ -144,16 +146,17 @@ def update_flops_per_frame(config: PPOConfig) -> int:
     return total * config.num_epochs
 
 
-def _mini_batch_matmuls(config: PPOConfig, generator: torch.Generator) -> list[tuple[Any, int]]:
+def _mini_batch_matmuls(config: PPOConfig, generator: torch.Generator,
+                        dtype: torch.dtype = torch.float32) -> list[tuple[Any, int]]:
     """The update's matmuls of one mini-batch step as (thunk, FLOPs): forward addmm, input- and
-    weight-gradient mm, at the mini-batch x width shapes, on fresh float32 operands."""
+    weight-gradient mm, at the mini-batch x width shapes, on fresh operands of ``dtype``."""
     batch = config.frames_per_rollout // config.num_mini_batches
     work = []
     for inputs, outputs, first in layer_shapes(config):
-        x = torch.randn(batch, inputs, generator=generator)
-        weight = torch.randn(outputs, inputs, generator=generator)
-        bias = torch.randn(outputs, generator=generator)
-        grad = torch.randn(batch, outputs, generator=generator)
+        x = torch.randn(batch, inputs, generator=generator).to(dtype)
+        weight = torch.randn(outputs, inputs, generator=generator).to(dtype)
+        bias = torch.randn(outputs, generator=generator).to(dtype)
+        grad = torch.randn(batch, outputs, generator=generator).to(dtype)
         flops = 2 * batch * inputs * outputs
         work.append((lambda b=bias, x=x, w=weight: torch.addmm(b, x, w.t()), flops))
         work.append((lambda g=grad, x=x: torch.matmul(g.t(), x), flops))
@@ -162,11 +165,8 @@ def _mini_batch_matmuls(config: PPOConfig, generator: torch.Generator) -> list[t
     return work
 
 
-def matmul_limit(config: PPOConfig, repeats: int = 20) -> dict[str, float]:
-    """Thread-CPU FLOP/s of the update's own matmuls run back to back (the update's ceiling if nothing
-    else cost time), and of one square-ish 3072 x 128 x 128 addmm for reference; best of ``repeats``."""
-    generator = torch.Generator().manual_seed(0)
-    work = _mini_batch_matmuls(config, generator)
+def _matmuls_flops(work: list[tuple[Any, int]], repeats: int) -> float:
+    """Thread-CPU FLOP/s of ``work`` (thunk, FLOPs) run back to back, best of ``repeats`` after a warm-up."""
     flops = sum(count for _, count in work)
     for thunk, _ in work:
         thunk()
@@ -176,6 +176,17 @@ def matmul_limit(config: PPOConfig, repeats: int = 20) -> dict[str, float]:
         for thunk, _ in work:
             thunk()
         best = min(best, time.thread_time() - cpu)
+    return flops / best
+
+
+def matmul_limit(config: PPOConfig, repeats: int = 20) -> dict[str, float]:
+    """Thread-CPU FLOP/s of the update's own matmuls run back to back (the update's ceiling if nothing
+    else cost time), in float32 and in bfloat16 (the ceiling of ``update_precision = "bfloat16"``, whose
+    output layers stay float32, so its real ceiling lies between the two), and of one square-ish
+    3072 x 128 x 128 addmm for reference; best of ``repeats``."""
+    generator = torch.Generator().manual_seed(0)
+    limit = _matmuls_flops(_mini_batch_matmuls(config, generator), repeats)
+    bfloat16 = _matmuls_flops(_mini_batch_matmuls(config, generator, torch.bfloat16), repeats)
     x, weight, bias = torch.randn(3072, 128), torch.randn(128, 128), torch.randn(128)
     square_best = math.inf
     for _ in range(repeats):
@@ -183,7 +194,8 @@ def matmul_limit(config: PPOConfig, repeats: int = 20) -> dict[str, float]:
         for _ in range(10):
             torch.addmm(bias, x, weight)
         square_best = min(square_best, (time.thread_time() - cpu) / 10)
-    return {"update_shapes_flops": flops / best, "square_flops": 2 * 3072 * 128 * 128 / square_best}
+    return {"update_shapes_flops": limit, "update_shapes_flops_bfloat16": bfloat16,
+            "square_flops": 2 * 3072 * 128 * 128 / square_best}
 
 
 def update_report(config: PPOConfig, name: str) -> None:
@@ -196,7 +208,10 @@ def update_report(config: PPOConfig, name: str) -> None:
           f"{cost['warm_up_s']:.1f} s), {flops / 1e6:.3f} MFLOP/frame -> {achieved / 1e9:.1f} GFLOP/s; "
           f"matmuls alone at the update's shapes {limit['update_shapes_flops'] / 1e9:.1f} GFLOP/s "
           f"(3072x128x128 addmm {limit['square_flops'] / 1e9:.1f}): ratio "
-          f"{achieved / limit['update_shapes_flops']:.2f}")
+          f"{achieved / limit['update_shapes_flops']:.2f}"
+          + (f"; bfloat16 matmuls at those shapes {limit['update_shapes_flops_bfloat16'] / 1e9:.1f} GFLOP/s: "
+             f"ratio {achieved / limit['update_shapes_flops_bfloat16']:.2f}"
+             if config.update_precision == "bfloat16" else ""))
 
 
 def loop_rate(config: PPOConfig, iterations: int = 4, barrier: Any = None) -> dict[str, float]:
@@ -298,6 +313,7 @@ UPDATE_VARIANTS = {
     "fused": {"fused_optimizer": True, "compile_update": False},
     "compile": {"fused_optimizer": False, "compile_update": True},
     "both": {"fused_optimizer": True, "compile_update": True},
+    "bfloat16": {"fused_optimizer": False, "compile_update": True, "update_precision": "bfloat16"},
 }
 
 
@@ -372,12 +388,15 @@ def main() -> None:
     cpu = preset("cpu")
     # The quick default compiles its update (``compile_update``); the cpu preset alone runs it eagerly.
     compiled = dataclasses.replace(cpu, compile_update=True)
+    bfloat16 = dataclasses.replace(compiled, update_precision="bfloat16")
     update_report(cpu, "cpu")
     update_report(compiled, "compiled")
+    update_report(bfloat16, "bfloat16")
     if args.variants:
         variants_report(cpu, args.rounds)
     loop_report(cpu, args.loop_iterations)
     loop_report(compiled, args.loop_iterations, "compiled")
+    loop_report(bfloat16, args.loop_iterations, "bfloat16")
     paper = dataclasses.replace(preset("paper"), num_envs=args.paper_envs)
     cases = [("cpu", cpu), ("paper", paper)]
     if args.cuda and torch.cuda.is_available():

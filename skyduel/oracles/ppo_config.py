@@ -111,13 +111,16 @@ class PPOConfig(Checked):
     compile_update: bool = False
     """torch.compile the PPO loss forward and backward (the update runs 1.37x as fast as eager on the
     reference CPU, ``benchmarks/README.md``; one compile per process and shape, 10 s to 2 min)."""
-    update_precision: Literal["float32", "bfloat16"] = choice("float32", "float32", "bfloat16")
+    update_precision: Literal["float32", "bfloat16", "auto"] = choice("float32", "float32", "bfloat16",
+                                                                        "auto")
     """Precision of the hidden layers in the PPO update's forward and backward (``ppo_losses``):
     "float32" (default), or "bfloat16" (mixed precision: float32 parameters, Adam, loss, action mean and
     value; the hidden layers' inputs, weights and activations rounded to bfloat16, their matmuls
     accumulating in float32). Rollouts, checkpoint scoring and the deployed actor stay float32. On a CPU
-    with AVX-512 BF16 the update runs about 1.5x as fast compiled (``benchmarks/README.md``); on one
-    without, bfloat16 matmuls are emulated and slower, so keep float32 there."""
+    with AVX-512 BF16 the compiled update runs about 1.6x as fast (``benchmarks/README.md``); on one
+    without, bfloat16 matmuls are emulated and slower (a warning says so). "auto": bfloat16 where the
+    device multiplies it natively, float32 elsewhere (``skyduel.oracles.ppo.precision``), so the same
+    config trains with other roundings on another CPU type."""
     selection_points: int = bounded(0, 0)
     """0: the best response is the agent after all frames (the paper). N > 0: train in N equal segments,
     score the deterministic actor after each by its win rate against the training mixture and keep the

@@ -23,6 +23,7 @@ from torch import nn
 
 from skyduel.oracles.ppo.config import PPOConfig
 from skyduel.oracles.ppo.networks import ActorCritic, mlp_forward
+from skyduel.oracles.ppo.precision import resolve_update_precision
 from skyduel.oracles.ppo.retention import RetentionBuffer, retention_loss
 from skyduel.oracles.ppo.storage import RolloutStorage
 
@@ -207,7 +208,8 @@ class PPO:
         self.optimizer = self._adam()
         self.compile_update = bool(config.compile_update)
         self._losses = compiled_ppo_losses() if self.compile_update else ppo_losses
-        self.hidden_bfloat16 = config.update_precision == "bfloat16"
+        self.update_precision = resolve_update_precision(config.update_precision, self.device)
+        self.hidden_bfloat16 = self.update_precision == "bfloat16"
         self.generator = torch.Generator(device=self.device).manual_seed(int(seed) + 1)
 
     @torch.no_grad()
@@ -273,6 +275,8 @@ class PPO:
         if retention is not None:
             result["retention/share"] = retention.retained_share()
         result["policy/learning_rate"] = self.learning_rate
+        if self.hidden_bfloat16:  # the precision "auto" resolved to, in the run's train_log.csv
+            result["update/bfloat16"] = 1.0
         result["policy/mean_std"] = float(self.model.action_std().detach().mean())
         result["value/explained_variance"] = explained_variance(data["values"], data["returns"])
         return result

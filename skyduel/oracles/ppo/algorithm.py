@@ -259,6 +259,8 @@ class PPO:
         # observations are normalized once here rather than twice per mini-batch (same values bit for bit).
         with torch.no_grad():
             obs = self.model.normalized(data["obs"])
+        if self.hidden_bfloat16:
+            data = {**data, **self.rollout_policy_in_update_precision(obs, data["actions"])}
         rollout = _pack_rollout(data, advantages)
         total = advantages.shape[0]
         batch_size = total // config.num_mini_batches
@@ -280,6 +282,24 @@ class PPO:
         result["policy/mean_std"] = float(self.model.action_std().detach().mean())
         result["value/explained_variance"] = explained_variance(data["values"], data["returns"])
         return result
+
+    @torch.no_grad()
+    def rollout_policy_in_update_precision(self, obs: torch.Tensor,
+                                           actions: torch.Tensor) -> dict[str, torch.Tensor]:
+        """The rollout policy's action means and log-probs of ``actions`` recomputed on normalized ``obs``
+        with the update's bfloat16 hidden layers (``update_precision = "bfloat16"``).
+
+        The rollout samples from the float32 actor; the update's loss sees the same parameters through
+        bfloat16 rounding, which alone moves a low-noise pursuer's action mean by a KL of about 1e-3 per
+        state (8% of ``desired_kl``). Recomputed here, the first mini-batch's ratio is 1 and its KL 0, so the
+        clip and the adaptive learning rate see policy change, not rounding. It is the practice of
+        mixed-precision RL trainers whose rollouts run at another precision: recompute the old log-probs
+        with the trainer's own forward pass (verl recomputes its old log-probs with the actor for this
+        reason: https://github.com/verl-project/verl/issues/51)."""
+        mean = mlp_forward(self.model.actor, obs, torch.bfloat16)
+        std = self.model.action_std().expand_as(mean)
+        log_probs = (-((actions - mean) ** 2) / (2 * std**2) - std.log() - _HALF_LOG_TWO_PI).sum(dim=-1)
+        return {"action_means": mean, "log_probs": log_probs}
 
     def _mini_batch_step(self, obs: torch.Tensor, batch: torch.Tensor,
                          retention_coef: float = 0.0) -> torch.Tensor:

@@ -326,8 +326,9 @@ def test_a_bfloat16_update_moves_the_weights_as_the_float32_one_does():
     exact = PPO(24, 4, _update_config(), seed=7)
     mixed = PPO(24, 4, _update_config(update_precision="bfloat16"), seed=7)
     start = [parameter.detach().clone() for parameter in exact.model.parameters()]
-    _run_updates(exact, exact.update, rollouts=1)
-    _run_updates(mixed, mixed.update, rollouts=1)
+    # on-policy rollouts (the observations the actions were sampled on), as the trainer's are
+    exact.update(_filled_storage(exact, steps=4, games=32))
+    mixed.update(_filled_storage(mixed, steps=4, games=32))
     exact_step = torch.cat([(new.detach() - old).flatten() for old, new in
                             zip(start, exact.model.parameters(), strict=True)])
     mixed_step = torch.cat([(new.detach() - old).flatten() for old, new in
@@ -336,3 +337,28 @@ def test_a_bfloat16_update_moves_the_weights_as_the_float32_one_does():
     cosine = torch.nn.functional.cosine_similarity(exact_step, mixed_step, dim=0)
     assert cosine > 0.98
     assert mixed_step.norm() == pytest.approx(float(exact_step.norm()), rel=0.05)
+
+
+def test_a_bfloat16_update_starts_from_ratio_one_and_zero_kl():
+    """Recomputed in the update's precision, the rollout policy's log-probs give the first mini-batch a
+    ratio of 1 (no clipping) and a KL of 0; the float32 rollout's own log-probs do not, on a low-noise
+    actor whose action mean bfloat16 rounding moves by a measurable KL."""
+    from skyduel.oracles.ppo.algorithm import _STAT_NAMES, _pack_rollout, ppo_losses
+
+    config = _update_config(update_precision="bfloat16", init_std=0.05, num_mini_batches=1)
+    agent = PPO(24, 4, config, seed=8)
+    storage = _filled_storage(agent, steps=4, games=32)
+    data = storage.flat()
+    obs = agent.model.normalized(data["obs"])
+    arguments = (config.clip, config.clip, config.value_coef, config.entropy_coef)
+
+    def first_step_stats(rollout: dict) -> torch.Tensor:
+        with torch.no_grad():
+            return ppo_losses(agent.model, obs, _pack_rollout(rollout, rollout["advantages"]), *arguments,
+                              hidden_bfloat16=True)[1]
+
+    recomputed = first_step_stats({**data, **agent.rollout_policy_in_update_precision(obs, data["actions"])})
+    as_sampled = first_step_stats(data)
+    kl, clip_fraction = _STAT_NAMES.index("policy/kl"), _STAT_NAMES.index("policy/clip_fraction")
+    assert abs(float(recomputed[kl])) < 1e-6 and float(recomputed[clip_fraction]) == 0.0
+    assert float(as_sampled[kl]) > 1e-5

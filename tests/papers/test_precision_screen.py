@@ -5,6 +5,7 @@ from __future__ import annotations
 import pandas as pd
 
 from tests.papers import load_script
+from tests.papers.screen_tables import arm_table
 
 _COLUMNS = ("forgetting margin", "E vs frpn", "P vs hover", "P vs circle", "P vs lemniscate",
             "newest-opponent mean", "train seconds")
@@ -12,11 +13,7 @@ _COLUMNS = ("forgetting margin", "E vs frpn", "P vs hover", "P vs circle", "P vs
 
 def _table(rows: dict[str, tuple[float, ...]]) -> pd.DataFrame:
     """An arm table (seeds, then min and mean) from per-seed values in ``_COLUMNS`` order."""
-    table = pd.DataFrame({seed: dict(zip(_COLUMNS, values, strict=True)) for seed, values in rows.items()}).T
-    seeds = len(rows)
-    table.loc["min"] = table.iloc[:seeds].min()
-    table.loc["mean"] = table.iloc[:seeds].mean()
-    return table
+    return arm_table(_COLUMNS, rows)
 
 
 _BASE = _table({"seed 0": (-0.30, 0.60, 1.0, 0.89, 0.99, 0.80, 1000.0),

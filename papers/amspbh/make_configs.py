@@ -34,20 +34,26 @@ def quick(method: str) -> RunConfig:
     return quick_default(method)
 
 
-def main() -> None:
-    """Write every config."""
+def configs() -> dict[Path, str]:
+    """Every config's TOML text by its path under ``HERE``."""
+    texts = {}
     for scale, build in (("full", full), ("quick", quick)):
-        folder = HERE / scale
-        folder.mkdir(parents=True, exist_ok=True)
         for method in METHODS:
-            (folder / f"{method}.toml").write_text(build(method).to_toml())
+            texts[HERE / scale / f"{method}.toml"] = build(method).to_toml()
         for gamma in ABLATION_GAMMAS:
             for eta in ABLATION_ETAS:
                 name = f"hedge-g{gamma:g}-e{eta:g}"
                 method = dataclasses.replace(method_preset("amspbh", gamma=gamma, eta=eta), name=name)
                 config = build("amspbh").with_changes(method=method)
-                (folder / "ablation").mkdir(exist_ok=True)
-                (folder / "ablation" / f"{name}.toml").write_text(config.to_toml())
+                texts[HERE / scale / "ablation" / f"{name}.toml"] = config.to_toml()
+    return texts
+
+
+def main() -> None:
+    """Write every config."""
+    for path, text in configs().items():
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(text)
 
 
 if __name__ == "__main__":

@@ -15,7 +15,12 @@ def load_script(name: str) -> ModuleType:
     scripts' ``_common`` import)."""
     if str(SCRIPTS) not in sys.path:
         sys.path.insert(0, str(SCRIPTS))
-    spec = importlib.util.spec_from_file_location(f"amspbh_script_{name}", SCRIPTS / f"{name}.py")
+    return load_module(SCRIPTS / f"{name}.py")
+
+
+def load_module(path: Path) -> ModuleType:
+    """The Python file ``path`` as a module of its own (``amspbh_script_<stem>``)."""
+    spec = importlib.util.spec_from_file_location(f"amspbh_script_{path.stem}", path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module

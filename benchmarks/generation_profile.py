@@ -60,7 +60,9 @@ class Timers:
 
     def wrap(self, owner: Any, attribute: str, name: str) -> Callable[[], None]:
         """Time every call of ``owner.attribute`` (a function of a module or class) under ``name``; return
-        the undo."""
+        the undo. A class's method is wrapped where it is defined (a base class or mixin of ``owner``)."""
+        if isinstance(owner, type):
+            owner = next(klass for klass in owner.__mro__ if attribute in klass.__dict__)
         raw = owner.__dict__[attribute]
         original = getattr(owner, attribute)
         timers = self

@@ -78,8 +78,10 @@ def main() -> int:
     base, arm = arm_table(args.base, args.seeds), arm_table(args.arm, args.seeds)
     for name, table in ((f"{args.base.name} (baseline)", base), (args.arm.name, arm)):
         print(f"== {name}\n{table.round(2).to_string()}\n")
-    ratios = arm["train seconds"] / base["train seconds"]
-    print("train seconds, arm / base: " + ", ".join(f"{row} {value:.2f}" for row, value in ratios.items()))
+    seeds = [f"seed {seed}" for seed in args.seeds]
+    ratios = arm.loc[seeds, "train seconds"] / base.loc[seeds, "train seconds"]
+    print("train seconds, arm / base: " + ", ".join(f"{row} {value:.2f}" for row, value in ratios.items())
+          + f"; mean of the seeds' ratios {ratios.mean():.2f}")
     verdict = rule(base, arm)
     for name, ok in verdict.items():
         print(f"  {'pass' if ok else 'FAIL'}  {name}")

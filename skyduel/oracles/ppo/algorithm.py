@@ -79,6 +79,12 @@ _HALF_LOG_TWO_PI = math.log(math.sqrt(2 * math.pi))
 _ENTROPY_CONSTANT = 0.5 + 0.5 * math.log(2 * math.pi)
 
 
+def gaussian_log_prob(actions: torch.Tensor, mean: torch.Tensor, std: torch.Tensor) -> torch.Tensor:
+    """Log-density of ``actions`` under the diagonal Gaussian (mean, std), summed over the action axis:
+    ``torch.distributions.Normal.log_prob``'s operations, without its argument checks (same bits)."""
+    return (-((actions - mean) ** 2) / (2 * std**2) - std.log() - _HALF_LOG_TWO_PI).sum(dim=-1)
+
+
 def _pack_rollout(data: dict[str, torch.Tensor], advantages: torch.Tensor) -> torch.Tensor:
     """The per-frame training targets side by side in one (M, 3A + 4) tensor, so a mini-batch is one
     gather: actions, old log-prob, old value, return, advantage, old action mean, old action std; with
@@ -112,7 +118,7 @@ def ppo_losses(model: ActorCritic, obs: torch.Tensor, batch: torch.Tensor, clip:
     hidden_dtype = torch.bfloat16 if hidden_bfloat16 else None
     mean = mlp_forward(model.actor, obs, hidden_dtype)
     std = model.action_std().expand_as(mean)
-    log_probs = (-((actions - mean) ** 2) / (2 * std**2) - std.log() - _HALF_LOG_TWO_PI).sum(dim=-1)
+    log_probs = gaussian_log_prob(actions, mean, std)
     entropy = (_ENTROPY_CONSTANT + torch.log(std)).sum(dim=-1).mean()
     values = mlp_forward(model.critic, obs, hidden_dtype).squeeze(-1)
     ratio = torch.exp(log_probs - old_log_probs)
@@ -298,7 +304,7 @@ class PPO:
         reason: https://github.com/verl-project/verl/issues/51)."""
         mean = mlp_forward(self.model.actor, obs, torch.bfloat16)
         std = self.model.action_std().expand_as(mean)
-        log_probs = (-((actions - mean) ** 2) / (2 * std**2) - std.log() - _HALF_LOG_TWO_PI).sum(dim=-1)
+        log_probs = gaussian_log_prob(actions, mean, std)
         return {"action_means": mean, "log_probs": log_probs}
 
     def _mini_batch_step(self, obs: torch.Tensor, batch: torch.Tensor,

@@ -2,19 +2,7 @@
 
 from __future__ import annotations
 
-import importlib.util
-import sys
-from pathlib import Path
-
-SCRIPT = Path(__file__).resolve().parents[2] / "benchmarks" / "generation_profile.py"
-
-
-def _module():
-    sys.path.insert(0, str(SCRIPT.parent))  # its ``machine`` import, as when it is run
-    spec = importlib.util.spec_from_file_location("generation_profile", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+from tests.benchmarks import load_benchmark
 
 
 def test_the_timers_wrap_and_restore_every_part() -> None:
@@ -24,7 +12,7 @@ def test_the_timers_wrap_and_restore_every_part() -> None:
     from skyduel.oracles.ppo.oracle import PPOOracle
 
     originals = (PPOOracle.train, CheckpointScoring._score_many, CheckpointScoring._recheck_finalists)
-    timers = _module().Timers()
+    timers = load_benchmark("generation_profile").Timers()
     with timers.installed():
         assert PPOOracle._score_many is not originals[1]
         assert PPOOracle._recheck_finalists is not originals[2]

@@ -2,21 +2,13 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
 from pathlib import Path
 
 import pandas as pd
 import pytest
 
-SCRIPT = Path(__file__).resolve().parents[2] / "benchmarks" / "side_by_side.py"
-
-
-def _module():
-    spec = importlib.util.spec_from_file_location("side_by_side", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+from tests.benchmarks import load_benchmark
 
 
 def _run(folder: Path, wall: float, steps: dict[str, float], captures: int) -> Path:
@@ -35,7 +27,7 @@ def test_ratio_and_same_outcomes(tmp_path: Path) -> None:
     old = _run(tmp_path / "old", 600.0, steps, captures=7)
     new = _run(tmp_path / "new", 450.0, {key: value / 2 for key, value in steps.items()}, captures=7)
     changed = _run(tmp_path / "changed", 300.0, steps, captures=6)
-    table = _module().side_by_side([old, old], [new, changed])
+    table = load_benchmark("side_by_side").side_by_side([old, old], [new, changed])
     assert table["ratio"].tolist() == pytest.approx([0.75, 0.5])
     assert table["same outcomes"].tolist() == [True, False]
     assert table.loc[0, "old gen0_s"] == 100.0 and table.loc[0, "new gen1_s"] == 30.0
@@ -44,4 +36,4 @@ def test_ratio_and_same_outcomes(tmp_path: Path) -> None:
 def test_unequal_pairs_are_refused(tmp_path: Path) -> None:
     run = _run(tmp_path / "run", 1.0, {}, captures=1)
     with pytest.raises(SystemExit, match="as many --old runs as --new runs"):
-        _module().side_by_side([run], [run, run])
+        load_benchmark("side_by_side").side_by_side([run], [run, run])

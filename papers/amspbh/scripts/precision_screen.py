@@ -3,9 +3,10 @@
     python papers/amspbh/scripts/precision_screen.py BASE ARM [--seeds 0 1 2] [--out FILE.csv]
 
 BASE and ARM are folders of finished runs named ``quick-s<seed>`` (``ppo.update_precision`` "float32" and
-"bfloat16"). Per run: the retention screen's quality columns (``retention_screen.run_row``: the goal-table
-columns, each generation against the handcrafted opponents, the newest-opponent rate, the mixture gains)
-and the seconds of the run's train steps (``progress.json``: every ``genGG/<role>/train`` step summed).
+"bfloat16"). Per run: the retention screen's quality columns (``retention_screen.arm_table``: the
+goal-table columns, each generation against the handcrafted opponents, the newest-opponent rate, the
+mixture gains) and the seconds of the run's train steps (``progress.json``: every ``genGG/<role>/train``
+step summed).
 
 Then the rule of ``papers/amspbh/results/bf16-screen/plan.md`` (written before any run):
 P vs hover / circle / lemniscate minimum >= min(goal, baseline minimum) - 0.02 (goals 0.98 / 0.95 / 0.90);
@@ -21,7 +22,7 @@ import json
 from pathlib import Path
 
 import pandas as pd
-from retention_screen import run_row
+from retention_screen import arm_table as quality_table
 
 POOL_GOALS = {"P vs hover": 0.98, "P vs circle": 0.95, "P vs lemniscate": 0.90}
 EVADER_GOAL = 0.80
@@ -35,14 +36,10 @@ def train_seconds(folder: Path) -> float:
 
 
 def arm_table(folder: Path, seeds: list[int]) -> pd.DataFrame:
-    """One row per seed (quality columns and train seconds), then min and mean."""
-    rows = {}
-    for seed in seeds:
-        run = folder / f"quick-s{seed}"
-        rows[f"seed {seed}"] = {**run_row(run), "train seconds": train_seconds(run)}
-    table = pd.DataFrame(rows).T
-    table.loc["min"] = table.iloc[:len(seeds)].min()
-    table.loc["mean"] = table.iloc[:len(seeds)].mean()
+    """The retention screen's table (one row per seed, then min and mean) with the train seconds beside."""
+    table = quality_table(folder, seeds)
+    seconds = pd.Series([train_seconds(folder / f"quick-s{seed}") for seed in seeds])
+    table["train seconds"] = [*seconds, seconds.min(), seconds.mean()]
     return table
 
 

@@ -214,8 +214,7 @@ class PPO:
         self.optimizer = self._adam()
         self.compile_update = bool(config.compile_update)
         self._losses = compiled_ppo_losses() if self.compile_update else ppo_losses
-        self.update_precision = resolve_update_precision(config.update_precision, self.device)
-        self.hidden_bfloat16 = self.update_precision == "bfloat16"
+        self.hidden_bfloat16 = resolve_update_precision(config.update_precision, self.device) == "bfloat16"
         self.generator = torch.Generator(device=self.device).manual_seed(int(seed) + 1)
 
     @torch.no_grad()

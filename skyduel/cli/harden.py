@@ -1,7 +1,8 @@
 """``skyduel harden RUN``: harden a finished run's deployable agents against fresh exploiters.
 
-Each round trains one fresh best response (the run's own oracle for the exploiter's role, no warm start,
-``--frames`` frames) against each agent's current mixture, plays it against every member of the agent's
+Each round trains ``--exploiters`` fresh best responses (default one; the run's own oracle for the
+exploiter's role, no warm start, ``--frames`` frames, one seed each, at once on ``--workers`` processes)
+against each agent's current mixture, plays it against every member of the agent's
 population under the paper's evaluation protocol (``--games`` games per member), adds it to the agent's
 opponents and re-solves the maximin mixture over the same population (``skyduel.egta.hardening``: the
 double oracle with the agent's population fixed). The run's own agents stay as they are; the hardened ones
@@ -42,6 +43,9 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
                         help="frames per exploiter (default: the run config's frames_per_oracle)")
     parser.add_argument("--games", type=int, default=None,
                         help="games per member and round (default: the config's evaluation.final_episodes)")
+    parser.add_argument("--exploiters", type=int, default=None,
+                        help="fresh exploiters per round and role, trained at once on the workers (default: "
+                             "the config's evaluation.hardening_exploiters)")
     parser.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1),
                         help="exploiters trained at once in worker processes (default min(2, cores))")
     parser.set_defaults(handler=run)
@@ -66,12 +70,13 @@ def run(args: argparse.Namespace) -> int:
     frames = args.frames if args.frames is not None else config.frames_per_oracle
     games = args.games if args.games is not None else config.evaluation.final_episodes
     roles = ("pursuer", "evader") if args.role == "both" else (args.role,)
-    request = HardeningRequest(args.rounds, frames, games, roles)
+    exploiters = args.exploiters if args.exploiters is not None else config.evaluation.hardening_exploiters
+    request = HardeningRequest(args.rounds, frames, games, roles, exploiters=exploiters)
     members = root / HARDENING_FOLDER / str(frames) / "members"
-    with process_world(config, members, min(args.workers, len(roles))) as world:
+    with process_world(config, members, min(args.workers, len(roles) * exploiters)) as world:
         states = harden_run(root, request, world, config)
     for role, state in states.items():
-        curve = ", ".join(f"round {r.round} {r.exploiter_win_rate:.2f}" for r in state.rounds)
+        curve = ", ".join(f"round {r.round} ({r.exploiter}) {r.exploiter_win_rate:.2f}" for r in state.rounds)
         value, worst = state.value()
         support = ", ".join(f"{name} {p:.2f}" for name, p in zip(state.members, state.mixture(), strict=True)
                             if p > 1e-6)

@@ -8,15 +8,18 @@ round, and lets the agent's mixture over its *fixed* population answer:
 
     for k = 1..K:
         sigma_k = the maximin mixture of the population's win rates against the opponents so far
-        X_k     = a fresh best response (no warm start) to sigma_k, by the opposite role's oracle
-        play X_k against every member of the population; X_k joins the opponents (never the population)
-    the hardened agent = the maximin mixture against the opponents and X_1..X_K
+        X_k,1..X_k,N = N fresh best responses (no warm start, N seeds) to sigma_k, by the opposite role's oracle
+        play each X_k,j against every member of the population; they join the opponents (never the population)
+    the hardened agent = the maximin mixture against the opponents and every X_k,j
 
 This is the double-oracle iteration (McMahan, Gordon and Blum, "Planning in the presence of cost functions
 controlled by an adversary", ICML 2003) with the agent's strategy set held fixed: the mixture moves towards
 the least exploitable mixture of the population, as far as the oracle finds best responses. Each round's
 ``exploiter_win_rate`` (X_k against the sigma_k it trained on) is sigma_k's measured exploitability, so
-the rounds are also the agent's exploitability curve. A population holding a handcrafted member (FRPN) can
+the rounds are also the agent's exploitability curve (with N > 1 exploiters per round, the best of them:
+exploitability is a supremum over best responses). N exploiters of one round train independently, so a
+world with N workers trains them at once: with one agent to harden and two cores, the second exploiter
+costs no wall time. A population holding a handcrafted member (FRPN) can
 always fall back on it, so with a consistent oracle the hardened mixture is exploited no more than that
 member alone; whether a learned member adds to it is what the mixture's weights say.
 
@@ -130,18 +133,32 @@ class Hardening:
         _, value, worst = maximin_mixture(self.table())
         return value, self.all_opponents()[worst]
 
+    @property
+    def rounds_played(self) -> int:
+        """The number of the last round with an exploiter (0 before any)."""
+        return self.rounds[-1].round if self.rounds else 0
+
     def add(self, played: HardeningRound) -> Hardening:
-        """This hardening with one more round (its number must come next)."""
-        if played.round != len(self.rounds) + 1:
-            raise EmpiricalGameError(f"hardening {self.role}: round {played.round} after {len(self.rounds)}")
+        """This hardening with one more exploiter: of the next round, or another one of the last round
+        (trained against the same mixture)."""
         if played.mixture.shape != (len(self.members),):
             raise EmpiricalGameError(f"hardening {self.role}: round {played.round} has "
                                      f"{played.mixture.shape[0]} members, the population {len(self.members)}")
+        same_round = bool(self.rounds) and played.round == self.rounds_played
+        if same_round and not np.allclose(played.mixture, self.rounds[-1].mixture, rtol=0.0, atol=1e-12):
+            raise EmpiricalGameError(f"hardening {self.role}: exploiter {played.exploiter} of round "
+                                     f"{played.round} trained against another mixture than that round's")
+        if not same_round and played.round != self.rounds_played + 1:
+            raise EmpiricalGameError(f"hardening {self.role}: round {played.round} after {self.rounds_played}")
         return dataclasses.replace(self, rounds=(*self.rounds, played))
 
     def exploitability_by_round(self) -> list[float]:
-        """Each round's exploiter win rate against the agent it trained on (the agents' exploitability)."""
-        return [r.exploiter_win_rate for r in self.rounds]
+        """Per round, the best of its exploiters' win rates against the agent they trained on (the agents'
+        exploitability, round by round)."""
+        best: dict[int, float] = {}
+        for played in self.rounds:
+            best[played.round] = max(best.get(played.round, 0.0), played.exploiter_win_rate)
+        return [best[number] for number in sorted(best)]
 
 
 def training_support(mixture: np.ndarray) -> list[int]:
@@ -151,35 +168,42 @@ def training_support(mixture: np.ndarray) -> list[int]:
 
 def harden(hardening: Hardening, members: Sequence[Any], oracle: Oracle, evaluate: Evaluator, *,
            rounds: int, games: int, budget: int | None, exploiter_role: str,
-           seed_of_round: Callable[[int], int], name_of_round: Callable[[int], str] | None = None,
-           folder: Callable[[int], Path | None] | None = None,
-           done: Callable[[int], HardeningRound | None] | None = None,
-           record: Callable[[HardeningRound], None] | None = None) -> Hardening:
-    """Play rounds ``len(hardening.rounds) + 1 .. rounds`` (module docstring): ``members`` are the oracle's
-    and evaluator's objects for ``hardening.members``; each exploiter trains against the current mixture's
-    support and plays ``games`` games against every member. ``done(k)`` returns a round kept from an
-    earlier call (resume), ``record`` keeps each new round as soon as it is scored."""
+           seed_of_round: Callable[[int, int], int], name_of_round: Callable[[int, int], str] | None = None,
+           folder: Callable[[int, int], Path | None] | None = None,
+           done: Callable[[int, int], HardeningRound | None] | None = None,
+           record: Callable[[HardeningRound], None] | None = None,
+           exploiters_per_round: int = 1) -> Hardening:
+    """Play rounds ``hardening.rounds_played + 1 .. rounds`` (module docstring): ``members`` are the oracle's
+    and evaluator's objects for ``hardening.members``; each round's ``exploiters_per_round`` exploiters
+    train against the current mixture's support and play ``games`` games against every member. The hooks
+    take ``(round, index)``, index 0 being a round's first exploiter: ``done`` returns an exploiter kept
+    from an earlier call (resume), ``record`` keeps each new one as soon as it is scored."""
     if len(members) != len(hardening.members):
         raise EmpiricalGameError(f"hardening {hardening.role}: {len(members)} member objects for "
                                  f"{len(hardening.members)} members")
-    if rounds < 0 or games < 1:
-        raise EmpiricalGameError(f"hardening {hardening.role}: rounds must be >= 0 and games >= 1, got "
-                                 f"{rounds} and {games}")
+    if rounds < 0 or games < 1 or exploiters_per_round < 1:
+        raise EmpiricalGameError(f"hardening {hardening.role}: rounds must be >= 0, games and exploiters per "
+                                 f"round >= 1, got {rounds}, {games} and {exploiters_per_round}")
     per_member = np.full(len(members), int(games), dtype=np.int64)
-    for number in range(len(hardening.rounds) + 1, rounds + 1):
-        kept = done(number) if done is not None else None
-        if kept is None:
-            mixture = hardening.mixture()
-            support = training_support(mixture)
-            weights = mixture[support] / mixture[support].sum()
-            exploiter = oracle.best_response(exploiter_role, [members[i] for i in support], weights,
-                                             budget=budget, warm_start=None, seed=seed_of_round(number),
-                                             folder=folder(number) if folder is not None else None)
-            wins = np.asarray(evaluate(exploiter, list(members), per_member, seed_of_round(number)))
-            name = name_of_round(number) if name_of_round is not None else str(getattr(exploiter, "name",
-                                                                                         exploiter))
-            kept = HardeningRound(number, name, mixture, wins, per_member)
-            if record is not None:
-                record(kept)
-        hardening = hardening.add(kept)
+    for number in range(hardening.rounds_played + 1, rounds + 1):
+        mixture = hardening.mixture()  # every exploiter of the round answers the same agent
+        played = []
+        for index in range(exploiters_per_round):
+            kept = done(number, index) if done is not None else None
+            if kept is None:
+                support = training_support(mixture)
+                weights = mixture[support] / mixture[support].sum()
+                seed = seed_of_round(number, index)
+                exploiter = oracle.best_response(exploiter_role, [members[i] for i in support], weights,
+                                                 budget=budget, warm_start=None, seed=seed,
+                                                 folder=folder(number, index) if folder is not None else None)
+                wins = np.asarray(evaluate(exploiter, list(members), per_member, seed))
+                name = (name_of_round(number, index) if name_of_round is not None
+                        else str(getattr(exploiter, "name", exploiter)))
+                kept = HardeningRound(number, name, mixture, wins, per_member)
+                if record is not None:
+                    record(kept)
+            played.append(kept)
+        for kept in played:
+            hardening = hardening.add(kept)
     return hardening

@@ -133,7 +133,9 @@ def plan_seconds(config: RunConfig, rates: Rates, workers: int, scale: float = 1
         exploiters = [opposite(Role(role)).value for role in evaluation.hardening_roles]
         per_round = [_step_seconds(role, EXPLOITER, config.frames_per_oracle * scale, rates)
                      for role in exploiters]
-        total += evaluation.hardening_rounds * (max(per_round) if workers >= 2 else sum(per_round))
+        per_round = per_round * evaluation.hardening_exploiters  # a round's exploiters, every role
+        batches = -(-len(per_round) // max(workers, 1))  # trained `workers` at a time
+        total += evaluation.hardening_rounds * (max(per_round) * batches if workers >= 2 else sum(per_round))
     return total + REFERENCE_FINAL_SECONDS * slowdown
 
 

@@ -131,6 +131,9 @@ class EvaluationConfig(Checked):
     hardened agents go to ``RUN/agents/<role>-hardened``. 0 (the default, the paper): none."""
     hardening_roles: tuple[str, ...] = ("pursuer", "evader")
     """The agents hardened when ``hardening_rounds`` > 0."""
+    hardening_exploiters: int = bounded(1, 1)
+    """Fresh exploiters per hardening round and role, trained at once on the run's workers against the same
+    mixture (different seeds); all of them join the opponents before the mixture is solved again."""
     adaptive: AdaptiveEvaluationConfig | None = None
     """Adaptive evaluation (``[evaluation.adaptive]``, ``skyduel.egta.adaptive``): instead of a fixed
     ``training_episodes`` / ``final_episodes`` per matchup, play rounds and give the next round's episodes

@@ -2,17 +2,19 @@
 
 ``harden_run`` applies ``skyduel.egta.hardening`` to a run: per role, the population and the opponents its
 agent was chosen from (``RUN/agents/<role>/agent.json``) and their win rates in the final evaluation; each
-round trains one fresh exploiter (the run's own oracle for the exploiter's role, no warm start, a fixed
-frame budget, the learner seed ``step_seed(run seed, "harden/<role>/round<k>")``, so never one of
-``skyduel exploit``'s seeds) against the current mixture, plays it against every member of the population
-under the paper's evaluation protocol, and re-solves. Both roles' exploiters of a round train at once when
-the world has workers. The result is a new agent per role, beside the run's own (which stays untouched):
+round trains ``exploiters`` fresh exploiters (the run's own oracle for the exploiter's role, no warm start,
+a fixed frame budget, the learner seeds ``step_seed(run seed, "harden/<role>/round<k>")`` for the first and
+``step_seed(run seed, "harden/<role>/round<k>/exploiter<j>")`` for the j-th, so never one of ``skyduel
+exploit``'s seeds) against the current mixture, plays them against every member of the population under the
+paper's evaluation protocol, and re-solves. A round's exploiters, of both roles, train at once when the
+world has workers. The result is a new agent per role, beside the run's own (which stays untouched):
 
 ```
 RUN/agents/<role>-hardened/agent.json      the hardened agent (scorecard, replay, fly, exploit take it)
 RUN/hardening/<frames>/manifest.json       the request and the populations (a different one is refused)
 RUN/hardening/<frames>/members/...         copies of the learned members, and each exploiter
-                                           (<exploiter role>/H-<role>-round<k>/, member.json: complete)
+                                           (<exploiter role>/H-<role>-round<k>[-<j>]/, member.json:
+                                           complete)
 RUN/hardening/<frames>/rounds.csv          each exploiter's wins and games against each member
 ```
 
@@ -54,7 +56,8 @@ from skyduel.runner.exploiters import (
 from skyduel.runner.members import Member, read_member
 from skyduel.runner.world import World, make_world, train_all
 
-__all__ = ["HARDENED_SUFFIX", "HARDENING_FOLDER", "HardeningRequest", "exploiter_name", "harden_run",
+__all__ = ["HARDENED_SUFFIX", "HARDENING_FOLDER", "HardeningRequest", "exploiter_folder", "exploiter_name",
+           "exploiter_seed", "harden_run",
            "hardened_agent_folder", "hardened_records", "hardening_world", "read_hardened_agents",
            "read_hardening"]
 
@@ -65,9 +68,17 @@ HARDENED_SUFFIX = "-hardened"
 _ROUND_COLUMNS = ("role", "round", "exploiter", "member", "probability", "wins", "games")
 
 
-def exploiter_name(role: Role | str, round_number: int) -> str:
-    """The exploiter of ``role``'s agent in round ``round_number``: ``H-pursuer-round1`` (an evader)."""
-    return f"H-{Role(role).value}-round{round_number}"
+def exploiter_name(role: Role | str, round_number: int, index: int = 0) -> str:
+    """The exploiter of ``role``'s agent in round ``round_number``: ``H-pursuer-round1`` (an evader) for a
+    round's first (``index`` 0), ``H-pursuer-round1-2`` for its second, and so on."""
+    base = f"H-{Role(role).value}-round{round_number}"
+    return base if index == 0 else f"{base}-{index + 1}"
+
+
+def exploiter_seed(run_seed: int, role: Role | str, round_number: int, index: int = 0) -> int:
+    """The learner seed of that exploiter (module docstring): a round's first keeps the one-exploiter seed."""
+    key = f"harden/{Role(role).value}/round{round_number}"
+    return step_seed(run_seed, key if index == 0 else f"{key}/exploiter{index + 1}")
 
 
 def hardened_agent_folder(root: str | Path, role: Role | str) -> Path:
@@ -77,13 +88,15 @@ def hardened_agent_folder(root: str | Path, role: Role | str) -> Path:
 
 @dataclasses.dataclass(frozen=True)
 class HardeningRequest:
-    """How a run's agents are hardened: rounds, frames per exploiter, games per member, the roles."""
+    """How a run's agents are hardened: rounds, frames per exploiter, games per member, the roles, and the
+    exploiters per round and role."""
 
     rounds: int
     frames: int
     games: int
     roles: tuple[str, ...] = ("pursuer", "evader")
     oracle: dict[str, str] | None = None  # exploiter oracle per exploiter role (None: the run config's)
+    exploiters: int = 1
 
     def __post_init__(self) -> None:
         """Check the budget and the roles."""
@@ -93,6 +106,8 @@ class HardeningRequest:
             raise ConfigError(f"--frames: must be >= 1, got {self.frames}")
         if self.games < 1:
             raise ConfigError(f"--games: must be >= 1, got {self.games}")
+        if self.exploiters < 1:
+            raise ConfigError(f"--exploiters: must be >= 1, got {self.exploiters}")
         if not self.roles or any(role not in [r.value for r in ROLES] for role in self.roles):
             raise ConfigError(f"--role: give pursuer and/or evader, got {list(self.roles)}")
 
@@ -105,9 +120,13 @@ class _Rounds:
         self.path = path
         self.frame = read_checked_csv(path, _ROUND_COLUMNS, "hardening rounds")
 
-    def kept(self, role: str, number: int, members: Sequence[str]) -> HardeningRound | None:
-        """The stored round ``number`` of ``role`` (None when it has not been scored)."""
-        rows = self.frame[(self.frame["role"] == role) & (self.frame["round"] == number)].set_index("member")
+    def kept(self, role: str, number: int, exploiter: str, members: Sequence[str]) -> HardeningRound | None:
+        """The stored games of ``exploiter`` in round ``number`` of ``role`` (None when not scored)."""
+        frame = self.frame
+        if frame.empty:
+            return None
+        rows = frame[(frame["role"] == role) & (frame["round"] == number)
+                     & (frame["exploiter"] == exploiter)].set_index("member")
         if rows.empty or not set(members) <= set(rows.index):
             return None
         rows = rows.loc[list(members)]
@@ -168,6 +187,7 @@ def _check_manifest(path: Path, wanted: dict[str, Any]) -> None:
         except (OSError, ValueError) as error:
             raise ConfigError(f"{path}: damaged hardening manifest ({error}); delete {path.parent} to start "
                               "again") from None
+        stored.setdefault("exploiters_per_round", 1)  # written before the option: one exploiter a round
         changed = [key for key, value in wanted.items() if key in stored and stored[key] != value]
         if changed:
             raise ConfigError(f"{path.parent} holds another hardening ({', '.join(changed)} differ); delete "
@@ -212,15 +232,22 @@ def _write_agent(root: Path, state: Hardening, members: Sequence[Member], frames
 
 
 def _play_round(state: Hardening, members: Sequence[Member], number: int, world: World, rounds: _Rounds,
-                request: HardeningRequest, *, seed: Any, folder: Any) -> Hardening:
-    """Score round ``number`` of one role (its exploiter is trained) and return the hardening with it."""
+                request: HardeningRequest, *, run_seed: int, members_root: Path) -> Hardening:
+    """Score round ``number`` of one role (its exploiters are trained) and return the hardening with it."""
     role = Role(state.role)
     return harden(state, members, TrainedExploiters(), world_evaluator(world, opposite(role), GAMES_SEED),
                   rounds=number, games=request.games, budget=request.frames,
-                  exploiter_role=opposite(role).value,
-                  seed_of_round=seed, name_of_round=lambda k: exploiter_name(role, k), folder=folder,
-                  done=lambda k: rounds.kept(role.value, k, state.members),
+                  exploiter_role=opposite(role).value, exploiters_per_round=request.exploiters,
+                  seed_of_round=lambda k, j: exploiter_seed(run_seed, role, k, j),
+                  name_of_round=lambda k, j: exploiter_name(role, k, j),
+                  folder=lambda k, j: exploiter_folder(members_root, role, k, j),
+                  done=lambda k, j: rounds.kept(role.value, k, exploiter_name(role, k, j), state.members),
                   record=lambda played: rounds.record(role.value, played, state.members))
+
+
+def exploiter_folder(members_root: Path, role: Role, number: int, index: int) -> Path:
+    """Where the exploiter of ``role``'s agent, round ``number``, index ``index`` is kept."""
+    return members_root / opposite(role).value / exploiter_name(role, number, index)
 
 
 def hardening_world(world: World | None, config: RunConfig, root: str | Path, frames: int) -> World:
@@ -253,34 +280,34 @@ def harden_run(root: str | Path, request: HardeningRequest, world: World | None 
         "seed_of_games": GAMES_SEED, "run_seed": config.seed,
         **{f"{role.value}_population": list(states[role].members) for role in roles},
         **{f"{role.value}_opponents": list(states[role].opponents) for role in roles},
-        **{f"{role.value}_exploiter_oracle": oracles[role] for role in roles}})
+        **{f"{role.value}_exploiter_oracle": oracles[role] for role in roles},
+        "exploiters_per_round": request.exploiters})
     world = world if world is not None else make_world(config, members_root)
     rounds = _Rounds(out / "rounds.csv")
 
-    def folder(role: Role, number: int) -> Path:
-        return members_root / opposite(role).value / exploiter_name(role, number)
-
-    def seed(role: Role, number: int) -> int:
-        return step_seed(config.seed, f"harden/{role.value}/round{number}")
-
     for number in range(1, request.rounds + 1):
-        pending = [role for role in roles if rounds.kept(role.value, number, states[role].members) is None
-                   and read_member(folder(role, number)) is None]
-        requests = []
-        for role in pending:
+        requests, pending = [], []
+        for role in roles:
             mixture = states[role].mixture()
             support = training_support(mixture)
-            requests.append(fresh_request(opposite(role), [members[role][i] for i in support],
-                                          mixture[support] / mixture[support].sum(), request.frames,
-                                          seed(role, number), folder(role, number), oracles[role]))
+            for index in range(request.exploiters):
+                name = exploiter_name(role, number, index)
+                folder = exploiter_folder(members_root, role, number, index)
+                if rounds.kept(role.value, number, name, states[role].members) is not None \
+                        or read_member(folder) is not None:
+                    continue
+                pending.append((role, folder))
+                requests.append(fresh_request(opposite(role), [members[role][i] for i in support],
+                                              mixture[support] / mixture[support].sum(), request.frames,
+                                              exploiter_seed(config.seed, role, number, index), folder,
+                                              oracles[role]))
         if requests:
-            train_all(world, requests)
-            for role in pending:
-                complete_exploiter(folder(role, number), opposite(role))
+            train_all(world, requests)  # every exploiter of the round, of every role, at once on the workers
+            for role, folder in pending:
+                complete_exploiter(folder, opposite(role))
         for role in roles:
             states[role] = _play_round(states[role], members[role], number, world, rounds, request,
-                                       seed=lambda k, r=role: seed(r, k),
-                                       folder=lambda k, r=role: folder(r, k))
+                                       run_seed=config.seed, members_root=members_root)
             _write_agent(root, states[role], members[role], request.frames)
     return states
 
@@ -297,8 +324,9 @@ def read_hardening(root: str | Path, frames: int) -> dict[Role, Hardening]:
         if rounds.frame.empty or not (rounds.frame["role"] == role.value).any():
             continue
         state = _start(root, role)
-        for number in sorted({int(k) for k in rounds.frame.loc[rounds.frame["role"] == role.value, "round"]}):
-            kept = rounds.kept(role.value, number, state.members)
+        rows = rounds.frame.loc[rounds.frame["role"] == role.value, ["round", "exploiter"]].drop_duplicates()
+        for number, exploiter in rows.itertuples(index=False):  # in the order they were scored
+            kept = rounds.kept(role.value, int(number), str(exploiter), state.members)
             if kept is None:
                 break
             state = state.add(kept)

@@ -253,7 +253,8 @@ class GenerationLoop:
 
         evaluation = self.config.evaluation
         request = HardeningRequest(evaluation.hardening_rounds, self.config.frames_per_oracle,
-                                   evaluation.final_episodes, tuple(evaluation.hardening_roles))
+                                   evaluation.final_episodes, tuple(evaluation.hardening_roles),
+                                   exploiters=evaluation.hardening_exploiters)
         harden_run(self.directory.root, request, hardening_world(self.world, self.config, self.directory.root,
                                                                  request.frames), self.config)
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pytest
 
@@ -33,10 +35,10 @@ def _exploited(game: MatrixGame, mixture: np.ndarray) -> float:
                    seeds=[0, 1, 2], games=GAMES).best_win_rate
 
 
-def _harden(game: MatrixGame, start: Hardening, rounds: int, **hooks) -> Hardening:
+def _harden(game: MatrixGame, start: Hardening, rounds: int, **hooks: Any) -> Hardening:
     """Harden the column agent with the exact row oracle."""
     return harden(start, _column_members(game), game.oracle(), matrix_evaluator(game, "row"), rounds=rounds,
-                  games=GAMES, budget=None, exploiter_role="row", seed_of_round=lambda k: k, **hooks)
+                  games=GAMES, budget=None, exploiter_role="row", seed_of_round=lambda k, j: 10 * k + j, **hooks)
 
 
 def test_rock_paper_scissors_hardens_from_one_opponent_to_the_unexploitable_mixture() -> None:
@@ -83,8 +85,8 @@ def test_rounds_resume_and_are_recorded_once() -> None:
             return game.oracle().best_response(role, opponents, mixture, **kwargs)
 
     again = harden(start, _column_members(game), CountingOracle(), matrix_evaluator(game, "row"), rounds=2,
-                   games=GAMES, budget=None, exploiter_role="row", seed_of_round=lambda k: 10 + k,
-                   done=lambda k: first.rounds[0] if k == 1 else None, record=recorded.append)
+                   games=GAMES, budget=None, exploiter_role="row", seed_of_round=lambda k, j: 10 + k,
+                   done=lambda k, j: first.rounds[0] if k == 1 else None, record=recorded.append)
     assert trained == [12] and [r.round for r in recorded] == [2]
     assert again.rounds[0] is first.rounds[0]
 
@@ -100,3 +102,39 @@ def test_bad_tables_and_rounds_are_refused() -> None:
     start = Hardening("col", ("a",), ("x",), np.ones((1, 1)))
     with pytest.raises(EmpiricalGameError, match="round 2 after 0"):
         start.add(HardeningRound(2, "x", np.array([1.0]), np.array([1]), np.array([4])))
+
+
+def test_several_exploiters_per_round_answer_the_same_mixture() -> None:
+    """Two exploiters per round: both train against the round's mixture with their own seeds and join the
+    opponents before the next solve; a round's first exploiter is the one-exploiter hardening's, and the
+    round's exploitability is the better of the two."""
+    game = rps()
+    start = Hardening("col", ("rock", "paper", "scissors"), ("rock",), _member_rates(game, [0]))
+    seeds = []
+
+    class SeedRecordingOracle:
+        def best_response(self, role, opponents, mixture, **kwargs):
+            seeds.append(kwargs["seed"])
+            return game.oracle().best_response(role, opponents, mixture, **kwargs)
+
+    two = harden(start, _column_members(game), SeedRecordingOracle(), matrix_evaluator(game, "row"), rounds=2,
+                 games=GAMES, budget=None, exploiter_role="row", seed_of_round=lambda k, j: 10 * k + j,
+                 exploiters_per_round=2)
+    one = _harden(game, start, rounds=1)
+    assert seeds == [10, 11, 20, 21]
+    assert [r.round for r in two.rounds] == [1, 1, 2, 2] and two.rounds_played == 2
+    assert np.array_equal(two.rounds[0].mixture, two.rounds[1].mixture)
+    assert np.array_equal(two.rounds[0].wins, one.rounds[0].wins)
+    assert len(two.all_opponents()) == 5 and len(two.exploitability_by_round()) == 2
+    assert two.exploitability_by_round()[1] == max(r.exploiter_win_rate for r in two.rounds[2:])
+
+
+def test_an_exploiter_of_the_same_round_must_answer_that_rounds_mixture() -> None:
+    """A second exploiter of round 1 trained against another mixture is refused, naming it."""
+    start = Hardening("col", ("a", "b"), ("x",), np.ones((2, 1)))
+    first = start.add(HardeningRound(1, "x1", np.array([1.0, 0.0]), np.array([1, 1]), np.array([4, 4])))
+    with pytest.raises(EmpiricalGameError, match="x2 of round 1 trained against another mixture"):
+        first.add(HardeningRound(1, "x2", np.array([0.5, 0.5]), np.array([1, 1]), np.array([4, 4])))
+    with pytest.raises(EmpiricalGameError, match="exploiters per round >= 1"):
+        harden(start, ["a", "b"], None, None, rounds=1, games=4, budget=None, exploiter_role="row",
+               seed_of_round=lambda k, j: 0, exploiters_per_round=0)

@@ -192,3 +192,31 @@ def test_skyduel_run_with_hardening_names_the_hardened_agent(tmp_path, capsys) -
     assert "hardened pursuer agent:" in printed and "pursuer-hardened" in printed
     assert "hardened evader" not in printed
     assert not hardened_agent_folder(tmp_path / "run", "evader").exists()
+
+
+def test_two_exploiters_per_round_train_at_once_and_the_first_is_the_one_exploiter_rounds(
+        finished_run, tmp_path, monkeypatch) -> None:
+    """``exploiters=2``: one ``train_all`` call trains both exploiters of the round; both are scored and
+    join the opponents; the first is the one-exploiter hardening's (same seed, same wins on a copy of the
+    run); a cache made with another count is refused, naming the setting."""
+    import shutil
+
+    import skyduel.runner.hardening as hardening
+
+    copy = tmp_path / "copy"
+    shutil.copytree(finished_run, copy)
+    trained = []
+    real = hardening.train_all
+    monkeypatch.setattr(hardening, "train_all", lambda world, requests: trained.append(len(requests)) or
+                        real(world, requests))
+    two = harden_run(finished_run, HardeningRequest(1, FRAMES, 64, ("pursuer",), exploiters=2))[Role.PURSUER]
+    one = harden_run(copy, HardeningRequest(1, FRAMES, 64, ("pursuer",)))[Role.PURSUER]
+    assert trained == [2, 1]
+    assert [r.exploiter for r in two.rounds] == [exploiter_name(Role.PURSUER, 1),
+                                                 exploiter_name(Role.PURSUER, 1, 1)]
+    assert (two.rounds[0].wins == one.rounds[0].wins).all()
+    assert read_hardening(finished_run, FRAMES)[Role.PURSUER].all_opponents() == two.all_opponents()
+    record = json.loads((hardened_agent_folder(finished_run, Role.PURSUER) / "agent.json").read_text())
+    assert [r["exploiter"] for r in record["hardening"]["rounds"]] == list(two.all_opponents()[-2:])
+    with pytest.raises(ConfigError, match="exploiters_per_round differ"):
+        harden_run(copy, HardeningRequest(1, FRAMES, 64, ("pursuer",), exploiters=2))

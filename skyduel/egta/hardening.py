@@ -8,8 +8,10 @@ round, and lets the agent's mixture over its *fixed* population answer:
 
     for k = 1..K:
         sigma_k = the maximin mixture of the population's win rates against the opponents so far
-        X_k,1..X_k,N = N fresh best responses (no warm start, N seeds) to sigma_k, by the opposite role's oracle
-        play each X_k,j against every member of the population; they join the opponents (never the population)
+        X_k,1..X_k,N = N fresh best responses to sigma_k (no warm start, N seeds), by the opposite
+                       role's oracle
+        play each X_k,j against every member of the population; they join the opponents (never the
+        population)
     the hardened agent = the maximin mixture against the opponents and every X_k,j
 
 This is the double-oracle iteration (McMahan, Gordon and Blum, "Planning in the presence of cost functions
@@ -149,7 +151,8 @@ class Hardening:
             raise EmpiricalGameError(f"hardening {self.role}: exploiter {played.exploiter} of round "
                                      f"{played.round} trained against another mixture than that round's")
         if not same_round and played.round != self.rounds_played + 1:
-            raise EmpiricalGameError(f"hardening {self.role}: round {played.round} after {self.rounds_played}")
+            raise EmpiricalGameError(f"hardening {self.role}: round {played.round} after "
+                                     f"{self.rounds_played}")
         return dataclasses.replace(self, rounds=(*self.rounds, played))
 
     def exploitability_by_round(self) -> list[float]:

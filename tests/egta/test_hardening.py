@@ -38,7 +38,8 @@ def _exploited(game: MatrixGame, mixture: np.ndarray) -> float:
 def _harden(game: MatrixGame, start: Hardening, rounds: int, **hooks: Any) -> Hardening:
     """Harden the column agent with the exact row oracle."""
     return harden(start, _column_members(game), game.oracle(), matrix_evaluator(game, "row"), rounds=rounds,
-                  games=GAMES, budget=None, exploiter_role="row", seed_of_round=lambda k, j: 10 * k + j, **hooks)
+                  games=GAMES, budget=None, exploiter_role="row", seed_of_round=lambda k, j: 10 * k + j,
+                  **hooks)
 
 
 def test_rock_paper_scissors_hardens_from_one_opponent_to_the_unexploitable_mixture() -> None:

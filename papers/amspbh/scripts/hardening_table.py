@@ -1,6 +1,7 @@
 """The hardening table over seeds: per run, a role's agent (the pursuer's by default) before and after
 ``skyduel harden``, each round's exploiter against the mixture it trained on, and fresh exploiters against
-the run's agent and the hardened one, beside FRPN's exploit with the same budget (for a pursuer).
+the run's agent and the hardened one, beside FRPN's exploit with the same budget (for a pursuer). A round
+with several exploiters (``skyduel harden --exploiters N``) lists each one's win rate.
 
     python papers/amspbh/scripts/hardening_table.py OUT [--seeds 0 1 2 3 4 5] [--role pursuer]
         [--frames 4000000]
@@ -55,9 +56,10 @@ def seed_row(folder: Path, role: str, frames: int) -> dict[str, str]:
         state = read_hardening(folder, frames).get(Role(role))
     except ConfigError:
         state = None
-    curve = state.exploitability_by_round() if state is not None else []
-    for number, rate in enumerate(curve, start=1):
-        row[f"round {number} exploiter vs the agent it trained on"] = f"{rate:.2f}"
+    for played in state.rounds if state is not None else ():  # a round's exploiters, " / " between them
+        key = f"round {played.round} exploiter vs the agent it trained on"
+        rate = f"{played.exploiter_win_rate:.2f}"
+        row[key] = f"{row[key]} / {rate}" if key in row else rate
     hardened = read_hardened_agents(folder).get(Role(role))
     row["hardened agent"] = _mixture(hardened) if hardened is not None else "n/a"
     row["fresh exploiter vs agent"] = _fresh(folder / "exploit" / f"{role}-agent-{frames}" / "target")

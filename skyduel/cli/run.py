@@ -182,12 +182,13 @@ def _print_summary(directory: Any, seconds: float) -> None:
     print(f"finished in {seconds / 60:.1f} min (this session): {directory.root}")
     for row in scores.itertuples(index=False):
         print(f"  {row.role:8s} vs {row.opponent:14s} win rate {row.win_rate:.2f} ({row.episodes} episodes)")
+    from skyduel.reports.agents import hardening_curve
     from skyduel.runner.hardening import hardened_records
 
     for role, record in hardened_records(directory.root).items():
         mixture = ", ".join(f"{name} {p:.2f}" for name, p in zip(record["members"], record["probabilities"],
                                                                   strict=True) if p >= 0.005)
-        curve = " -> ".join(f"{entry['exploiter_win_rate']:.2f}" for entry in record["hardening"]["rounds"])
+        curve = hardening_curve(record["hardening"]["rounds"])[0]
         print(f"  hardened {role} agent: {mixture} (its hardening exploiters won {curve}): "
               f"{directory.root / 'agents' / (role + '-hardened')}")
     report = directory.report_folder / "report.md"

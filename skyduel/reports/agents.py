@@ -4,7 +4,7 @@ agent, APF for the evader agent) and the role's final member."""
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -132,13 +132,22 @@ def _hardened(records: Mapping[str, Mapping[str, Any]]) -> list[tuple[str, Mappi
     return found
 
 
+def hardening_curve(rounds: Sequence[Mapping[str, Any]]) -> tuple[str, int]:
+    """``agent.json``'s hardening entries as ``1.00 -> 0.78 / 1.00`` (a round's exploiters joined by " / ")
+    and the number of rounds."""
+    by_round: dict[int, list[str]] = {}
+    for entry in rounds:
+        by_round.setdefault(int(entry["round"]), []).append(f"{entry['exploiter_win_rate']:.2f}")
+    return " -> ".join(" / ".join(rates) for _, rates in sorted(by_round.items())), len(by_round)
+
+
 def hardened_verdicts(records: Mapping[str, Mapping[str, Any]]) -> list[str]:
     """One sentence per hardened agent: its mixture and its exploitability by hardening round."""
     verdicts = []
     for role, _, _, rounds, support in _hardened(records):
-        curve = " -> ".join(f"{entry['exploiter_win_rate']:.2f}" for entry in rounds)
+        curve, count = hardening_curve(rounds)
         verdicts.append(f"Hardened {role} ({support}; `RUN/agents/{role}-hardened`): fresh exploiters won "
-                        f"{curve} against the mixtures of its {len(rounds)} hardening rounds; measure the "
+                        f"{curve} against the mixtures of its {count} hardening rounds; measure the "
                         f"final mixture with `skyduel exploit RUN/agents/{role}-hardened`.")
     return verdicts
 
@@ -153,7 +162,7 @@ def hardened_items(game: EmpiricalGame, records: Mapping[str, Mapping[str, Any]]
             f"round {entry['round']}: {entry['exploiter']} won {entry['exploiter_win_rate']:.2f} against "
             + ", ".join(f"{name} {p:.2f}" for name, p in entry["trained_against"].items())
             for entry in rounds)
-        items.append(f"Hardened {role} (`RUN/agents/{role}-hardened`, {len(rounds)} rounds of "
+        items.append(f"Hardened {role} (`RUN/agents/{role}-hardened`, {hardening_curve(rounds)[1]} rounds of "
                      f"{record.get('hardening', {}).get('frames', '?')}-frame exploiters): {support}; worst "
                      f"case {agent.value:.2f} against {agent.worst_opponent}. Each round's exploiter against "
                      f"the mixture it trained on (the agent's exploitability by round): {curve}. A fresh "

@@ -46,3 +46,13 @@ def test_the_verdict_says_when_the_agent_is_mostly_handcrafted_members() -> None
     assert "80% of its weight is on handcrafted members the run did not train (P0)" in agent_verdict(
         agent_table(game, mostly, "P1"), mostly)
     assert "handcrafted" not in agent_verdict(agent_table(game, learned, "P1"), learned)
+
+
+def test_hardening_curve_joins_a_rounds_exploiters_and_counts_rounds() -> None:
+    """Two rounds of two exploiters read as two rounds, each with both exploiters' win rates."""
+    from skyduel.reports.agents import hardening_curve
+
+    rounds = [{"round": 1, "exploiter_win_rate": 1.0}, {"round": 1, "exploiter_win_rate": 0.97},
+              {"round": 2, "exploiter_win_rate": 0.78}, {"round": 2, "exploiter_win_rate": 1.0}]
+    assert hardening_curve(rounds) == ("1.00 / 0.97 -> 0.78 / 1.00", 2)
+    assert hardening_curve(rounds[::2]) == ("1.00 -> 0.78", 2)

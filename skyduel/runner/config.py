@@ -308,7 +308,7 @@ def load_run_config(path: str | Path) -> RunConfig:
 
 def quick_default(method: str = "amspbh", seed: int = 0) -> RunConfig:
     """Return the embedded quick default: small nets, two generations and a hardened pursuer agent: 17-19
-    minutes on 2 idle CPU cores for the generations, then 8-14 on one core for the hardening.
+    minutes on 2 idle CPU cores for the generations, then 8-14 for the hardening.
 
     Budgets: the ``cpu`` PPO preset ([128, 128] nets) on 512 games x 24 steps per rollout for the pursuer
     and 256 games for the evader (``oracles.evader_num_envs``: twice the updates per frame); generation 0
@@ -322,8 +322,9 @@ def quick_default(method: str = "amspbh", seed: int = 0) -> RunConfig:
     roles of a generation train at the same time in two worker processes (``skyduel run --workers``). 128
     episodes per matchup before each generation and 256 in the final evaluation, which also plays the
     held-out pool (``skyduel.oracles.heldout``: never trained against). The pursuer agent is then hardened
-    in two rounds: each trains a fresh 4M-frame evader against its current mixture and re-solves the
-    mixture over the same pursuers (``[evaluation] hardening_rounds``, ``RUN/agents/pursuer-hardened``).
+    in two rounds: each trains two fresh 4M-frame evaders at once (one per core, their own seeds) against
+    its current mixture and re-solves the mixture over the same pursuers (``[evaluation] hardening_rounds``,
+    ``hardening_exploiters``, ``RUN/agents/pursuer-hardened``).
     Why these choices, and the results they give, are in papers/amspbh/README.md.
     """
     final_opponents = (*EvaluationConfig().final_opponents, *HELDOUT_OPPONENTS)
@@ -338,13 +339,15 @@ def quick_default(method: str = "amspbh", seed: int = 0) -> RunConfig:
         pretrain=PretrainConfig(pursuer_opponents=("trajectories",), frames=5_000_000),
         oracles=OracleConfig(pursuer="imitation:frpn", evader_num_envs=256,
                              imitation=ImitationConfig(kickstart_steps=8, kickstart_members="first")),
-        # The pursuer agent is hardened against two fresh exploiters (skyduel.runner.hardening): the Nash of
+        # The pursuer agent is hardened against fresh exploiters (skyduel.runner.hardening): the Nash of
         # the final populations deploys the last pursuer alone and a fresh evader escapes it in 0.90-1.00
         # of the games; hardened, 0.56-0.89 over six seeds, mean 0.72, FRPN 0.83 (papers/amspbh/README.md,
-        # "Hardening the pursuer agent").
+        # "Hardening the pursuer agent"). Two exploiters a round use the core one leaves idle: on seeds 0-2
+        # a fresh exploiter's mean 0.85 -> 0.76, max 0.93 -> 0.83, at 1.08x the wall time ("Two exploiters
+        # per hardening round").
         evaluation=EvaluationConfig(training_episodes=128, final_episodes=256, num_envs=4096,
                                     final_opponents=final_opponents, hardening_rounds=2,
-                                    hardening_roles=("pursuer",)),
+                                    hardening_roles=("pursuer",), hardening_exploiters=2),
         ppo_preset="cpu",
         ppo=dataclasses.replace(PPOConfig.cpu(), compile_update=True, selection_points=16,
                                 selection_games=256, selection_conditions=("training", "evaluation"),

@@ -165,7 +165,8 @@ def test_configs_saved_before_the_typed_form_load_as_the_same_config() -> None:
     # Written when the quick default still kickstarted every generation, its evader trained on the run's
     # 512 games and its update was not compiled, with 4 checkpoints by mixture win rate on 128 games and no
     # finalists scored again, its pursuer pretrained against APF too, and without the held-out pool in its
-    # final evaluation and without hardening the pursuer agent (the default it had then).
+    # final evaluation and without hardening the pursuer agent (the default it had then: one exploiter a
+    # round, where hardening ran).
     then = quick_default("amsdrl", seed=3)
     pretrain = dataclasses.replace(then.pretrain, pursuer_opponents=("trajectories", "apf"))
     then = then.with_changes(pretrain=pretrain, oracles=dataclasses.replace(
@@ -174,7 +175,8 @@ def test_configs_saved_before_the_typed_form_load_as_the_same_config() -> None:
         ppo=dataclasses.replace(then.ppo, compile_update=False, selection_points=4, selection_games=128,
                                 selection_rule="mixture", selection_tolerance=0.03, selection_finalists=0),
         evaluation=dataclasses.replace(then.evaluation, final_opponents=EvaluationConfig().final_opponents,
-                                       hardening_rounds=0, hardening_roles=("pursuer", "evader")))
+                                       hardening_rounds=0, hardening_roles=("pursuer", "evader"),
+                                       hardening_exploiters=1))
     assert load_run_config(SAVED / "quick_default_amsdrl.toml") == then
     custom = load_run_config(SAVED / "toy_custom.toml")
     assert custom.method.meta_solver == Hedge(gamma=0.5, eta=2.0)

@@ -190,12 +190,12 @@ def harden(hardening: Hardening, members: Sequence[Any], oracle: Oracle, evaluat
     per_member = np.full(len(members), int(games), dtype=np.int64)
     for number in range(hardening.rounds_played + 1, rounds + 1):
         mixture = hardening.mixture()  # every exploiter of the round answers the same agent
+        support = training_support(mixture)
+        weights = mixture[support] / mixture[support].sum()
         played = []
         for index in range(exploiters_per_round):
             kept = done(number, index) if done is not None else None
             if kept is None:
-                support = training_support(mixture)
-                weights = mixture[support] / mixture[support].sum()
                 seed = seed_of_round(number, index)
                 exploiter = oracle.best_response(exploiter_role, [members[i] for i in support], weights,
                                                  budget=budget, warm_start=None, seed=seed,

@@ -290,6 +290,7 @@ def harden_run(root: str | Path, request: HardeningRequest, world: World | None 
         for role in roles:
             mixture = states[role].mixture()
             support = training_support(mixture)
+            weights = mixture[support] / mixture[support].sum()
             for index in range(request.exploiters):
                 name = exploiter_name(role, number, index)
                 folder = exploiter_folder(members_root, role, number, index)
@@ -297,10 +298,9 @@ def harden_run(root: str | Path, request: HardeningRequest, world: World | None 
                         or read_member(folder) is not None:
                     continue
                 pending.append((role, folder))
-                requests.append(fresh_request(opposite(role), [members[role][i] for i in support],
-                                              mixture[support] / mixture[support].sum(), request.frames,
-                                              exploiter_seed(config.seed, role, number, index), folder,
-                                              oracles[role]))
+                seed = exploiter_seed(config.seed, role, number, index)
+                requests.append(fresh_request(opposite(role), [members[role][i] for i in support], weights,
+                                              request.frames, seed, folder, oracles[role]))
         if requests:
             train_all(world, requests)  # every exploiter of the round, of every role, at once on the workers
             for role, folder in pending:

@@ -46,6 +46,10 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     parser.add_argument("--exploiters", type=int, default=None,
                         help="fresh exploiters per round and role, trained at once on the workers (default: "
                              "the config's evaluation.hardening_exploiters)")
+    parser.add_argument("--agent-tolerance", type=float, default=None,
+                        help="worst case the hardened agent gives up for the maximum-entropy mixture "
+                             "(default: the config's evaluation.agent_tolerance); with every round cached, "
+                             "only the agent is written again")
     parser.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1),
                         help="exploiters trained at once in worker processes (default min(2, cores))")
     parser.set_defaults(handler=run)
@@ -71,14 +75,15 @@ def run(args: argparse.Namespace) -> int:
     games = args.games if args.games is not None else config.evaluation.final_episodes
     roles = ("pursuer", "evader") if args.role == "both" else (args.role,)
     exploiters = args.exploiters if args.exploiters is not None else config.evaluation.hardening_exploiters
-    request = HardeningRequest(args.rounds, frames, games, roles, exploiters=exploiters)
+    tolerance = config.evaluation.agent_tolerance if args.agent_tolerance is None else args.agent_tolerance
+    request = HardeningRequest(args.rounds, frames, games, roles, exploiters=exploiters, tolerance=tolerance)
     members = root / HARDENING_FOLDER / str(frames) / "members"
     with process_world(config, members, min(args.workers, len(roles) * exploiters)) as world:
         states = harden_run(root, request, world, config)
     for role, state in states.items():
         curve = ", ".join(f"round {r.round} ({r.exploiter}) {r.exploiter_win_rate:.2f}" for r in state.rounds)
-        value, worst = state.value()
-        support = ", ".join(f"{name} {p:.2f}" for name, p in zip(state.members, state.mixture(), strict=True)
+        mixture, value, worst = state.agent(request.tolerance)
+        support = ", ".join(f"{name} {p:.2f}" for name, p in zip(state.members, mixture, strict=True)
                             if p > 1e-6)
         print(f"{role.value}: exploiter win rate against the agent it trained on: {curve}")
         print(f"  hardened agent {hardened_agent_folder(root, role)}: {support}; worst case {value:.2f} "

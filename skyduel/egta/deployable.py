@@ -21,6 +21,14 @@ Which members the agent may deploy (``candidates``, ``AGENT_CANDIDATES``):
   maximin over its learned members against the *whole* opposite population, handcrafted members included.
   A role without a learned member keeps its population.
 
+How sure the mixture's worst case must be (``tolerance``, default 0): the linear program's maximin is a
+vertex that drops every member whose worst case is a little below the best, however well it does against
+the other opponents, though each win rate is known only to the noise of its games. With ``tolerance > 0``
+each role's mixture is instead the one of largest entropy among those whose worst case is within
+``tolerance`` of the maximin value (``skyduel.meta_solvers.max_entropy_maximin``): it gives up at most
+``tolerance`` of the guarantee to keep every member the tolerance allows. The two roles are then solved
+separately (each against the whole opposite population), so the pair is a ``2 * tolerance``-equilibrium.
+
 Each agent records the share of its weight on handcrafted members (``handcrafted_share``): a Nash evader
 agent that is mostly the non-reactive trajectory evaders is a correct equilibrium of the restricted game
 and a poor evader to deploy, and the report says so.
@@ -37,7 +45,7 @@ import pandas as pd
 
 from skyduel.egta.empirical_game import EmpiricalGame
 from skyduel.egta.members import EmpiricalGameError
-from skyduel.meta_solvers import nash_zero_sum
+from skyduel.meta_solvers import max_entropy_maximin, nash_zero_sum
 
 __all__ = ["AGENT_CANDIDATES", "AGENT_RULES", "DeployableAgent", "agent_win_rates", "deployable_agents"]
 
@@ -61,6 +69,7 @@ class DeployableAgent:
     opponents: tuple[str, ...]  # the opposite population the agent was chosen against
     handcrafted: tuple[str, ...] = ()  # the members of ``members`` that are handcrafted policies
     candidates: str = "population"  # the candidate rule (``AGENT_CANDIDATES``) that chose ``members``
+    tolerance: float = 0.0  # the worst case given up for entropy (0: the linear program's maximin)
 
     def handcrafted_share(self) -> float:
         """The mixture's total probability on handcrafted members (0 for an agent of learned members)."""
@@ -119,8 +128,11 @@ def _best_member(names: Sequence[str], rates: np.ndarray) -> tuple[str, float]:
     return names[best], float(worst[best])
 
 
-def _maximin(rates: np.ndarray) -> np.ndarray:
-    """The row player's maximin mixture of the win rates ``rates`` (rows: own, columns: opponents)."""
+def _maximin(rates: np.ndarray, tolerance: float = 0.0) -> np.ndarray:
+    """The row player's maximin mixture of the win rates ``rates`` (rows: own, columns: opponents); with
+    ``tolerance > 0`` the maximum-entropy mixture within ``tolerance`` of its worst case."""
+    if tolerance > 0.0:
+        return max_entropy_maximin(rates, tolerance)[0]
     mixture = np.clip(np.asarray(nash_zero_sum(rates)[0], dtype=np.float64), 0.0, None)
     return mixture / mixture.sum()
 
@@ -138,11 +150,14 @@ def _candidates(game: EmpiricalGame, own: Sequence[str], rule: str) -> list[int]
 
 
 def deployable_agents(game: EmpiricalGame, populations: Mapping[str, Sequence[str]] | None = None,
-                      candidates: str = "population") -> dict[str, DeployableAgent]:
+                      candidates: str = "population", tolerance: float = 0.0) -> dict[str, DeployableAgent]:
     """Each role's deployable agent from the win rates of ``game`` over ``populations`` (default: every
     member of each role). With ``candidates="population"`` the two roles' Nash mixtures are one equilibrium
     of that zero-sum win-rate game; with ``"learned"`` each role's mixture is its maximin over its learned
-    members against the whole opposite population (module docstring)."""
+    members against the whole opposite population; ``tolerance > 0`` takes each role's maximum-entropy
+    mixture within ``tolerance`` of its maximin worst case (module docstring)."""
+    if not 0.0 <= tolerance < 1.0:
+        raise EmpiricalGameError(f"deployable agents: tolerance must be in [0, 1), got {tolerance}")
     row_role, column_role = game.roles
     chosen = populations or {role: game.names(role) for role in game.roles}
     rows, columns = list(chosen[row_role]), list(chosen[column_role])
@@ -150,11 +165,11 @@ def deployable_agents(game: EmpiricalGame, populations: Mapping[str, Sequence[st
         raise EmpiricalGameError("deployable agents: both populations need a member")
     rates = _win_rates(game, rows, columns)
     row_keep, column_keep = _candidates(game, rows, candidates), _candidates(game, columns, candidates)
-    if len(row_keep) == len(rows) and len(column_keep) == len(columns):
+    if tolerance == 0.0 and len(row_keep) == len(rows) and len(column_keep) == len(columns):
         row_mixture, column_mixture, _ = nash_zero_sum(rates)  # one equilibrium of the whole game
         mixtures = [np.asarray(row_mixture, dtype=np.float64), np.asarray(column_mixture, dtype=np.float64)]
     else:
-        mixtures = [_maximin(rates[row_keep]), _maximin(1.0 - rates[:, column_keep].T)]
+        mixtures = [_maximin(rates[row_keep], tolerance), _maximin(1.0 - rates[:, column_keep].T, tolerance)]
     agents = {}
     for role, own, other, keep, mixture, own_rates in (
             (row_role, rows, columns, row_keep, mixtures[0], rates),
@@ -168,7 +183,7 @@ def deployable_agents(game: EmpiricalGame, populations: Mapping[str, Sequence[st
         handcrafted = tuple(name for name in members if game.member(name).kind != "learned")
         agents[role] = DeployableAgent(role, tuple(members), tuple(float(p) for p in mixture),
                                        float(against[worst]), other[worst], best, best_worst, tuple(other),
-                                       handcrafted, candidates)
+                                       handcrafted, candidates, float(tolerance))
     return agents
 
 

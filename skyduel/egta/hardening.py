@@ -13,6 +13,9 @@ round, and lets the agent's mixture over its *fixed* population answer:
         play each X_k,j against every member of the population; they join the opponents (never the
         population)
     the hardened agent = the maximin mixture against the opponents and every X_k,j
+                         (``Hardening.agent(tolerance)``: with a tolerance, the maximum-entropy
+                         mixture within it of that worst case; the exploiters always train against the
+                         exact maximin sigma_k, the double oracle's target)
 
 This is the double-oracle iteration (McMahan, Gordon and Blum, "Planning in the presence of cost functions
 controlled by an adversary", ICML 2003) with the agent's strategy set held fixed: the mixture moves towards
@@ -41,7 +44,7 @@ import numpy as np
 from skyduel.egta.exploit import Evaluator
 from skyduel.egta.members import EmpiricalGameError
 from skyduel.egta.oracle import Oracle
-from skyduel.meta_solvers import nash_zero_sum
+from skyduel.meta_solvers import max_entropy_maximin, nash_zero_sum
 
 __all__ = ["Hardening", "HardeningRound", "harden", "maximin_mixture"]
 
@@ -134,6 +137,16 @@ class Hardening:
         """The current agent's worst expected win rate over every opponent so far, and that opponent."""
         _, value, worst = maximin_mixture(self.table())
         return value, self.all_opponents()[worst]
+
+    def agent(self, tolerance: float = 0.0) -> tuple[np.ndarray, float, str]:
+        """The agent to deploy, its worst expected win rate over every opponent so far and that opponent:
+        ``mixture()``, or with ``tolerance > 0`` the maximum-entropy mixture whose worst case is within
+        ``tolerance`` of the maximin value (``skyduel.meta_solvers.max_entropy_maximin``)."""
+        table = self.table()
+        mixture = max_entropy_maximin(table, tolerance)[0] if tolerance > 0.0 else self.mixture()
+        against = mixture @ table
+        worst = int(np.argmin(against))
+        return mixture, float(against[worst]), self.all_opponents()[worst]
 
     @property
     def rounds_played(self) -> int:

@@ -31,7 +31,7 @@ from skyduel.meta_solvers.metrics import (
     relative_population_performance,
     triangularity_index,
 )
-from skyduel.meta_solvers.nash import maximin_strategy, nash_zero_sum
+from skyduel.meta_solvers.nash import max_entropy_maximin, maximin_strategy, nash_zero_sum
 from skyduel.meta_solvers.solvers import (
     AlphaRank,
     Hedge,
@@ -72,6 +72,7 @@ __all__ = [
     "get",
     "hedge",
     "latest",
+    "max_entropy_maximin",
     "maximin_strategy",
     "meta_solver_class",
     "meta_strategy_profile",

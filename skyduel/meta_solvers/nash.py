@@ -1,15 +1,17 @@
-"""Two-player zero-sum Nash equilibria by linear programming (scipy ``linprog`` with HiGHS)."""
+"""Two-player zero-sum Nash equilibria by linear programming (scipy ``linprog`` with HiGHS), and the
+maximum-entropy mixture among those within a tolerance of the maximin value (scipy ``minimize``)."""
 
 from __future__ import annotations
 
 from typing import Any
 
 import numpy as np
-from scipy.optimize import linprog
+from scipy.optimize import linprog, minimize
+from scipy.special import logsumexp, softmax
 
-from skyduel.meta_solvers._validation import MetaSolverError, as_payoff_matrix
+from skyduel.meta_solvers._validation import MetaSolverError, as_payoff_matrix, check_in_range
 
-__all__ = ["maximin_strategy", "nash_zero_sum"]
+__all__ = ["max_entropy_maximin", "maximin_strategy", "nash_zero_sum"]
 
 # HiGHS tolerances tighter than its 1e-7 defaults, so that NashConv of the result is ~1e-9 or below.
 _HIGHS_OPTIONS = {"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10}
@@ -52,3 +54,43 @@ def nash_zero_sum(payoffs: Any, samples: Any | None = None) -> Any:
 
     xs, ys, values, _ = nash_zero_sum_batch(as_draws(samples, A.shape, "payoff samples"))
     return Estimate.from_draws(x, xs), Estimate.from_draws(y, ys), Estimate.from_draws(value, values)
+
+
+def max_entropy_maximin(payoffs: Any, tolerance: float) -> tuple[np.ndarray, float]:
+    """Return the row player's mixture of largest entropy among those whose worst case over the columns is
+    at least the maximin value minus ``tolerance``, and that worst case.
+
+    The maximin linear program returns a vertex: it drops every row whose worst case is a little below the
+    best, however well the row does against the other columns. When the payoffs are estimates (win rates
+    over a few hundred games), a worst case is only known up to their noise, and the least committed mixture
+    within ``tolerance`` of it spreads over every row that the tolerance allows. The problem is strictly
+    concave with linear constraints, so the mixture is unique; with ``tolerance = 0`` it is the
+    maximum-entropy maximin strategy (the maximum-entropy Nash of Balduzzi, Tuyls, Perolat and Graepel,
+    "Re-evaluating Evaluation", NeurIPS 2018). It is solved in the dual, where x is ``softmax(A @ lam)``
+    for multipliers ``lam >= 0`` of the columns' constraints (L-BFGS-B), then moved towards the maximin
+    strategy just as far as needed to meet the constraints exactly."""
+    A = as_payoff_matrix(payoffs)
+    check_in_range("tolerance", tolerance, 0.0)
+    maximin, value = maximin_strategy(A)
+    floor = value - float(tolerance)
+    if tolerance == 0.0 and A.shape[0] == 1:
+        return maximin, value
+
+    def dual(multipliers: np.ndarray) -> tuple[float, np.ndarray]:
+        """The dual objective logsumexp(A lam) - floor * sum(lam) and its gradient."""
+        logits = A @ multipliers
+        return float(logsumexp(logits) - floor * multipliers.sum()), A.T @ softmax(logits) - floor
+
+    result = minimize(dual, np.zeros(A.shape[1]), jac=True, method="L-BFGS-B",
+                      bounds=[(0.0, None)] * A.shape[1], options={"maxiter": 1000, "gtol": 1e-10})
+    mixture = softmax(A @ result.x)
+    # Solver tolerance may leave a constraint short by a hair; the maximin strategy meets every one with
+    # room to spare (by ``tolerance``), so the least step towards it restores them all.
+    short = floor - mixture @ A
+    if short.max() > 0.0:
+        room = maximin @ A - mixture @ A
+        step = float(np.max(np.where(short > 0.0, short / np.maximum(room, 1e-300), 0.0)))
+        mixture = (1.0 - min(step, 1.0)) * mixture + min(step, 1.0) * maximin
+    mixture = np.clip(mixture, 0.0, None)
+    mixture /= mixture.sum()
+    return mixture, float(np.min(mixture @ A))

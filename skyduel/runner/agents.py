@@ -8,7 +8,9 @@ mixture (one member drawn per engagement); ``--agent-rule best_member`` plays th
 The agent's expected win rate against any opponent of the final evaluation is the mixture-weighted win
 rate of its members in that table (``agent_win_rates``), so the report compares it with FRPN / APF on the
 very same games. ``[evaluation] agent_candidates = "learned"`` restricts each agent to the members the run
-trained; ``rechoose_agents`` applies either rule to a finished run without writing anything.
+trained; ``[evaluation] agent_tolerance`` gives up that much of each agent's maximin worst case for the
+maximum-entropy mixture within it; ``rechoose_agents`` applies any rule to a finished run without writing
+anything.
 """
 
 from __future__ import annotations
@@ -40,13 +42,24 @@ _RULE = {"population": "Nash (maximin) mixture of the final evaluation's win rat
                     "against the whole opposite final population"}
 
 
+def _rule(candidates: str, tolerance: float) -> str:
+    """The rule an agent record states."""
+    if tolerance == 0.0:
+        return _RULE[candidates]
+    return (f"{_RULE[candidates]}, refined: the maximum-entropy mixture within {tolerance:g} of its maximin "
+            "worst case")
+
+
 def write_agents(root: str | Path, game: EmpiricalGame, populations: dict[Role, list[str]],
-                 learned: set[str], candidates: str = "population") -> dict[Role, DeployableAgent]:
+                 learned: set[str], candidates: str = "population",
+                 tolerance: float = 0.0) -> dict[Role, DeployableAgent]:
     """Choose and write both roles' agents from ``game`` over ``populations`` (``learned``: the names
     whose policies are member folders under ``RUN/members``; ``candidates``: the members an agent may
-    deploy, ``skyduel.egta.deployable.AGENT_CANDIDATES``)."""
+    deploy, ``skyduel.egta.deployable.AGENT_CANDIDATES``; ``tolerance``: the worst case given up for
+    entropy)."""
     root = Path(root)
-    agents = deployable_agents(game, {role.value: names for role, names in populations.items()}, candidates)
+    agents = deployable_agents(game, {role.value: names for role, names in populations.items()}, candidates,
+                               tolerance)
     written = {}
     for role in ROLES:
         agent = agents[role.value]
@@ -55,7 +68,7 @@ def write_agents(root: str | Path, game: EmpiricalGame, populations: dict[Role, 
         folders = {name: f"../../members/{role.value}/{name}" if name in learned else None
                    for name in agent.members}
         record = {**agent.to_dict(), "label": f"{role.value}-agent", "member_folders": folders,
-                  "rule": f"{_RULE[candidates]}; best_member: the member with the best worst case",
+                  "rule": f"{_rule(candidates, tolerance)}; best_member: the member with the best worst case",
                   "game": "final evaluation (evaluation spawn, nominal dynamics, deterministic actors)"}
         atomic_write_text(folder / AGENT_FILE, json.dumps(record, indent=2))
         written[role] = agent
@@ -80,9 +93,10 @@ def read_agents(root: str | Path) -> dict[Role, DeployableAgent]:
     return agents
 
 
-def rechoose_agents(root: str | Path, candidates: str) -> dict[Role, DeployableAgent]:
-    """Both roles' agents of the finished run ``root`` under the rule ``candidates``, over the populations
-    its recorded agents were chosen from, on its final evaluation's games; nothing is written."""
+def rechoose_agents(root: str | Path, candidates: str, tolerance: float = 0.0) -> dict[Role, DeployableAgent]:
+    """Both roles' agents of the finished run ``root`` under the rule ``candidates`` and ``tolerance``, over
+    the populations its recorded agents were chosen from, on its final evaluation's games; nothing is
+    written."""
     from skyduel.runner.summary import load_evaluation_game
 
     recorded = read_agents(root)
@@ -92,5 +106,5 @@ def rechoose_agents(root: str | Path, candidates: str) -> dict[Role, DeployableA
     if recorded[Role.PURSUER].candidates != "population":  # the populations are the agents' opponents
         populations = {Role.PURSUER.value: list(recorded[Role.EVADER].opponents),
                        Role.EVADER.value: list(recorded[Role.PURSUER].opponents)}
-    agents = deployable_agents(load_evaluation_game(root), populations, candidates)
+    agents = deployable_agents(load_evaluation_game(root), populations, candidates, tolerance)
     return {role: agents[role.value] for role in ROLES}

@@ -122,6 +122,11 @@ class EvaluationConfig(Checked):
     """Which members the run's deployable agents may deploy (``skyduel.egta.deployable``): ``population``
     (PSRO's Nash over each final population, handcrafted pretraining opponents included) or ``learned``
     (each role's maximin over the members the run trained, against the whole opposite population)."""
+    agent_tolerance: float = bounded(0.0, 0.0, 0.99)
+    """How much of its maximin worst case each deployable agent (the run's and the hardened one) gives up
+    for entropy (``skyduel.egta.deployable``): 0 (the default) deploys the linear program's maximin
+    mixture; a positive value the maximum-entropy mixture within it of that worst case. It chooses the
+    output only: the hardening's exploiters train against the exact maximin either way."""
     trajectory_plots: int = bounded(3, 0)
     """Representative engagements drawn as top-view trajectories in the report (0: none)."""
     hardening_rounds: int = bounded(0, 0)

@@ -49,7 +49,7 @@ _PRETRAINING_FREE_KEYS = ("generations", "frames_per_oracle", "ppo.retention_coe
 _FINAL_ONLY_KEYS = ("generations", "evaluation.final_episodes", "evaluation.final_opponents",
                     "evaluation.agent_candidates", "evaluation.trajectory_plots",
                     "evaluation.hardening_rounds", "evaluation.hardening_roles",
-                    "evaluation.hardening_exploiters")
+                    "evaluation.hardening_exploiters", "evaluation.agent_tolerance")
 
 
 def _differing_keys(source: RunConfig, config: RunConfig) -> dict[str, str]:

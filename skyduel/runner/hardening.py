@@ -97,6 +97,7 @@ class HardeningRequest:
     roles: tuple[str, ...] = ("pursuer", "evader")
     oracle: dict[str, str] | None = None  # exploiter oracle per exploiter role (None: the run config's)
     exploiters: int = 1
+    tolerance: float = 0.0  # the hardened agent's worst case given up for entropy (the written agent only)
 
     def __post_init__(self) -> None:
         """Check the budget and the roles."""
@@ -108,6 +109,8 @@ class HardeningRequest:
             raise ConfigError(f"--games: must be >= 1, got {self.games}")
         if self.exploiters < 1:
             raise ConfigError(f"--exploiters: must be >= 1, got {self.exploiters}")
+        if not 0.0 <= self.tolerance < 1.0:
+            raise ConfigError(f"--agent-tolerance: must be in [0, 1), got {self.tolerance}")
         if not self.roles or any(role not in [r.value for r in ROLES] for role in self.roles):
             raise ConfigError(f"--role: give pursuer and/or evader, got {list(self.roles)}")
 
@@ -197,10 +200,11 @@ def _check_manifest(path: Path, wanted: dict[str, Any]) -> None:
     atomic_write_text(path, json.dumps(wanted, indent=2))
 
 
-def _write_agent(root: Path, state: Hardening, members: Sequence[Member], frames: int) -> Path:
-    """``RUN/agents/<role>-hardened/agent.json`` from the hardening so far."""
-    mixture = state.mixture()
-    value, worst = state.value()
+def _write_agent(root: Path, state: Hardening, members: Sequence[Member], frames: int,
+                 tolerance: float = 0.0) -> Path:
+    """``RUN/agents/<role>-hardened/agent.json`` from the hardening so far (``tolerance``:
+    ``Hardening.agent``)."""
+    mixture, value, worst = state.agent(tolerance)
     table = state.table()
     worst_cases = table.min(axis=1)
     order = sorted(range(len(members)), key=lambda i: (worst_cases[i], table[i].mean(), i))
@@ -213,10 +217,12 @@ def _write_agent(root: Path, state: Hardening, members: Sequence[Member], frames
         "value": value, "worst_opponent": worst, "best_member": state.members[best],
         "best_member_worst_case": float(worst_cases[best]), "opponents": list(state.all_opponents()),
         "handcrafted": [m.name for m in members if not m.learned], "candidates": "population",
-        "label": f"{role.value}{HARDENED_SUFFIX}",
+        "tolerance": float(tolerance), "label": f"{role.value}{HARDENED_SUFFIX}",
         "member_folders": {m.name: f"../../members/{role.value}/{m.name}" if m.learned else None
                            for m in members},
-        "rule": "maximin mixture over the run agent's population against its opponents and each hardening "
+        "rule": ("maximin mixture" if tolerance == 0.0 else
+                 f"maximum-entropy mixture within {tolerance:g} of the maximin worst case") +
+                " over the run agent's population against its opponents and each hardening "
                 "round's fresh exploiter (skyduel.egta.hardening); best_member: the member with the best "
                 "worst case over the same opponents",
         "game": "final evaluation (evaluation spawn, nominal dynamics, deterministic actors)",
@@ -308,7 +314,7 @@ def harden_run(root: str | Path, request: HardeningRequest, world: World | None 
         for role in roles:
             states[role] = _play_round(states[role], members[role], number, world, rounds, request,
                                        run_seed=config.seed, members_root=members_root)
-            _write_agent(root, states[role], members[role], request.frames)
+            _write_agent(root, states[role], members[role], request.frames, request.tolerance)
     return states
 
 

@@ -244,7 +244,7 @@ class GenerationLoop:
         populations = {role: [member.name for member in found] for role, found in members.items()}
         learned = {member.name for found in members.values() for member in found if member.learned}
         write_agents(self.directory.root, load_evaluation_game(self.directory.root), populations, learned,
-                     self.config.evaluation.agent_candidates)
+                     self.config.evaluation.agent_candidates, self.config.evaluation.agent_tolerance)
 
     def harden_agents(self) -> None:
         """Harden the deployable agents (``[evaluation] hardening_rounds``; ``skyduel.runner.hardening``) on
@@ -254,7 +254,8 @@ class GenerationLoop:
         evaluation = self.config.evaluation
         request = HardeningRequest(evaluation.hardening_rounds, self.config.frames_per_oracle,
                                    evaluation.final_episodes, tuple(evaluation.hardening_roles),
-                                   exploiters=evaluation.hardening_exploiters)
+                                   exploiters=evaluation.hardening_exploiters,
+                                   tolerance=evaluation.agent_tolerance)
         harden_run(self.directory.root, request, hardening_world(self.world, self.config, self.directory.root,
                                                                  request.frames), self.config)
 

@@ -147,3 +147,20 @@ def test_a_role_without_learned_members_keeps_its_population_and_old_records_sti
         record.pop(key)
     old = DeployableAgent.from_dict(record)
     assert old.candidates == "population" and old.handcrafted == () and old.handcrafted_share() == 0.0
+
+
+def test_a_tolerance_keeps_a_member_the_linear_program_drops_and_gives_up_at_most_that_much() -> None:
+    """The evader of a run whose last member escapes the strongest pursuer a little more often than an
+    earlier one, which escapes FRPN far more often: the maximin deploys the last alone; with a tolerance
+    of 0.05 the earlier one gets weight, the worst case falls by at most 0.05, and the record says so."""
+    escapes = np.array([[0.20, 0.60], [0.02, 0.97]])  # evaders x pursuers
+    game = _game(1.0 - escapes.T, ["P-gen02", "frpn"], ["E-gen02", "E-gen00"], episodes=1000)
+    exact = deployable_agents(game)["evader"]
+    assert exact.support() == {"E-gen02": pytest.approx(1.0)} and exact.tolerance == 0.0
+    tolerant = deployable_agents(game, tolerance=0.05)["evader"]
+    assert tolerant.support()["E-gen00"] > 0.2
+    assert exact.value - 0.05 - 1e-6 <= tolerant.value < exact.value
+    assert tolerant.tolerance == 0.05
+    assert DeployableAgent.from_dict(tolerant.to_dict()) == tolerant
+    with pytest.raises(EmpiricalGameError, match="tolerance"):
+        deployable_agents(game, tolerance=1.0)

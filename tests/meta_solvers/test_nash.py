@@ -6,7 +6,14 @@ import numpy as np
 import pytest
 from scipy.optimize import linprog
 
-from skyduel.meta_solvers import MetaSolverError, nash_conv, nash_zero_sum
+from skyduel.errors import ConfigError
+from skyduel.meta_solvers import (
+    MetaSolverError,
+    max_entropy_maximin,
+    maximin_strategy,
+    nash_conv,
+    nash_zero_sum,
+)
 from tests.meta_solvers.conftest import BIASED_RPS, MATCHING_PENNIES, RPS
 
 
@@ -73,3 +80,48 @@ def test_nan_payoffs_are_rejected_with_position() -> None:
 def test_empty_game_is_rejected() -> None:
     with pytest.raises(MetaSolverError, match="empty"):
         nash_zero_sum(np.zeros((0, 3)))
+
+
+def _entropy(mixture: np.ndarray) -> float:
+    """Shannon entropy (nats), 0 log 0 = 0."""
+    positive = mixture[mixture > 0]
+    return float(-(positive * np.log(positive)).sum())
+
+
+@pytest.mark.parametrize("tolerance", [0.0, 0.02, 0.1])
+def test_max_entropy_maximin_keeps_its_guarantee_and_beats_every_feasible_point(tolerance: float) -> None:
+    """Random 3-row games: the worst case stays within the tolerance of the maximin value, and neither the
+    linear program's maximin nor any mixture of a fine grid of the simplex that keeps that guarantee has a
+    larger entropy."""
+    rng = np.random.default_rng(3)
+    steps = 120
+    grid = np.array([(i, j, steps - i - j) for i in range(steps + 1) for j in range(steps + 1 - i)]) / steps
+    for _ in range(20):
+        game = rng.random((3, int(rng.integers(1, 5))))
+        mixture, worst = max_entropy_maximin(game, tolerance)
+        value = maximin_strategy(game)[1]
+        assert worst >= value - tolerance - 1e-9
+        assert worst == pytest.approx(float(np.min(mixture @ game)))
+        feasible = [*grid[(grid @ game).min(axis=1) >= value - tolerance], maximin_strategy(game)[0]]
+        assert _entropy(mixture) >= max(_entropy(point) for point in feasible) - 1e-6
+
+
+def test_max_entropy_maximin_spreads_where_the_linear_program_picks_a_vertex() -> None:
+    """Two copies of one row: the maximin strategies are every split between them, and the maximum-entropy
+    one is the even split. A row a little worse in the worst case and much better elsewhere gets weight
+    once the tolerance allows it, and a large tolerance gives the uniform mixture."""
+    twins, _ = max_entropy_maximin([[0.6, 0.4], [0.6, 0.4]], 0.0)
+    assert np.allclose(twins, 0.5, atol=1e-6)
+    game = np.array([[0.20, 0.60], [0.02, 0.97]])
+    assert np.allclose(maximin_strategy(game)[0], [1.0, 0.0])
+    spread, worst = max_entropy_maximin(game, 0.05)
+    assert worst == pytest.approx(0.15, abs=1e-6)  # the constraint binds: weight 0.05 / 0.18 on row two
+    assert spread[1] == pytest.approx(0.05 / 0.18, abs=1e-4)
+    assert np.allclose(max_entropy_maximin(game, 0.9)[0], 0.5)
+
+
+def test_max_entropy_maximin_rejects_a_negative_tolerance_and_bad_payoffs() -> None:
+    with pytest.raises(ConfigError, match="tolerance"):
+        max_entropy_maximin([[1.0, 0.0]], -0.1)
+    with pytest.raises(MetaSolverError, match="NaN"):
+        max_entropy_maximin([[np.nan, 0.0]], 0.1)

@@ -77,6 +77,24 @@ def test_hardening_resumes_adds_rounds_and_refuses_another_request(finished_run,
         harden_run(finished_run, HardeningRequest(2, FRAMES, 32, ("pursuer",)))
 
 
+def test_a_tolerance_rewrites_the_hardened_agent_from_the_cached_rounds_alone(finished_run,
+                                                                              monkeypatch) -> None:
+    """``--agent-tolerance`` on a hardening whose rounds are cached trains and plays nothing (it is not
+    part of the cache's manifest) and writes the maximum-entropy agent with its tolerance and worst case."""
+    import skyduel.runner.hardening as hardening
+
+    states = harden_run(finished_run, HardeningRequest(1, FRAMES, 64, ("pursuer",)))
+    monkeypatch.setattr(hardening, "train_all", lambda world, requests: pytest.fail("trained again"))
+    harden_run(finished_run, HardeningRequest(1, FRAMES, 64, ("pursuer",), tolerance=0.2))
+    record = json.loads((hardened_agent_folder(finished_run, "pursuer") / "agent.json").read_text())
+    mixture, value, worst = states[Role.PURSUER].agent(0.2)
+    assert record["tolerance"] == 0.2 and record["probabilities"] == pytest.approx(list(mixture))
+    assert (record["value"], record["worst_opponent"]) == (pytest.approx(value), worst)
+    assert record["value"] >= states[Role.PURSUER].value()[0] - 0.2 - 1e-9
+    with pytest.raises(ConfigError, match="agent-tolerance"):
+        HardeningRequest(1, FRAMES, 64, tolerance=1.0)
+
+
 def test_bad_requests_and_unfinished_runs_are_refused(tmp_path) -> None:
     """Rounds, frames, games and roles are checked; a run without agents says to finish it."""
     for changes, message in (({"rounds": 0}, "rounds"), ({"frames": 0}, "frames"), ({"games": 0}, "games"),

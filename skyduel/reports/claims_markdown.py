@@ -108,8 +108,9 @@ def claims_markdown(claims: Claims, figures: Mapping[str, str] | None = None, ru
                     "The final pursuer against APF and the held-out evaders, the final evader against the "
                     "held-out pursuers (`skyduel.oracles.heldout`), both against the other methods' final "
                     "members (`skyduel compare`; balanced = per seed the minimum of P and E vs learned); "
-                    "`agent` rows: the run's deployable agent (`RUN/agents`, its members' games weighted by "
-                    "its Nash mixture).", _metrics(claims, "ii"),
+                    "`agent` rows: the run's deployable agent (`RUN/agents`, or `RUN/agents/<role>-hardened` "
+                    "where the run was hardened; its members' games weighted by its mixture).",
+                    _metrics(claims, "ii"),
                     ("cross-method bars", figures.get("cross_method")))
     out += _section(claims, "iii", "Behavioural diversity",
                     "Distinct outcome profiles among a role's learned members (generation 0 to the last): a "

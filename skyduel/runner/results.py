@@ -11,11 +11,12 @@ the root works; ``<method>-s<seed>`` is the convention (``skyduel run``'s defaul
 ``<method>-seed<seed>`` works as well). Runs given explicitly as ``METHOD=DIR`` take the
 method label from the argument and the seed from the config. Per run: ``game/outcomes.parquet`` (final
 evaluation rows), ``progress.json`` (it must have finished), ``agents/<role>/agent.json`` (the deployable
-agents, where written), and each exploit cached by ``skyduel exploit``
-under ``RUN/exploit/<target>-<frames>/target/`` (``manifest.json``, ``scores.csv``; the target is a member
-``P-gen02`` or the final deployable agent ``pursuer-agent``), read with ``skyduel.runner.exploit``'s
-readers. The outcomes, a compare folder's ``compare.json`` and the exploit caches are checked as they are
-read: a missing or damaged one is a ``ConfigError`` naming the file and the problem.
+agents, where written; a role's hardened agent, ``agents/<role>-hardened``, takes its place where the run
+was hardened), and each exploit cached by ``skyduel exploit`` under ``RUN/exploit/<target>-<frames>/target/``
+(``manifest.json``, ``scores.csv``; the target is a member ``P-gen02`` or the final deployable agent,
+``pursuer-agent`` or ``pursuer-hardened``), read with ``skyduel.runner.exploit``'s readers. The outcomes,
+a compare folder's ``compare.json`` and the exploit caches are checked as they are read: a missing or
+damaged one is a ``ConfigError`` naming the file and the problem.
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ import numpy as np
 import pandas as pd
 
 from skyduel.config import read_toml
+from skyduel.egta.deployable import DeployableAgent
 from skyduel.errors import ConfigError
 from skyduel.reports.claims import CrossEvaluation, RunData
 from skyduel.reports.tables import learned_generation
@@ -96,21 +98,25 @@ def find_runs(root: str | Path | None, methods: Sequence[str], seeds: Sequence[i
     return {method: dict(sorted(found[method].items())) for method in methods}
 
 
-def read_exploits(folder: str | Path, generations: int) -> pd.DataFrame:
+def read_exploits(folder: str | Path, generations: int, hardened: Sequence[str] = ()) -> pd.DataFrame:
     """Every target exploit cached under ``folder/exploit`` (``skyduel.runner.exploit.cached_exploits``,
     kind ``target``), read with ``read_manifest`` and ``read_exploit_result`` and their checks (a damaged
     manifest or ``scores.csv`` is a ``ConfigError`` naming it; only exploiters scored against every target
     member count): one row per exploiter and target member (columns role, generation, kind, frames,
-    exploiter, member, wins, games). A target that is neither a learned member nor the run's agent (a
-    handcrafted policy) is left out."""
+    exploiter, member, wins, games). The run's agent of a role is its hardened agent (``<role>-hardened``)
+    for the roles in ``hardened``, else ``<role>-agent``; the other one's exploits are left out, as is a
+    target that is neither a learned member nor the agent (a handcrafted policy)."""
     frames = []
     for _, kind, path in cached_exploits(Path(folder)):
         if kind != "target":
             continue
         manifest = read_manifest(path)
         result = read_exploit_result(path)
-        if result.target.endswith("-agent"):
+        agent_target = f"{result.role}-hardened" if result.role in hardened else f"{result.role}-agent"
+        if result.target == agent_target:
             target_kind, generation = "agent", generations
+        elif result.target.endswith(("-agent", "-hardened")):
+            continue
         else:
             target_kind, generation = "member", learned_generation(result.target)
             if generation is None:
@@ -173,8 +179,10 @@ def read_run(folder: str | Path, method: str | None = None) -> RunData:
                           f"resume it: {summary.resume_command}")
     outcomes = _read_outcomes(folder / "game" / "outcomes.parquet")
     agents = {role: agent.support() for role, agent in summary.agents.items()}
+    agents.update({role: DeployableAgent.from_dict(record).support()  # the hardened agent replaces the run's
+                   for role, record in summary.hardened.items()})
     return RunData(label, summary.seed, summary.generations, outcomes,
-                   read_exploits(folder, summary.generations), str(folder), agents)
+                   read_exploits(folder, summary.generations, tuple(summary.hardened)), str(folder), agents)
 
 
 def read_runs(found: Mapping[str, Mapping[int, Path]]) -> dict[str, list[RunData]]:

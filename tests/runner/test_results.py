@@ -155,6 +155,27 @@ def test_exploits_are_read_per_generation_and_the_fall_is_judged(tmp_path: Path)
     assert len(fall) == 1 and fall[0].verdict == "resolved: amspbh gen 2 < amspbh gen 0"
 
 
+def test_a_hardened_agent_replaces_the_runs_agent_and_its_exploits(tmp_path: Path) -> None:
+    """Where ``skyduel harden`` wrote ``agents/pursuer-hardened``, the claims read that agent's mixture and
+    its exploits as the run's agent; the run agent's own exploits are left out."""
+    from skyduel.egta.deployable import DeployableAgent
+
+    folder = make_run(tmp_path, "amspbh", 0)
+    hardened = DeployableAgent("pursuer", ("frpn", "P-gen02"), (0.4, 0.6), 0.3, "E-gen01", "P-gen02", 0.2,
+                               ("E-gen00", "E-gen01"), ("frpn",))
+    (folder / "agents" / "pursuer-hardened").mkdir(parents=True)
+    (folder / "agents" / "pursuer-hardened" / "agent.json").write_text(json.dumps(hardened.to_dict()))
+    make_exploit(folder, "pursuer-agent", "pursuer", 1000, [0.9])
+    make_exploit(folder, "pursuer-hardened", "pursuer", 1000, [0.3], members=["frpn", "P-gen02"])
+    make_exploit(folder, "evader-agent", "evader", 1000, [0.1])
+    run = read_run(folder)
+    assert run.agents["pursuer"] == {"frpn": 0.4, "P-gen02": 0.6}
+    agent_rows = run.exploits[run.exploits["kind"] == "agent"]
+    assert set(agent_rows["role"]) == {"pursuer", "evader"}
+    pursuer = agent_rows[agent_rows["role"] == "pursuer"]
+    assert set(pursuer["member"]) == {"frpn", "P-gen02"} and (pursuer["wins"] == 30).all()
+
+
 def test_exploits_cached_on_some_seeds_are_judged_on_those_seeds_named(tmp_path: Path) -> None:
     for seed in range(5):
         folder = make_run(tmp_path, "amspbh", seed)

@@ -89,8 +89,8 @@ class DeployableAgent:
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> DeployableAgent:
-        """Rebuild an agent from ``to_dict`` output (a record from before ``handcrafted`` and ``candidates``
-        reads with their defaults)."""
+        """Rebuild an agent from ``to_dict`` output (a record from before ``handcrafted``, ``candidates`` and
+        ``tolerance`` reads with their defaults)."""
         fields = dataclasses.fields(cls)
         required = {f.name for f in fields if f.default is dataclasses.MISSING}
         missing = sorted(required - set(data))
@@ -100,6 +100,9 @@ class DeployableAgent:
         for key in ("members", "probabilities", "opponents", "handcrafted"):
             if key in values:
                 values[key] = tuple(values[key])
+        tolerance = values.get("tolerance", 0.0)
+        if not isinstance(tolerance, int | float) or not 0.0 <= float(tolerance) < 1.0:
+            raise EmpiricalGameError(f"agent record: tolerance must be a number in [0, 1), got {tolerance!r}")
         if values.get("candidates", "population") not in AGENT_CANDIDATES:
             raise EmpiricalGameError(f"agent record: candidates {values['candidates']!r} is not one of "
                                      f"{', '.join(AGENT_CANDIDATES)}")

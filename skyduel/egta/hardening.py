@@ -142,6 +142,8 @@ class Hardening:
         """The agent to deploy, its worst expected win rate over every opponent so far and that opponent:
         ``mixture()``, or with ``tolerance > 0`` the maximum-entropy mixture whose worst case is within
         ``tolerance`` of the maximin value (``skyduel.meta_solvers.max_entropy_maximin``)."""
+        if not 0.0 <= tolerance < 1.0:
+            raise EmpiricalGameError(f"hardening {self.role}: tolerance must be in [0, 1), got {tolerance}")
         table = self.table()
         mixture = max_entropy_maximin(table, tolerance)[0] if tolerance > 0.0 else self.mixture()
         against = mixture @ table

@@ -58,23 +58,22 @@ def nash_zero_sum(payoffs: Any, samples: Any | None = None) -> Any:
 
 def max_entropy_maximin(payoffs: Any, tolerance: float) -> tuple[np.ndarray, float]:
     """Return the row player's mixture of largest entropy among those whose worst case over the columns is
-    at least the maximin value minus ``tolerance``, and that worst case.
+    at least the maximin value minus ``tolerance`` (> 0), and that worst case.
 
     The maximin linear program returns a vertex: it drops every row whose worst case is a little below the
     best, however well the row does against the other columns. When the payoffs are estimates (win rates
     over a few hundred games), a worst case is only known up to their noise, and the least committed mixture
-    within ``tolerance`` of it spreads over every row that the tolerance allows. The problem is strictly
-    concave with linear constraints, so the mixture is unique; with ``tolerance = 0`` it is the
-    maximum-entropy maximin strategy (the maximum-entropy Nash of Balduzzi, Tuyls, Perolat and Graepel,
-    "Re-evaluating Evaluation", NeurIPS 2018). It is solved in the dual, where x is ``softmax(A @ lam)``
-    for multipliers ``lam >= 0`` of the columns' constraints (L-BFGS-B), then moved towards the maximin
-    strategy just as far as needed to meet the constraints exactly."""
+    within ``tolerance`` of it spreads over every row that the tolerance allows (in the spirit of the
+    maximum-entropy Nash of Balduzzi, Tuyls, Perolat and Graepel, "Re-evaluating Evaluation", NeurIPS
+    2018). The problem is strictly concave with linear constraints, so the mixture is unique. It is solved
+    in the dual, where x is ``softmax(A @ lam)`` for multipliers ``lam >= 0`` of the columns' constraints
+    (L-BFGS-B; the maximin strategy meets every constraint with ``tolerance`` to spare, so the dual optimum
+    is finite), then moved towards the maximin strategy as far as the solver's residual needs to meet the
+    constraints exactly; a residual above ``1e-6`` is an error, not a repair."""
     A = as_payoff_matrix(payoffs)
-    check_in_range("tolerance", tolerance, 0.0)
+    check_in_range("tolerance", tolerance, 0.0, low_open=True)
     maximin, value = maximin_strategy(A)
     floor = value - float(tolerance)
-    if tolerance == 0.0 and A.shape[0] == 1:
-        return maximin, value
 
     def dual(multipliers: np.ndarray) -> tuple[float, np.ndarray]:
         """The dual objective logsumexp(A lam) - floor * sum(lam) and its gradient."""
@@ -82,12 +81,14 @@ def max_entropy_maximin(payoffs: Any, tolerance: float) -> tuple[np.ndarray, flo
         return float(logsumexp(logits) - floor * multipliers.sum()), A.T @ softmax(logits) - floor
 
     result = minimize(dual, np.zeros(A.shape[1]), jac=True, method="L-BFGS-B",
-                      bounds=[(0.0, None)] * A.shape[1], options={"maxiter": 1000, "gtol": 1e-10})
+                      bounds=[(0.0, None)] * A.shape[1],
+                      options={"maxiter": 20_000, "maxfun": 40_000, "ftol": 0.0, "gtol": 1e-12})
     mixture = softmax(A @ result.x)
-    # Solver tolerance may leave a constraint short by a hair; the maximin strategy meets every one with
-    # room to spare (by ``tolerance``), so the least step towards it restores them all.
     short = floor - mixture @ A
-    if short.max() > 0.0:
+    if short.max() > 1e-6:  # pragma: no cover - a finite game with tolerance > 0 has a finite dual optimum
+        raise MetaSolverError(f"maximum-entropy maximin: the solver stopped {short.max():.2g} short of a "
+                              f"constraint ({result.message})")
+    if short.max() > 0.0:  # the least step towards the maximin strategy, which has room in every column
         room = maximin @ A - mixture @ A
         step = float(np.max(np.where(short > 0.0, short / np.maximum(room, 1e-300), 0.0)))
         mixture = (1.0 - min(step, 1.0)) * mixture + min(step, 1.0) * maximin

@@ -29,11 +29,11 @@ import numpy as np
 import pandas as pd
 
 from skyduel.config import read_toml
-from skyduel.egta.deployable import DeployableAgent
 from skyduel.errors import ConfigError
 from skyduel.reports.claims import CrossEvaluation, RunData
 from skyduel.reports.tables import learned_generation
 from skyduel.runner.exploit import cached_exploits, read_exploit_result, read_manifest
+from skyduel.runner.hardening import read_hardened_agents
 from skyduel.runner.summary import load_run_summary
 
 __all__ = ["COMPARE_FOLDER", "RUN_FOLDER", "compared_folders", "find_runs", "read_comparison",
@@ -98,14 +98,26 @@ def find_runs(root: str | Path | None, methods: Sequence[str], seeds: Sequence[i
     return {method: dict(sorted(found[method].items())) for method in methods}
 
 
-def read_exploits(folder: str | Path, generations: int, hardened: Sequence[str] = ()) -> pd.DataFrame:
+def _same_mixture(manifest: Mapping, agent: Mapping[str, float] | None) -> bool:
+    """Whether an exploit's target mixture (its manifest) is the agent's support (None: nothing to check)."""
+    if agent is None:
+        return True
+    trained = {str(name): float(p) for name, p in zip(manifest["members"], manifest["mixture"], strict=True)
+               if float(p) > 1e-6}
+    return trained.keys() == agent.keys() and all(abs(trained[m] - agent[m]) <= 1e-6 for m in agent)
+
+
+def read_exploits(folder: str | Path, generations: int, hardened: Sequence[str] = (),
+                  agents: Mapping[str, Mapping[str, float]] | None = None) -> pd.DataFrame:
     """Every target exploit cached under ``folder/exploit`` (``skyduel.runner.exploit.cached_exploits``,
     kind ``target``), read with ``read_manifest`` and ``read_exploit_result`` and their checks (a damaged
     manifest or ``scores.csv`` is a ``ConfigError`` naming it; only exploiters scored against every target
     member count): one row per exploiter and target member (columns role, generation, kind, frames,
     exploiter, member, wins, games). The run's agent of a role is its hardened agent (``<role>-hardened``)
     for the roles in ``hardened``, else ``<role>-agent``; the other one's exploits are left out, as is a
-    target that is neither a learned member nor the agent (a handcrafted policy)."""
+    target that is neither a learned member nor the agent (a handcrafted policy). With ``agents`` (each
+    role's agent support), an agent exploit trained against another mixture (the agent was chosen again
+    after it, say with another tolerance or more hardening rounds) is left out as stale."""
     frames = []
     for _, kind, path in cached_exploits(Path(folder)):
         if kind != "target":
@@ -114,6 +126,8 @@ def read_exploits(folder: str | Path, generations: int, hardened: Sequence[str] 
         result = read_exploit_result(path)
         agent_target = f"{result.role}-hardened" if result.role in hardened else f"{result.role}-agent"
         if result.target == agent_target:
+            if not _same_mixture(manifest, (agents or {}).get(result.role)):
+                continue
             target_kind, generation = "agent", generations
         elif result.target.endswith(("-agent", "-hardened")):
             continue
@@ -179,10 +193,10 @@ def read_run(folder: str | Path, method: str | None = None) -> RunData:
                           f"resume it: {summary.resume_command}")
     outcomes = _read_outcomes(folder / "game" / "outcomes.parquet")
     agents = {role: agent.support() for role, agent in summary.agents.items()}
-    agents.update({role: DeployableAgent.from_dict(record).support()  # the hardened agent replaces the run's
-                   for role, record in summary.hardened.items()})
+    hardened = {role.value: agent.support() for role, agent in read_hardened_agents(folder).items()}
+    agents.update(hardened)  # the hardened agent replaces the run's
     return RunData(label, summary.seed, summary.generations, outcomes,
-                   read_exploits(folder, summary.generations, tuple(summary.hardened)), str(folder), agents)
+                   read_exploits(folder, summary.generations, tuple(hardened), agents), str(folder), agents)
 
 
 def read_runs(found: Mapping[str, Mapping[int, Path]]) -> dict[str, list[RunData]]:

@@ -141,12 +141,14 @@ def test_an_exploiter_of_the_same_round_must_answer_that_rounds_mixture() -> Non
                seed_of_round=lambda k, j: 0, exploiters_per_round=0)
 
 
-def test_the_deployed_mixture_may_give_up_a_tolerance_while_the_exploiters_target_the_exact_maximin() -> None:
+def test_the_deployed_mixture_may_give_up_a_tolerance_of_its_worst_case() -> None:
     """A member a little worse against the worst opponent gets weight under a tolerance, which the agent's
-    worst case pays for (at most the tolerance); ``mixture()``, the exploiters' target, does not move."""
+    worst case pays for (at most the tolerance); without one the agent is ``mixture()``, the exploiters'
+    target."""
     start = Hardening("pursuer", ("P-gen02", "frpn"), ("E0", "E1"), np.array([[0.30, 0.95], [0.25, 0.99]]))
     exact, exact_value, exact_worst = start.agent()
     assert np.allclose(exact, start.mixture()) and (exact_value, exact_worst) == (start.value()[0], "E0")
     tolerant, value, worst = start.agent(0.05)
     assert tolerant[1] > 0.4 and exact_value - 0.05 - 1e-9 <= value < exact_value and worst == "E0"
-    assert np.allclose(start.mixture(), exact)
+    with pytest.raises(EmpiricalGameError, match="tolerance"):
+        start.agent(-0.1)

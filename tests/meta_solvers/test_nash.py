@@ -88,7 +88,7 @@ def _entropy(mixture: np.ndarray) -> float:
     return float(-(positive * np.log(positive)).sum())
 
 
-@pytest.mark.parametrize("tolerance", [0.0, 0.02, 0.1])
+@pytest.mark.parametrize("tolerance", [0.005, 0.02, 0.1])
 def test_max_entropy_maximin_keeps_its_guarantee_and_beats_every_feasible_point(tolerance: float) -> None:
     """Random 3-row games: the worst case stays within the tolerance of the maximin value, and neither the
     linear program's maximin nor any mixture of a fine grid of the simplex that keeps that guarantee has a
@@ -107,10 +107,10 @@ def test_max_entropy_maximin_keeps_its_guarantee_and_beats_every_feasible_point(
 
 
 def test_max_entropy_maximin_spreads_where_the_linear_program_picks_a_vertex() -> None:
-    """Two copies of one row: the maximin strategies are every split between them, and the maximum-entropy
-    one is the even split. A row a little worse in the worst case and much better elsewhere gets weight
+    """Two copies of one row: every split between them is maximin, and the maximum-entropy one is the even
+    split. A row a little worse in the worst case and much better elsewhere gets weight
     once the tolerance allows it, and a large tolerance gives the uniform mixture."""
-    twins, _ = max_entropy_maximin([[0.6, 0.4], [0.6, 0.4]], 0.0)
+    twins, _ = max_entropy_maximin([[0.6, 0.4], [0.6, 0.4]], 1e-3)
     assert np.allclose(twins, 0.5, atol=1e-6)
     game = np.array([[0.20, 0.60], [0.02, 0.97]])
     assert np.allclose(maximin_strategy(game)[0], [1.0, 0.0])
@@ -120,8 +120,31 @@ def test_max_entropy_maximin_spreads_where_the_linear_program_picks_a_vertex() -
     assert np.allclose(max_entropy_maximin(game, 0.9)[0], 0.5)
 
 
-def test_max_entropy_maximin_rejects_a_negative_tolerance_and_bad_payoffs() -> None:
-    with pytest.raises(ConfigError, match="tolerance"):
-        max_entropy_maximin([[1.0, 0.0]], -0.1)
+def test_max_entropy_maximin_matches_an_independent_primal_solve_on_larger_games() -> None:
+    """6 x 5 random games at small tolerances, where the dual is hardest to solve: the entropy equals that
+    of scipy's SLSQP on the primal problem (maximize entropy subject to the worst-case constraints)."""
+    from scipy.optimize import minimize
+
+    rng = np.random.default_rng(0)
+    for _ in range(6):
+        game = rng.random((6, 5))
+        for tolerance in (0.005, 0.05):
+            floor = maximin_strategy(game)[1] - tolerance
+            constraints = [{"type": "ineq", "fun": lambda x, g=game[:, j], f=floor: x @ g - f}
+                           for j in range(5)]
+            constraints.append({"type": "eq", "fun": lambda x: x.sum() - 1.0})
+            start = 0.999 * maximin_strategy(game)[0] + 0.001 / 6
+            primal = minimize(lambda x: float(np.sum(x * np.log(np.maximum(x, 1e-300)))), start,
+                              bounds=[(0.0, 1.0)] * 6, constraints=constraints, method="SLSQP",
+                              options={"ftol": 1e-14, "maxiter": 1000}).x
+            mixture, worst = max_entropy_maximin(game, tolerance)
+            assert worst >= floor - 1e-9
+            assert _entropy(mixture) == pytest.approx(_entropy(np.clip(primal, 0.0, None)), abs=1e-5)
+
+
+def test_max_entropy_maximin_rejects_a_tolerance_that_is_not_positive_and_bad_payoffs() -> None:
+    for tolerance in (-0.1, 0.0):
+        with pytest.raises(ConfigError, match="tolerance"):
+            max_entropy_maximin([[1.0, 0.0]], tolerance)
     with pytest.raises(MetaSolverError, match="NaN"):
         max_entropy_maximin([[np.nan, 0.0]], 0.1)

@@ -77,20 +77,28 @@ def test_hardening_resumes_adds_rounds_and_refuses_another_request(finished_run,
         harden_run(finished_run, HardeningRequest(2, FRAMES, 32, ("pursuer",)))
 
 
-def test_a_tolerance_rewrites_the_hardened_agent_from_the_cached_rounds_alone(finished_run,
-                                                                              monkeypatch) -> None:
-    """``--agent-tolerance`` on a hardening whose rounds are cached trains and plays nothing (it is not
-    part of the cache's manifest) and writes the maximum-entropy agent with its tolerance and worst case."""
+def test_a_tolerance_changes_the_written_agent_never_the_exploiters_target(finished_run, monkeypatch) -> None:
+    """With a tolerance, round 2's exploiter still trains against the exact maximin after round 1, and the
+    written agent is the maximum-entropy one within the tolerance. On cached rounds another tolerance
+    trains nothing (it is not part of the cache's manifest) and rewrites the agent."""
+    import dataclasses
+
     import skyduel.runner.hardening as hardening
 
-    states = harden_run(finished_run, HardeningRequest(1, FRAMES, 64, ("pursuer",)))
-    monkeypatch.setattr(hardening, "train_all", lambda world, requests: pytest.fail("trained again"))
-    harden_run(finished_run, HardeningRequest(1, FRAMES, 64, ("pursuer",), tolerance=0.2))
-    record = json.loads((hardened_agent_folder(finished_run, "pursuer") / "agent.json").read_text())
-    mixture, value, worst = states[Role.PURSUER].agent(0.2)
+    request = HardeningRequest(2, FRAMES, 64, ("pursuer",), tolerance=0.2)
+    state = harden_run(finished_run, request)[Role.PURSUER]
+    after_round_one = dataclasses.replace(state, rounds=state.rounds[:1])
+    assert state.rounds[1].mixture.tolist() == pytest.approx(after_round_one.mixture().tolist())
+    path = hardened_agent_folder(finished_run, "pursuer") / "agent.json"
+    record = json.loads(path.read_text())
+    mixture, value, worst = state.agent(0.2)
     assert record["tolerance"] == 0.2 and record["probabilities"] == pytest.approx(list(mixture))
     assert (record["value"], record["worst_opponent"]) == (pytest.approx(value), worst)
-    assert record["value"] >= states[Role.PURSUER].value()[0] - 0.2 - 1e-9
+    assert record["value"] >= state.value()[0] - 0.2 - 1e-9
+    monkeypatch.setattr(hardening, "train_all", lambda world, requests: pytest.fail("trained again"))
+    harden_run(finished_run, HardeningRequest(2, FRAMES, 64, ("pursuer",)))
+    exact = json.loads(path.read_text())
+    assert exact["tolerance"] == 0.0 and exact["probabilities"] == pytest.approx(state.mixture().tolist())
     with pytest.raises(ConfigError, match="agent-tolerance"):
         HardeningRequest(1, FRAMES, 64, tolerance=1.0)
 

@@ -54,7 +54,8 @@ def make_run(root: Path, method: str, seed: int, *, apf: float = 0.5, new: float
 
 
 def make_exploit(folder: Path, target: str, role: str, frames: int, rates: list[float],
-                 members: list[str] | None = None, games: int = 100) -> Path:
+                 members: list[str] | None = None, games: int = 100,
+                 mixture: list[float] | None = None) -> Path:
     """A cached ``skyduel exploit`` target folder as ``exploit_in_world`` writes it (the manifest of
     ``skyduel.runner.exploit._manifest``, ``scores.csv``): one exploiter per rate, which wins that share of
     its ``games`` against every target member (default: the target itself, or for an agent the final
@@ -64,7 +65,7 @@ def make_exploit(folder: Path, target: str, role: str, frames: int, rates: list[
     members = members or ([target] if "-gen" in target or target == "frpn"
                           else ["P-gen02" if role == "pursuer" else "E-gen02"])
     manifest = {"target": target, "role": role, "members": members,
-                "mixture": [1.0 / len(members)] * len(members), "digests": [""] * len(members),
+                "mixture": mixture or [1.0 / len(members)] * len(members), "digests": [""] * len(members),
                 "frames": frames, "games": games, "oracle": "ppo", "world": "quadrotor", "seed_of_games": 0}
     (path / "manifest.json").write_text(json.dumps(manifest, indent=2))
     pd.DataFrame([{"seed": k, "exploiter": f"X-seed{k}", "member": member, "wins": round(games * rate),
@@ -157,7 +158,8 @@ def test_exploits_are_read_per_generation_and_the_fall_is_judged(tmp_path: Path)
 
 def test_a_hardened_agent_replaces_the_runs_agent_and_its_exploits(tmp_path: Path) -> None:
     """Where ``skyduel harden`` wrote ``agents/pursuer-hardened``, the claims read that agent's mixture and
-    its exploits as the run's agent; the run agent's own exploits are left out."""
+    its exploits as the run's agent; the run agent's own exploits are left out, and so is an exploit of
+    another mixture than the hardened agent's (stale after the agent was chosen again)."""
     from skyduel.egta.deployable import DeployableAgent
 
     folder = make_run(tmp_path, "amspbh", 0)
@@ -166,7 +168,8 @@ def test_a_hardened_agent_replaces_the_runs_agent_and_its_exploits(tmp_path: Pat
     (folder / "agents" / "pursuer-hardened").mkdir(parents=True)
     (folder / "agents" / "pursuer-hardened" / "agent.json").write_text(json.dumps(hardened.to_dict()))
     make_exploit(folder, "pursuer-agent", "pursuer", 1000, [0.9])
-    make_exploit(folder, "pursuer-hardened", "pursuer", 1000, [0.3], members=["frpn", "P-gen02"])
+    path = make_exploit(folder, "pursuer-hardened", "pursuer", 1000, [0.3], members=["frpn", "P-gen02"],
+                        mixture=[0.4, 0.6])
     make_exploit(folder, "evader-agent", "evader", 1000, [0.1])
     run = read_run(folder)
     assert run.agents["pursuer"] == {"frpn": 0.4, "P-gen02": 0.6}
@@ -174,6 +177,10 @@ def test_a_hardened_agent_replaces_the_runs_agent_and_its_exploits(tmp_path: Pat
     assert set(agent_rows["role"]) == {"pursuer", "evader"}
     pursuer = agent_rows[agent_rows["role"] == "pursuer"]
     assert set(pursuer["member"]) == {"frpn", "P-gen02"} and (pursuer["wins"] == 30).all()
+    manifest = json.loads((path / "manifest.json").read_text())  # an exploit of an earlier hardened mixture
+    (path / "manifest.json").write_text(json.dumps({**manifest, "mixture": [0.5, 0.5]}))
+    stale = read_run(folder).exploits
+    assert set(stale.loc[stale["kind"] == "agent", "role"]) == {"evader"}
 
 
 def test_exploits_cached_on_some_seeds_are_judged_on_those_seeds_named(tmp_path: Path) -> None:

@@ -2,39 +2,48 @@
 
     python papers/amspbh/scripts/agent_tolerance_screen.py SOURCE OUT --seeds 0 1 2 [--tolerance 0.05]
 
-For each seed, ``OUT/quick-s<seed>`` links every entry of ``SOURCE/quick-s<seed>`` except ``agents`` and
-``exploit``, and holds new agents: the run's (``skyduel.runner.agents.rechoose_agents`` with the tolerance,
-over the populations its recorded agents were chosen from, on its final evaluation) and, where the run was
-hardened, the hardened ones (``Hardening.agent`` over the cached rounds). No game is played; the source is
-only read. ``goal_table.py OUT --table-only --hardened`` then scores the new agents on the same games, and
-``skyduel exploit OUT/quick-s<seed>/agents/<role>`` measures them. An agent whose mixture equals the
-source's is marked ``same_as_source`` in ``OUT/mixtures.csv``, so its exploit need not be trained twice.
+For each seed, ``OUT/quick-s<seed>`` links the folders of ``SOURCE/quick-s<seed>`` (members, game,
+hardening, ...) except ``agents``, ``exploit`` and ``report``, copies its files (``config.toml``,
+``progress.json``, ...), and holds new agents: the run's (``skyduel.runner.agents.rechoose_agents`` with the
+tolerance, over the populations its recorded agents were chosen from, on its final evaluation) and, where
+the run was hardened, the hardened ones (``Hardening.agent`` over the cached rounds). No game is played; the
+source is only read. ``goal_table.py OUT --table-only --hardened`` then scores the new agents on the same
+games, and ``skyduel exploit OUT/quick-s<seed>/agents/<role>`` measures them. An agent whose mixture equals
+the source's is marked ``same_as_source`` in ``OUT/mixtures.csv``, so its exploit need not be trained twice.
+A copy is for reading and exploiting only: ``skyduel harden``, ``run --resume`` or a rescore on it would
+write through its links into the source run.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import shutil
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
+from skyduel.io import atomic_write_text
 from skyduel.oracles.mixture_policy import AGENT_FILE
 from skyduel.policy import ROLES
 from skyduel.runner.agents import agent_folder, read_agents, rechoose_agents
 from skyduel.runner.hardening import hardened_agent_folder, hardened_records, read_hardening
 
-KEEP_OUT = ("agents", "exploit")  # entries of a run the copy holds itself
+KEEP_OUT = ("agents", "exploit", "report")  # entries of a run the copy holds itself
 
 
 def link_run(source: Path, copy: Path) -> None:
-    """``copy`` with a link to every entry of ``source`` but ``KEEP_OUT``."""
+    """``copy`` with a link to every folder of ``source`` but ``KEEP_OUT`` and a copy of every file."""
     copy.mkdir(parents=True, exist_ok=True)
     for entry in source.resolve().iterdir():
         target = copy / entry.name
-        if entry.name not in KEEP_OUT and not target.exists():
+        if entry.name in KEEP_OUT or target.exists():
+            continue
+        if entry.is_dir():
             target.symlink_to(entry)
+        else:
+            shutil.copy2(entry, target)
 
 
 def _write(folder: Path, record: dict, probabilities: np.ndarray, value: float, worst: str,
@@ -43,7 +52,7 @@ def _write(folder: Path, record: dict, probabilities: np.ndarray, value: float, 
     folder.mkdir(parents=True, exist_ok=True)
     new = {**record, "probabilities": [float(p) for p in probabilities], "value": float(value),
            "worst_opponent": worst, "tolerance": tolerance, "rule": rule}
-    (folder / AGENT_FILE).write_text(json.dumps(new, indent=2), encoding="utf-8")
+    atomic_write_text(folder / AGENT_FILE, json.dumps(new, indent=2))
 
 
 def rechoose(source: Path, copy: Path, tolerance: float) -> list[dict]:

@@ -47,7 +47,8 @@ from skyduel.egta.empirical_game import EmpiricalGame
 from skyduel.egta.members import EmpiricalGameError
 from skyduel.meta_solvers import max_entropy_maximin, nash_zero_sum
 
-__all__ = ["AGENT_CANDIDATES", "AGENT_RULES", "DeployableAgent", "agent_win_rates", "deployable_agents"]
+__all__ = ["AGENT_CANDIDATES", "AGENT_RULES", "DeployableAgent", "agent_win_rates", "check_tolerance",
+           "deployable_agents"]
 
 AGENT_RULES = ("nash", "best_member")
 """The deployable agents written per role: the Nash mixture and the best worst-case member."""
@@ -100,13 +101,19 @@ class DeployableAgent:
         for key in ("members", "probabilities", "opponents", "handcrafted"):
             if key in values:
                 values[key] = tuple(values[key])
-        tolerance = values.get("tolerance", 0.0)
-        if not isinstance(tolerance, int | float) or not 0.0 <= float(tolerance) < 1.0:
-            raise EmpiricalGameError(f"agent record: tolerance must be a number in [0, 1), got {tolerance!r}")
+        check_tolerance(values.get("tolerance", 0.0), "agent record")
         if values.get("candidates", "population") not in AGENT_CANDIDATES:
             raise EmpiricalGameError(f"agent record: candidates {values['candidates']!r} is not one of "
                                      f"{', '.join(AGENT_CANDIDATES)}")
         return cls(**values)
+
+
+def check_tolerance(tolerance: Any, where: str) -> float:
+    """``tolerance`` as a float in [0, 1), or an ``EmpiricalGameError`` naming ``where``."""
+    if isinstance(tolerance, bool) or not isinstance(tolerance, int | float | np.floating) \
+            or not 0.0 <= float(tolerance) < 1.0:
+        raise EmpiricalGameError(f"{where}: tolerance must be a number in [0, 1), got {tolerance!r}")
+    return float(tolerance)
 
 
 def _win_rates(game: EmpiricalGame, rows: Sequence[str], columns: Sequence[str]) -> np.ndarray:
@@ -159,8 +166,7 @@ def deployable_agents(game: EmpiricalGame, populations: Mapping[str, Sequence[st
     of that zero-sum win-rate game; with ``"learned"`` each role's mixture is its maximin over its learned
     members against the whole opposite population; ``tolerance > 0`` takes each role's maximum-entropy
     mixture within ``tolerance`` of its maximin worst case (module docstring)."""
-    if not 0.0 <= tolerance < 1.0:
-        raise EmpiricalGameError(f"deployable agents: tolerance must be in [0, 1), got {tolerance}")
+    tolerance = check_tolerance(tolerance, "deployable agents")
     row_role, column_role = game.roles
     chosen = populations or {role: game.names(role) for role in game.roles}
     rows, columns = list(chosen[row_role]), list(chosen[column_role])

@@ -41,6 +41,7 @@ from typing import Any
 
 import numpy as np
 
+from skyduel.egta.deployable import check_tolerance
 from skyduel.egta.exploit import Evaluator
 from skyduel.egta.members import EmpiricalGameError
 from skyduel.egta.oracle import Oracle
@@ -142,10 +143,12 @@ class Hardening:
         """The agent to deploy, its worst expected win rate over every opponent so far and that opponent:
         ``mixture()``, or with ``tolerance > 0`` the maximum-entropy mixture whose worst case is within
         ``tolerance`` of the maximin value (``skyduel.meta_solvers.max_entropy_maximin``)."""
-        if not 0.0 <= tolerance < 1.0:
-            raise EmpiricalGameError(f"hardening {self.role}: tolerance must be in [0, 1), got {tolerance}")
+        tolerance = check_tolerance(tolerance, f"hardening {self.role}")
         table = self.table()
-        mixture = max_entropy_maximin(table, tolerance)[0] if tolerance > 0.0 else self.mixture()
+        if tolerance == 0.0:
+            mixture, value, worst = maximin_mixture(table)
+            return mixture, value, self.all_opponents()[worst]
+        mixture = max_entropy_maximin(table, tolerance)[0]
         against = mixture @ table
         worst = int(np.argmin(against))
         return mixture, float(against[worst]), self.all_opponents()[worst]

@@ -26,7 +26,7 @@ import pandas as pd
 
 from skyduel.io import atomic_write_text
 from skyduel.oracles.mixture_policy import AGENT_FILE
-from skyduel.policy import ROLES
+from skyduel.policy import ROLES, Role
 from skyduel.runner.agents import agent_folder, read_agents, rechoose_agents
 from skyduel.runner.hardening import hardened_agent_folder, hardened_records, read_hardening
 
@@ -64,11 +64,11 @@ def rechoose(source: Path, copy: Path, tolerance: float) -> list[dict]:
         record = json.loads((agent_folder(source, role) / AGENT_FILE).read_text(encoding="utf-8"))
         _write(agent_folder(copy, role), record, np.asarray(agent.probabilities), agent.value,
                agent.worst_opponent, tolerance, f"{record['rule']} (tolerance {tolerance:g})")
-        rows.append(_row(source.name, f"{role.value}", agent.members, old[role].probabilities,
+        rows.append(_row(source.name, role.value, agent.members, old[role].probabilities,
                          agent.probabilities, agent.value))
     for role_name, record in hardened_records(source).items():
         frames = int(record["hardening"]["frames"])
-        state = read_hardening(source, frames)[ROLES[[r.value for r in ROLES].index(role_name)]]
+        state = read_hardening(source, frames)[Role(role_name)]
         mixture, value, worst = state.agent(tolerance)
         _write(hardened_agent_folder(copy, role_name), record, mixture, value, worst, tolerance,
                f"{record['rule']} (tolerance {tolerance:g})")

@@ -475,6 +475,16 @@ def test_script_writes_results_with_figures(tmp_path: Path, capsys: pytest.Captu
     assert (out.parent / "results" / "results_differences.csv").is_file()
     assert _script().main([str(runs), "--out", str(out), "--seeds", "0", "1", "2", "3"]) == 2
     assert "amspbh seed 3" in capsys.readouterr().err
+    # A second output beside the first gets its own figures and tables; the first's stay as they were.
+    before = {path.name: path.read_bytes() for path in (out.parent / "results").iterdir()}
+    second = out.parent / "RESULTS-seeds0-1.md"
+    assert _script().main([str(runs), "--out", str(second), "--seeds", "0", "1", "--draws", "300"]) == 0
+    assert "results/results-seeds0-1_generations.png" in second.read_text()
+    assert "results/results_generations.png" in out.read_text()
+    for name, content in before.items():
+        assert (out.parent / "results" / name).read_bytes() == content
+    for name in ("generations.png", "cross_method.png", "estimates.csv", "differences.csv"):
+        assert (out.parent / "results" / f"results-seeds0-1_{name}").is_file()
 
 
 def test_script_writes_each_file_atomically(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,

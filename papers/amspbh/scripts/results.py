@@ -18,7 +18,9 @@ Writes ``--out`` (default ``papers/amspbh/RESULTS.md``), the figures it links un
 (``results_generations.png``: each generation's new member against the earlier ones and the cached
 exploitability, per method with intervals; ``results_cross_method.png``: the claim (ii) headline bars
 with intervals), and ``results/results_estimates.csv`` / ``results_differences.csv`` with every number,
-each file written atomically.
+each file written atomically. The files are named after ``--out`` (``figure_prefix``): ``RESULTS.md``
+gives ``results_*``, ``RESULTS-seeds3-5.md`` gives ``results-seeds3-5_*``, so two outputs in one folder
+never overwrite each other's figures or tables.
 Measurement: ``skyduel.reports.claims`` (hierarchical bootstrap over seeds, then games; verdicts).
 """
 
@@ -72,6 +74,12 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def figure_prefix(out: Path) -> str:
+    """The name every figure and table of ``out`` starts with: its stem, lower case (``RESULTS.md`` ->
+    ``results``), so each markdown file beside another keeps its own figures."""
+    return out.stem.lower()
+
+
 def write_results(claims: Claims, found: dict[str, dict[int, Path]], out: Path, figures_dir: Path) -> None:
     """Write ``out`` (RESULTS.md), the figures it links and the CSV tables under ``figures_dir``, each file
     atomically (``skyduel.io``): a run killed or a disk filled mid-way leaves every file whole, the new
@@ -85,12 +93,14 @@ def write_results(claims: Claims, found: dict[str, dict[int, Path]], out: Path, 
         atomic_write_with(figures_dir / name, lambda path: figure.savefig(path, dpi=150, format="png"))
         return f"results/{name}"
 
-    figures = {"generations": save(generation_claim_figure(claims.estimates), "results_generations.png")}
+    prefix = figure_prefix(out)
+    figures = {"generations": save(generation_claim_figure(claims.estimates), f"{prefix}_generations.png")}
     unseen = claims.estimates[claims.estimates["metric"].isin(UNSEEN_HEADLINES)]
     if not unseen.empty:
-        figures["cross_method"] = save(cross_method_figure(unseen), "results_cross_method.png")
-    atomic_write_text(figures_dir / "results_estimates.csv", claims.estimates.to_csv(index=False))
-    atomic_write_text(figures_dir / "results_differences.csv", claims.differences_frame().to_csv(index=False))
+        figures["cross_method"] = save(cross_method_figure(unseen), f"{prefix}_cross_method.png")
+    atomic_write_text(figures_dir / f"{prefix}_estimates.csv", claims.estimates.to_csv(index=False))
+    atomic_write_text(figures_dir / f"{prefix}_differences.csv",
+                      claims.differences_frame().to_csv(index=False))
     listed = ", ".join(f"{method} s{seed}: `{os.path.relpath(path, out.parent)}`"
                        for method, seeds in found.items() for seed, path in seeds.items())
     atomic_write_text(out, claims_markdown(claims, figures, runs=listed))
@@ -130,7 +140,7 @@ def main(argv: list[str] | None = None) -> int:
     except AtomicWriteError as error:  # a full disk, say: the earlier files are left as they were
         print(f"results: {error}", file=sys.stderr)
         return 1
-    print(f"wrote {out} and {figures_dir}/results_*")
+    print(f"wrote {out} and {figures_dir}/{figure_prefix(out)}_*")
     return 0
 
 
